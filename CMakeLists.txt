@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(pcid VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PCID_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PCID_BUILD_BENCH "Build the Google Benchmark programs under bench/" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(Boost REQUIRED COMPONENTS program_options)
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
+
+# The code version recorded in every run row: `git describe` of the source tree when configured.
+execute_process(
+  COMMAND git describe --always --dirty --tags
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  OUTPUT_VARIABLE PCID_GIT_DESCRIBE
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT PCID_GIT_DESCRIBE)
+  set(PCID_GIT_DESCRIBE "unknown")
+endif()
+set(PCID_CODE_VERSION "${PROJECT_VERSION}+${PCID_GIT_DESCRIBE}")
+
+# Warnings are errors on pcid's own code only.
+add_library(pcid_warnings INTERFACE)
+target_compile_options(pcid_warnings INTERFACE -Wall -Wextra -Werror)
+
+add_subdirectory(stats)
+add_subdirectory(db)
+add_subdirectory(predictors)
+add_subdirectory(eval)
+add_subdirectory(reports)
+
+if(PCID_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(PCID_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# Paper-scale benchmarks are added here.

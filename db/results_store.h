@@ -1,0 +1,90 @@
+// The results database: a documented SQLite contract that users query directly (see README,
+// "The results database"). This layer knows runs, windows, score channels and metrics as generic
+// rows; it knows nothing of PushT or of how a score is computed.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "db/database.h"
+
+namespace pcid::db {
+
+// Bumped whenever a table or column changes meaning; stored in schema_info.
+inline constexpr int kSchemaVersion = 1;
+
+struct RunInfo {
+  std::string protocol;  // 'fixed' | 'rerun'
+  std::int64_t seed = 0;
+  std::string config;  // the effective configuration, as TOML text
+  std::string data_source;
+  std::string data_sha256;
+  std::string code_version;
+};
+
+struct WindowRow {
+  std::int64_t run_id = 0;
+  std::string role;  // 'calibration' | 'nominal' | 'perturbed' | 'base'
+  std::int64_t episode = 0;
+  std::int64_t start = 0;
+  std::optional<std::string> family;
+  std::optional<double> rho;
+  std::optional<std::int64_t> base_window_id;
+  std::string states_json;
+  std::string commands_json;
+};
+
+// One score of one window, joined with what the window is.
+struct ScoreRow {
+  std::int64_t window_id = 0;
+  std::string role;
+  std::int64_t episode = 0;
+  std::optional<std::string> family;
+  std::optional<double> rho;
+  double value = 0.0;
+};
+
+class ResultsStore {
+ public:
+  // Opens or creates the database file and its schema. Refuses a file written by a newer schema.
+  explicit ResultsStore(const std::string& path);
+  ~ResultsStore();
+
+  Database& db() { return db_; }
+
+  // Inserts a run with status 'running' and started_at = now (UTC, ISO 8601); returns run_id.
+  std::int64_t BeginRun(const RunInfo& info);
+  // Marks the run 'complete' or 'failed' (with the error message) and stamps finished_at.
+  void FinishRun(std::int64_t run_id, bool complete, const std::string& error = "");
+
+  // Row writers. Callers group them in a Transaction; statements are prepared once and reused.
+  void SetParam(std::int64_t run_id, const std::string& name, double value);
+  void InsertEpisode(std::int64_t run_id, std::int64_t episode, const std::string& split,
+                     std::int64_t frames);
+  std::int64_t InsertWindow(const WindowRow& row);
+  void InsertScore(std::int64_t window_id, const std::string& channel, double value);
+  void InsertMetric(std::int64_t run_id, const std::string& channel, const std::string& subset,
+                    const std::string& metric, double value);
+
+  // Readers.
+  std::optional<double> Param(std::int64_t run_id, const std::string& name);
+  std::vector<std::string> Channels(std::int64_t run_id);
+  // Every score of `channel` in the run, for windows whose role is one of `roles`, ordered by
+  // window_id.
+  std::vector<ScoreRow> Scores(std::int64_t run_id, const std::string& channel,
+                               const std::vector<std::string>& roles);
+  std::string RunStatus(std::int64_t run_id);
+
+ private:
+  struct Prepared;
+  Database db_;
+  std::unique_ptr<Prepared> prepared_;
+};
+
+// The current time in UTC as "YYYY-MM-DDTHH:MM:SSZ".
+std::string UtcNow();
+
+}  // namespace pcid::db

@@ -1,0 +1,63 @@
+// The run configuration. `configs/pusht.toml` spells out every key with the paper's values; a key
+// not given takes the default written here (the same values). Unknown keys and out-of-range values
+// are errors (ConfigError) that name the file and the key.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "eval/dataset.h"
+#include "eval/simulator.h"
+
+namespace pcid::eval {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct SplitConfig {
+  std::string order = "shuffle";  // "shuffle": seeded permutation of episode ids; "index": as stored
+  double train = 0.70;            // floor(train N) train episodes
+  double calibration = 0.15;      // floor(calibration N) calibration episodes; the rest test
+};
+
+struct ScoreConfig {
+  double epsilon = 1e-6;      // standardization and scale offset (eq. 1, 4, 5)
+  double margin = 1.25;       // reference-scale margin over the quantile (eq. 4, 5)
+  double quantile = 0.995;    // reference-scale quantile level (eq. 4, 5)
+  double pair_eta = 0.1;      // eta = pair_eta * c^z_1 for r_pair (appendix B)
+};
+
+struct ProtocolConfig {
+  std::string name = "fixed";              // "fixed" | "rerun"
+  std::int64_t calibration_windows = 600;  // B, drawn from calibration episodes
+  std::int64_t nominal_windows = 700;      // nominal test windows (negatives)
+  std::int64_t windows_per_cell = 175;     // windows per (family, rho) cell
+  std::vector<double> rho = {0.5, 1.0, 1.5, 2.0, 2.5};
+  std::vector<std::string> families = {"pulse", "delay", "compress", "rotate", "reorder", "shift"};
+};
+
+struct Config {
+  std::uint64_t seed = 0;
+  std::string db = "results.sqlite";
+  std::string data;  // empty: the embedded simulator; else a .zarr directory or .csv file
+  LoadOptions load;  // [data] keys other than path
+  std::uint64_t simulator_seed = 0;
+  SimulatorOptions simulator;
+  SplitConfig split;
+  ScoreConfig scores;
+  ProtocolConfig protocol;
+};
+
+// Parses TOML text; `where` names the source in errors. Validates the result.
+Config ParseConfig(const std::string& toml_text, const std::string& where);
+Config LoadConfigFile(const std::string& path);
+// Checks every range; throws ConfigError naming `where` and the key.
+void ValidateConfig(const Config& config, const std::string& where);
+// The effective configuration as TOML; ParseConfig(ToToml(c)) == c.
+std::string ToToml(const Config& config);
+
+}  // namespace pcid::eval

@@ -1,0 +1,116 @@
+#include "eval/perturb.h"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace pcid::eval {
+
+std::string_view FamilyName(Family f) {
+  switch (f) {
+    case Family::kPulse: return "pulse";
+    case Family::kDelay: return "delay";
+    case Family::kCompress: return "compress";
+    case Family::kRotate: return "rotate";
+    case Family::kReorder: return "reorder";
+    case Family::kShift: return "shift";
+  }
+  return "?";
+}
+
+std::optional<Family> ParseFamily(std::string_view name) {
+  for (Family f : kAllFamilies) {
+    if (FamilyName(f) == name) return f;
+  }
+  return std::nullopt;
+}
+
+bool EditsCommands(Family f) { return f == Family::kReorder || f == Family::kShift; }
+
+int DelaySteps(double rho) { return std::max(1, static_cast<int>(std::round(1.0 + rho))); }
+
+std::pair<int, int> StartRange(Family f, double rho) {
+  switch (f) {
+    case Family::kPulse: return {4, 25};
+    case Family::kDelay: return {6, 31 - DelaySteps(rho)};
+    case Family::kCompress: return {3, 21};
+    case Family::kRotate: return {4, 23};
+    case Family::kReorder:
+    case Family::kShift: return {2, 24};
+  }
+  return {0, -1};
+}
+
+OperatorDraw DrawOperator(Family f, double rho, Rng& rng) {
+  OperatorDraw d;
+  const auto [lo, hi] = StartRange(f, rho);
+  if (lo > hi) throw std::invalid_argument("rho too large for family " + std::string(FamilyName(f)));
+  d.j = static_cast<int>(rng.UniformInt(lo, hi));
+  if (f == Family::kPulse || f == Family::kShift) {
+    Eigen::Vector2d g;
+    g.x() = rng.Normal();
+    g.y() = rng.Normal();
+    d.v = g / (g.norm() + 1e-8);
+  }
+  return d;
+}
+
+void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const OperatorDraw& draw,
+                   Window& w) {
+  const auto [lo, hi] = StartRange(f, rho);
+  const int j = draw.j;
+  if (j < lo || j > hi) {
+    throw std::invalid_argument("start index " + std::to_string(j) + " outside [" +
+                                std::to_string(lo) + ", " + std::to_string(hi) + "] for " +
+                                std::string(FamilyName(f)));
+  }
+  const States z = w.z;  // the original positions; every formula reads the unedited window
+  const Commands a = w.a;
+  switch (f) {
+    case Family::kPulse:
+      for (int r = 0; r <= 7; ++r) {
+        w.z.row(j + r) = z.row(j + r) + rho * scales.cz[1] * std::sin(std::numbers::pi * r / 7.0) *
+                                            draw.v.transpose();
+      }
+      break;
+    case Family::kDelay: {
+      const int l = DelaySteps(rho);
+      for (int k = j + l; k <= kHorizon; ++k) w.z.row(k) = z.row(k - l);
+      break;
+    }
+    case Family::kCompress: {
+      const double rate = 1.0 + 0.35 * rho;
+      for (int r = 0; r <= 7; ++r) {
+        const double xi = std::min(rate * r, 7.0);
+        const int low = static_cast<int>(std::floor(xi));
+        const int high = std::min(low + 1, 7);
+        const double wgt = xi - low;
+        w.z.row(j + r) = (1.0 - wgt) * z.row(j + low) + wgt * z.row(j + high);
+      }
+      break;
+    }
+    case Family::kRotate: {
+      const double theta = std::min(std::numbers::pi, 0.35 * rho);
+      Eigen::Matrix2d rot;
+      rot << std::cos(theta), -std::sin(theta), std::sin(theta), std::cos(theta);
+      Eigen::RowVector2d acc = z.row(j - 1);
+      for (int k = j; k <= kHorizon; ++k) {
+        const Eigen::RowVector2d delta = z.row(k) - z.row(k - 1);
+        acc += (k <= j + 7) ? Eigen::RowVector2d((rot * delta.transpose()).transpose()) : delta;
+        w.z.row(k) = acc;
+      }
+      break;
+    }
+    case Family::kReorder:
+      for (int r = 0; r <= 5; ++r) w.a.row(j + r) = (1.0 + 0.25 * rho) * a.row(j + 5 - r);
+      break;
+    case Family::kShift:
+      for (int r = 0; r <= 5; ++r) {
+        w.a.row(j + r) = a.row(j + r) + 2.5 * rho * scales.ca[0] * draw.v.transpose();
+      }
+      break;
+  }
+}
+
+}  // namespace pcid::eval

@@ -1,0 +1,1 @@
+# Report generators (read only the results database) are added here.

@@ -1,0 +1,108 @@
+#include "stats/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace pcid::stats {
+namespace {
+
+void RejectNaN(std::span<const double> values, const char* what) {
+  for (double v : values) {
+    if (std::isnan(v)) throw std::invalid_argument(std::string(what) + ": NaN score");
+  }
+}
+
+struct Labeled {
+  double score;
+  bool positive;
+};
+
+std::vector<Labeled> Pool(std::span<const double> positives, std::span<const double> negatives) {
+  std::vector<Labeled> rows;
+  rows.reserve(positives.size() + negatives.size());
+  for (double s : positives) rows.push_back({s, true});
+  for (double s : negatives) rows.push_back({s, false});
+  return rows;
+}
+
+}  // namespace
+
+double RocAuc(std::span<const double> positives, std::span<const double> negatives) {
+  RejectNaN(positives, "RocAuc");
+  RejectNaN(negatives, "RocAuc");
+  const double p = static_cast<double>(positives.size());
+  const double q = static_cast<double>(negatives.size());
+  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<Labeled> rows = Pool(positives, negatives);
+  std::sort(rows.begin(), rows.end(),
+            [](const Labeled& x, const Labeled& y) { return x.score < y.score; });
+  // Sum of mid-ranks (1-based) of positives; a tie group spanning ranks [i+1, j] gets (i+1+j)/2.
+  double rank_sum = 0.0;
+  std::size_t i = 0;
+  while (i < rows.size()) {
+    std::size_t j = i;
+    std::size_t pos_in_group = 0;
+    while (j < rows.size() && rows[j].score == rows[i].score) {
+      pos_in_group += rows[j].positive ? 1 : 0;
+      ++j;
+    }
+    const double mid_rank = 0.5 * (static_cast<double>(i + 1) + static_cast<double>(j));
+    rank_sum += mid_rank * static_cast<double>(pos_in_group);
+    i = j;
+  }
+  return (rank_sum - p * (p + 1.0) / 2.0) / (p * q);
+}
+
+double AveragePrecision(std::span<const double> positives, std::span<const double> negatives) {
+  RejectNaN(positives, "AveragePrecision");
+  RejectNaN(negatives, "AveragePrecision");
+  if (positives.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<Labeled> rows = Pool(positives, negatives);
+  std::sort(rows.begin(), rows.end(),
+            [](const Labeled& x, const Labeled& y) { return x.score > y.score; });
+  const double total_pos = static_cast<double>(positives.size());
+  double tp = 0.0, fp = 0.0, prev_recall = 0.0, ap = 0.0;
+  std::size_t i = 0;
+  while (i < rows.size()) {
+    std::size_t j = i;
+    while (j < rows.size() && rows[j].score == rows[i].score) {
+      (rows[j].positive ? tp : fp) += 1.0;
+      ++j;
+    }
+    const double recall = tp / total_pos;
+    const double precision = tp / (tp + fp);
+    ap += (recall - prev_recall) * precision;
+    prev_recall = recall;
+    i = j;
+  }
+  return ap;
+}
+
+double QuantileLinear(std::vector<double> values, double alpha) {
+  if (values.empty()) throw std::invalid_argument("QuantileLinear: empty sample");
+  if (!(alpha >= 0.0 && alpha <= 1.0)) throw std::invalid_argument("QuantileLinear: alpha not in [0,1]");
+  RejectNaN(values, "QuantileLinear");
+  const double h = alpha * static_cast<double>(values.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(h));
+  const double frac = h - static_cast<double>(lo);
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo), values.end());
+  const double x_lo = values[lo];
+  if (lo + 1 >= values.size() || frac == 0.0) return x_lo;
+  const double x_hi =
+      *std::min_element(values.begin() + static_cast<std::ptrdiff_t>(lo) + 1, values.end());
+  return x_lo + frac * (x_hi - x_lo);
+}
+
+double OrderStatistic(std::vector<double> values, std::size_t k) {
+  if (k < 1 || k > values.size()) throw std::invalid_argument("OrderStatistic: k out of range");
+  RejectNaN(values, "OrderStatistic");
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k - 1),
+                   values.end());
+  return values[k - 1];
+}
+
+}  // namespace pcid::stats

@@ -80,11 +80,13 @@ CREATE VIEW IF NOT EXISTS labeled_scores AS
 struct ResultsStore::Prepared {
   explicit Prepared(Database& db)
       : param(db.Prepare("INSERT OR REPLACE INTO run_params(run_id, name, value) VALUES (?,?,?)")),
-        episode(db.Prepare("INSERT INTO episodes(run_id, episode, split, frames) VALUES (?,?,?,?)")),
-        window(db.Prepare(
-            "INSERT INTO windows(run_id, role, episode, start, family, rho, base_window_id, states, "
-            "commands) VALUES (?,?,?,?,?,?,?,?,?)")),
-        score(db.Prepare("INSERT OR REPLACE INTO scores(window_id, channel, value) VALUES (?,?,?)")),
+        episode(
+            db.Prepare("INSERT INTO episodes(run_id, episode, split, frames) VALUES (?,?,?,?)")),
+        window(db.Prepare("INSERT INTO windows(run_id, role, episode, start, family, rho, "
+                          "base_window_id, states, "
+                          "commands) VALUES (?,?,?,?,?,?,?,?,?)")),
+        score(
+            db.Prepare("INSERT OR REPLACE INTO scores(window_id, channel, value) VALUES (?,?,?)")),
         metric(db.Prepare("INSERT OR REPLACE INTO metrics(run_id, channel, subset, metric, value) "
                           "VALUES (?,?,?,?,?)")) {}
   Statement param, episode, window, score, metric;

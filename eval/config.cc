@@ -1,10 +1,11 @@
 #include "eval/config.h"
 
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <fstream>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "eval/perturb.h"
 
@@ -240,29 +241,27 @@ std::string ToToml(const Config& c) {
   toml::table t{
       {"seed", static_cast<std::int64_t>(c.seed)},
       {"db", c.db},
-      {"data",
-       toml::table{{"path", c.data},
-                   {"max_frames", c.load.max_frames},
-                   {"zarr_state_array", c.load.zarr_state_array},
-                   {"zarr_action_array", c.load.zarr_action_array},
-                   {"zarr_episode_ends", c.load.zarr_episode_ends},
-                   {"zarr_state_columns", ints(c.load.zarr_state_columns)},
-                   {"csv_episode_column", c.load.csv_episode_column},
-                   {"csv_frame_column", c.load.csv_frame_column},
-                   {"csv_state_columns", strs(c.load.csv_state_columns)},
-                   {"csv_action_columns", strs(c.load.csv_action_columns)}}},
-      {"simulator",
-       toml::table{{"seed", static_cast<std::int64_t>(c.simulator_seed)},
-                   {"episodes", c.simulator.episodes},
-                   {"min_frames", c.simulator.min_frames},
-                   {"max_frames", c.simulator.max_frames},
-                   {"kp", c.simulator.kp},
-                   {"kv", c.simulator.kv},
-                   {"control_hz", c.simulator.plant.control_hz},
-                   {"substeps", c.simulator.plant.substeps},
-                   {"waypoint_sigma", c.simulator.waypoint_sigma},
-                   {"min_segment", c.simulator.min_segment},
-                   {"max_segment", c.simulator.max_segment}}},
+      {"data", toml::table{{"path", c.data},
+                           {"max_frames", c.load.max_frames},
+                           {"zarr_state_array", c.load.zarr_state_array},
+                           {"zarr_action_array", c.load.zarr_action_array},
+                           {"zarr_episode_ends", c.load.zarr_episode_ends},
+                           {"zarr_state_columns", ints(c.load.zarr_state_columns)},
+                           {"csv_episode_column", c.load.csv_episode_column},
+                           {"csv_frame_column", c.load.csv_frame_column},
+                           {"csv_state_columns", strs(c.load.csv_state_columns)},
+                           {"csv_action_columns", strs(c.load.csv_action_columns)}}},
+      {"simulator", toml::table{{"seed", static_cast<std::int64_t>(c.simulator_seed)},
+                                {"episodes", c.simulator.episodes},
+                                {"min_frames", c.simulator.min_frames},
+                                {"max_frames", c.simulator.max_frames},
+                                {"kp", c.simulator.kp},
+                                {"kv", c.simulator.kv},
+                                {"control_hz", c.simulator.plant.control_hz},
+                                {"substeps", c.simulator.plant.substeps},
+                                {"waypoint_sigma", c.simulator.waypoint_sigma},
+                                {"min_segment", c.simulator.min_segment},
+                                {"max_segment", c.simulator.max_segment}}},
       {"split", toml::table{{"order", c.split.order},
                             {"train", c.split.train},
                             {"calibration", c.split.calibration}}},

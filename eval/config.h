@@ -19,16 +19,17 @@ class ConfigError : public std::runtime_error {
 };
 
 struct SplitConfig {
-  std::string order = "shuffle";  // "shuffle": seeded permutation of episode ids; "index": as stored
-  double train = 0.70;            // floor(train N) train episodes
-  double calibration = 0.15;      // floor(calibration N) calibration episodes; the rest test
+  std::string order =
+      "shuffle";              // "shuffle": seeded permutation of episode ids; "index": as stored
+  double train = 0.70;        // floor(train N) train episodes
+  double calibration = 0.15;  // floor(calibration N) calibration episodes; the rest test
 };
 
 struct ScoreConfig {
-  double epsilon = 1e-6;      // standardization and scale offset (eq. 1, 4, 5)
-  double margin = 1.25;       // reference-scale margin over the quantile (eq. 4, 5)
-  double quantile = 0.995;    // reference-scale quantile level (eq. 4, 5)
-  double pair_eta = 0.1;      // eta = pair_eta * c^z_1 for r_pair (appendix B)
+  double epsilon = 1e-6;    // standardization and scale offset (eq. 1, 4, 5)
+  double margin = 1.25;     // reference-scale margin over the quantile (eq. 4, 5)
+  double quantile = 0.995;  // reference-scale quantile level (eq. 4, 5)
+  double pair_eta = 0.1;    // eta = pair_eta * c^z_1 for r_pair (appendix B)
 };
 
 struct ProtocolConfig {

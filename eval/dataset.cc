@@ -16,7 +16,8 @@ namespace fs = std::filesystem;
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -76,15 +77,16 @@ Dataset LoadZarrReplay(const std::string& path, const LoadOptions& options) {
   if (ends.dtype[1] != 'i' && ends.dtype[1] != 'u') {
     throw DataError(ends_where + ": episode_ends must have an integer dtype, not " + ends.dtype);
   }
-  const std::int64_t total = ends.values.empty() ? 0 : static_cast<std::int64_t>(ends.values.back());
+  const std::int64_t total =
+      ends.values.empty() ? 0 : static_cast<std::int64_t>(ends.values.back());
   const std::int64_t rows = std::min(total, options.max_frames);
   ZarrArray state = ReadZarrArray(path, options.zarr_state_array, rows, hash);
   ZarrArray action = ReadZarrArray(path, options.zarr_action_array, rows, hash);
   const std::string state_where = (fs::path(path) / options.zarr_state_array).string();
   const std::string action_where = (fs::path(path) / options.zarr_action_array).string();
   if (state.dtype[1] != 'f' || action.dtype[1] != 'f') {
-    throw DataError(path + ": state and action arrays must have a float dtype (got " +
-                    state.dtype + ", " + action.dtype + ")");
+    throw DataError(path + ": state and action arrays must have a float dtype (got " + state.dtype +
+                    ", " + action.dtype + ")");
   }
   if (state.shape.size() != 2) throw DataError(state_where + ": state must be 2-D");
   if (action.shape.size() != 2 || action.shape[1] != 2) {
@@ -101,8 +103,8 @@ Dataset LoadZarrReplay(const std::string& path, const LoadOptions& options) {
   }
   if (state.shape[0] != total || action.shape[0] != total) {
     throw DataError(path + ": episode_ends ends at " + std::to_string(total) +
-                    " frames but state has " + std::to_string(state.shape[0]) +
-                    " and action " + std::to_string(action.shape[0]));
+                    " frames but state has " + std::to_string(state.shape[0]) + " and action " +
+                    std::to_string(action.shape[0]));
   }
   std::vector<Episode> raw;
   std::int64_t begin = 0;
@@ -213,8 +215,9 @@ Dataset LoadCsv(const std::string& path, const LoadOptions& options) {
     }
     if (!have || ep != current) {
       if (have && ep != current + 1) {
-        throw DataError(path + ":" + std::to_string(line_no) + ": episode ids are not contiguous (" +
-                        std::to_string(current) + " followed by " + std::to_string(ep) + ")");
+        throw DataError(path + ":" + std::to_string(line_no) +
+                        ": episode ids are not contiguous (" + std::to_string(current) +
+                        " followed by " + std::to_string(ep) + ")");
       }
       if (have) flush();
       current = ep;
@@ -225,8 +228,8 @@ Dataset LoadCsv(const std::string& path, const LoadOptions& options) {
       const double fv = number(fields[static_cast<std::size_t>(frame_col)], "frame");
       if (fv != static_cast<double>(expected_frame)) {
         throw DataError(path + ":" + std::to_string(line_no) + ": frame index " +
-                        std::string(fields[static_cast<std::size_t>(frame_col)]) +
-                        " where " + std::to_string(expected_frame) + " was expected in episode " +
+                        std::string(fields[static_cast<std::size_t>(frame_col)]) + " where " +
+                        std::to_string(expected_frame) + " was expected in episode " +
                         std::to_string(ep));
       }
     }

@@ -7,9 +7,9 @@
 namespace pcid::eval {
 namespace {
 
-// Binomial weights of the forward difference (eq. 3): Delta^p x_i = sum_l (-1)^(p-l) C(p,l) x_{i+l}.
-constexpr double kWeights[4][4] = {
-    {1, 0, 0, 0}, {-1, 1, 0, 0}, {1, -2, 1, 0}, {-1, 3, -3, 1}};
+// Binomial weights of the forward difference (eq. 3): Delta^p x_i = sum_l (-1)^(p-l) C(p,l)
+// x_{i+l}.
+constexpr double kWeights[4][4] = {{1, 0, 0, 0}, {-1, 1, 0, 0}, {1, -2, 1, 0}, {-1, 3, -3, 1}};
 
 template <typename M>
 double MaxDifferenceNorm(const M& x, int p) {

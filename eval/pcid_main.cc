@@ -16,7 +16,8 @@ using namespace pcid;
 
 namespace {
 
-constexpr const char* kUsage = R"(pcid - evaluate runtime monitors at the prediction-control interface
+constexpr const char* kUsage =
+    R"(pcid - evaluate runtime monitors at the prediction-control interface
 
 Usage: pcid <command> [options]
 
@@ -37,7 +38,8 @@ int RunMain(const std::vector<std::string>& args) {
   std::string config_path, data, db, protocol;
   std::uint64_t seed = 0;
   opts.add_options()("help,h", "show this help")(
-      "config", po::value(&config_path), "TOML configuration (default: built-in configs/pusht.toml)")(
+      "config", po::value(&config_path),
+      "TOML configuration (default: built-in configs/pusht.toml)")(
       "data", po::value(&data), "a .zarr replay-buffer directory or a LeRobot-style .csv file")(
       "db", po::value(&db), "results database file (default from config: results.sqlite)")(
       "seed", po::value(&seed), "run seed (overrides the config)")(

@@ -9,12 +9,18 @@ namespace pcid::eval {
 
 std::string_view FamilyName(Family f) {
   switch (f) {
-    case Family::kPulse: return "pulse";
-    case Family::kDelay: return "delay";
-    case Family::kCompress: return "compress";
-    case Family::kRotate: return "rotate";
-    case Family::kReorder: return "reorder";
-    case Family::kShift: return "shift";
+    case Family::kPulse:
+      return "pulse";
+    case Family::kDelay:
+      return "delay";
+    case Family::kCompress:
+      return "compress";
+    case Family::kRotate:
+      return "rotate";
+    case Family::kReorder:
+      return "reorder";
+    case Family::kShift:
+      return "shift";
   }
   return "?";
 }
@@ -32,12 +38,17 @@ int DelaySteps(double rho) { return std::max(1, static_cast<int>(std::round(1.0 
 
 std::pair<int, int> StartRange(Family f, double rho) {
   switch (f) {
-    case Family::kPulse: return {4, 25};
-    case Family::kDelay: return {6, 31 - DelaySteps(rho)};
-    case Family::kCompress: return {3, 21};
-    case Family::kRotate: return {4, 23};
+    case Family::kPulse:
+      return {4, 25};
+    case Family::kDelay:
+      return {6, 31 - DelaySteps(rho)};
+    case Family::kCompress:
+      return {3, 21};
+    case Family::kRotate:
+      return {4, 23};
     case Family::kReorder:
-    case Family::kShift: return {2, 24};
+    case Family::kShift:
+      return {2, 24};
   }
   return {0, -1};
 }
@@ -45,7 +56,8 @@ std::pair<int, int> StartRange(Family f, double rho) {
 OperatorDraw DrawOperator(Family f, double rho, Rng& rng) {
   OperatorDraw d;
   const auto [lo, hi] = StartRange(f, rho);
-  if (lo > hi) throw std::invalid_argument("rho too large for family " + std::string(FamilyName(f)));
+  if (lo > hi)
+    throw std::invalid_argument("rho too large for family " + std::string(FamilyName(f)));
   d.j = static_cast<int>(rng.UniformInt(lo, hi));
   if (f == Family::kPulse || f == Family::kShift) {
     Eigen::Vector2d g;
@@ -69,7 +81,9 @@ void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const Op
   const Commands a = w.a;
   switch (f) {
     case Family::kPulse:
-      for (int r = 0; r <= 7; ++r) {
+      // r = 0 and r = 7 have zero offset; they are skipped rather than added as sin(pi) ~ 1e-16,
+      // so exactly six entries change and the segment ends stay bit-identical.
+      for (int r = 1; r <= 6; ++r) {
         w.z.row(j + r) = z.row(j + r) + rho * scales.cz[1] * std::sin(std::numbers::pi * r / 7.0) *
                                             draw.v.transpose();
       }

@@ -28,9 +28,9 @@
 namespace pcid::eval {
 
 enum class Family { kPulse, kDelay, kCompress, kRotate, kReorder, kShift };
-inline constexpr std::array<Family, 6> kAllFamilies = {Family::kPulse,  Family::kDelay,
+inline constexpr std::array<Family, 6> kAllFamilies = {Family::kPulse,    Family::kDelay,
                                                        Family::kCompress, Family::kRotate,
-                                                       Family::kReorder, Family::kShift};
+                                                       Family::kReorder,  Family::kShift};
 // Largest rho every operator accepts: the delay's start range {6..31-l} is empty past l = 25.
 inline constexpr double kMaxRho = 24.0;
 

@@ -57,7 +57,9 @@ PreparedData PrepareData(const Dataset& data, const Config& config) {
   for (std::size_t r = 0; r < n; ++r) {
     const std::size_t i = order[r];
     const Episode* e = &p.standardized[i];
-    (p.split[i] == "train" ? p.train : p.split[i] == "calibration" ? p.calibration : p.test)
+    (p.split[i] == "train"         ? p.train
+     : p.split[i] == "calibration" ? p.calibration
+                                   : p.test)
         .push_back(e);
   }
   ReferenceScaleOptions ro;
@@ -70,8 +72,8 @@ PreparedData PrepareData(const Dataset& data, const Config& config) {
 }
 
 Window SampleWindow(const std::vector<const Episode*>& pool, Rng& rng) {
-  const Episode* e = pool[static_cast<std::size_t>(
-      rng.UniformInt(0, static_cast<std::int64_t>(pool.size()) - 1))];
+  const Episode* e =
+      pool[static_cast<std::size_t>(rng.UniformInt(0, static_cast<std::int64_t>(pool.size()) - 1))];
   Window w;
   w.episode = e->id;
   w.start = rng.UniformInt(0, e->frames() - (kHorizon + 1));
@@ -133,8 +135,8 @@ std::vector<PendingWindow> SampleAll(const Config& c, const PreparedData& p) {
           op_seed = DeriveSeed(seed, {Tag("rerun-operator"), fam, static_cast<std::uint64_t>(n)});
         } else {
           pw.window = SampleWindow(p.test, window_rng);
-          op_seed = DeriveSeed(seed, {Tag("operator"), fam, RhoBits(rho),
-                                      static_cast<std::uint64_t>(n)});
+          op_seed =
+              DeriveSeed(seed, {Tag("operator"), fam, RhoBits(rho), static_cast<std::uint64_t>(n)});
         }
         Rng op_rng(op_seed);
         const OperatorDraw draw = DrawOperator(f, rho, op_rng);
@@ -165,12 +167,15 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
       store.SetParam(run_id, "a_std_" + i, s.a_std[k]);
     }
     store.SetParam(run_id, "epsilon", s.epsilon);
-    for (int k = 0; k < 3; ++k) store.SetParam(run_id, "c_z" + std::to_string(k + 1), p.scales.cz[k]);
-    for (int k = 0; k < 2; ++k) store.SetParam(run_id, "c_a" + std::to_string(k + 1), p.scales.ca[k]);
+    for (int k = 0; k < 3; ++k)
+      store.SetParam(run_id, "c_z" + std::to_string(k + 1), p.scales.cz[k]);
+    for (int k = 0; k < 2; ++k)
+      store.SetParam(run_id, "c_a" + std::to_string(k + 1), p.scales.ca[k]);
     store.SetParam(run_id, "eta_pair", p.scales.eta);
     store.SetParam(run_id, "frames_read", static_cast<double>(data.frames_read));
     store.SetParam(run_id, "episodes_read", static_cast<double>(data.episodes_read));
-    store.SetParam(run_id, "episodes_dropped_short", static_cast<double>(data.episodes_dropped_short));
+    store.SetParam(run_id, "episodes_dropped_short",
+                   static_cast<double>(data.episodes_dropped_short));
     store.SetParam(run_id, "episodes_train", static_cast<double>(p.train.size()));
     store.SetParam(run_id, "episodes_calibration", static_cast<double>(p.calibration.size()));
     store.SetParam(run_id, "episodes_test", static_cast<double>(p.test.size()));

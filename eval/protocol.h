@@ -64,8 +64,8 @@ struct WindowScores {
   }
 };
 
-using ProgressFn = std::function<void(const std::string& stage, std::int64_t done,
-                                      std::int64_t total)>;
+using ProgressFn =
+    std::function<void(const std::string& stage, std::int64_t done, std::int64_t total)>;
 
 struct RunSummary {
   std::int64_t run_id = 0;

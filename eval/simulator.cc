@@ -38,7 +38,7 @@ std::vector<Episode> SimulateEpisodes(const SimulatorOptions& o, std::uint64_t s
       ++seg_pos;
       const double s = static_cast<double>(seg_pos) / static_cast<double>(seg_len);
       const double w = 0.5 - 0.5 * std::cos(std::numbers::pi * s);
-      const Eigen::Vector2d goal = (1.0 - w) * from + w * to;
+      const Eigen::Vector2d goal = ((1.0 - w) * from + w * to).cwiseMax(lo).cwiseMin(hi);
       ep.z.row(t) = x.transpose();
       ep.a.row(t) = goal.transpose();
       predictors::PdPlantStep<double>(o.kp, o.kv, o.plant, goal, x, v);

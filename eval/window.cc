@@ -36,8 +36,8 @@ M FromJson(const std::string& text) {
     throw std::invalid_argument(std::string("not valid JSON: ") + e.what());
   }
   if (!j.is_array() || j.size() != static_cast<std::size_t>(M::RowsAtCompileTime)) {
-    throw std::invalid_argument("expected a JSON array of " +
-                                std::to_string(M::RowsAtCompileTime) + " [x, y] pairs");
+    throw std::invalid_argument("expected a JSON array of " + std::to_string(M::RowsAtCompileTime) +
+                                " [x, y] pairs");
   }
   M m;
   for (std::size_t i = 0; i < j.size(); ++i) {

@@ -13,8 +13,8 @@ using States = Eigen::Matrix<double, kHorizon + 1, 2>;
 using Commands = Eigen::Matrix<double, kHorizon, 2>;
 
 struct Window {
-  States z;  // z~_0 .. z~_K
-  Commands a;  // a~_0 .. a~_{K-1}
+  States z;                   // z~_0 .. z~_K
+  Commands a;                 // a~_0 .. a~_{K-1}
   std::int64_t episode = -1;  // source episode id
   std::int64_t start = -1;    // frame index of z~_0 in that episode
 };

@@ -36,8 +36,8 @@ DType ParseDType(const std::string& s, const std::string& where) {
   }
   DType d{s[1], std::atoi(s.c_str() + 2), false};
   const bool ok = (d.kind == 'f' && (d.size == 4 || d.size == 8)) ||
-                  ((d.kind == 'i' || d.kind == 'u') && (d.size == 1 || d.size == 2 ||
-                                                        d.size == 4 || d.size == 8));
+                  ((d.kind == 'i' || d.kind == 'u') &&
+                   (d.size == 1 || d.size == 2 || d.size == 4 || d.size == 8));
   if (!ok) throw DataError(where + ": unsupported dtype '" + s + "' (need f4, f8 or an integer)");
   const bool little = std::endian::native == std::endian::little;
   d.swap = d.size > 1 && ((s[0] == '<' && !little) || (s[0] == '>' && little));
@@ -61,17 +61,43 @@ double Decode(const std::uint8_t* p, const DType& d) {
       }
     case 'i':
       switch (d.size) {
-        case 1: return static_cast<std::int8_t>(b[0]);
-        case 2: { std::int16_t x; std::memcpy(&x, b, 2); return x; }
-        case 4: { std::int32_t x; std::memcpy(&x, b, 4); return x; }
-        default: { std::int64_t x; std::memcpy(&x, b, 8); return static_cast<double>(x); }
+        case 1:
+          return static_cast<std::int8_t>(b[0]);
+        case 2: {
+          std::int16_t x;
+          std::memcpy(&x, b, 2);
+          return x;
+        }
+        case 4: {
+          std::int32_t x;
+          std::memcpy(&x, b, 4);
+          return x;
+        }
+        default: {
+          std::int64_t x;
+          std::memcpy(&x, b, 8);
+          return static_cast<double>(x);
+        }
       }
     default:
       switch (d.size) {
-        case 1: return b[0];
-        case 2: { std::uint16_t x; std::memcpy(&x, b, 2); return x; }
-        case 4: { std::uint32_t x; std::memcpy(&x, b, 4); return x; }
-        default: { std::uint64_t x; std::memcpy(&x, b, 8); return static_cast<double>(x); }
+        case 1:
+          return b[0];
+        case 2: {
+          std::uint16_t x;
+          std::memcpy(&x, b, 2);
+          return x;
+        }
+        case 4: {
+          std::uint32_t x;
+          std::memcpy(&x, b, 4);
+          return x;
+        }
+        default: {
+          std::uint64_t x;
+          std::memcpy(&x, b, 8);
+          return static_cast<double>(x);
+        }
       }
   }
 }
@@ -146,7 +172,8 @@ ZarrArray ReadZarrArray(const std::string& root, const std::string& dir, std::in
       const fs::path chunk_path = base / key;
       const std::string cwhere = chunk_path.string();
       if (!fs::exists(chunk_path)) {
-        throw DataError(cwhere + ": chunk missing (pcid does not substitute fill_value for "
+        throw DataError(cwhere +
+                        ": chunk missing (pcid does not substitute fill_value for "
                         "absent data chunks)");
       }
       const std::string raw = ReadFile(chunk_path);

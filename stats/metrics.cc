@@ -84,7 +84,8 @@ double AveragePrecision(std::span<const double> positives, std::span<const doubl
 
 double QuantileLinear(std::vector<double> values, double alpha) {
   if (values.empty()) throw std::invalid_argument("QuantileLinear: empty sample");
-  if (!(alpha >= 0.0 && alpha <= 1.0)) throw std::invalid_argument("QuantileLinear: alpha not in [0,1]");
+  if (!(alpha >= 0.0 && alpha <= 1.0))
+    throw std::invalid_argument("QuantileLinear: alpha not in [0,1]");
   RejectNaN(values, "QuantileLinear");
   const double h = alpha * static_cast<double>(values.size() - 1);
   const std::size_t lo = static_cast<std::size_t>(std::floor(h));

@@ -15,8 +15,9 @@ namespace pcid::stats {
 // Computed in O(n log n) from mid-ranks of the pooled sample (the Wilcoxon rank-sum form),
 //   AUC = (sum of positive mid-ranks - P(P+1)/2) / (PQ),
 // which equals the pairwise definition exactly (up to floating-point rounding of the sum).
-// Not defined when P = 0 or Q = 0: returns NaN then. NaN scores are rejected (std::invalid_argument).
-// This is the empirical AUC of the given rows; it is not a smoothed or binormal ROC area.
+// Not defined when P = 0 or Q = 0: returns NaN then. NaN scores are rejected
+// (std::invalid_argument). This is the empirical AUC of the given rows; it is not a smoothed or
+// binormal ROC area.
 double RocAuc(std::span<const double> positives, std::span<const double> negatives);
 
 // Average precision, scikit-learn's `average_precision_score` definition.
@@ -33,8 +34,9 @@ double AveragePrecision(std::span<const double> positives, std::span<const doubl
 // Empirical alpha-quantile with linear interpolation between order statistics (numpy's default
 // "linear" method, type 7 of Hyndman and Fan): with x_(0) <= ... <= x_(n-1) and h = alpha (n - 1),
 //   Q = x_(floor h) + (h - floor h) (x_(floor h + 1) - x_(floor h)).
-// alpha must lie in [0, 1] and the sample must be non-empty and free of NaN (std::invalid_argument).
-// The input is taken by value and partially sorted (O(n) average, std::nth_element).
+// alpha must lie in [0, 1] and the sample must be non-empty and free of NaN
+// (std::invalid_argument). The input is taken by value and partially sorted (O(n) average,
+// std::nth_element).
 double QuantileLinear(std::vector<double> values, double alpha);
 
 // The k-th smallest value (1-based) of a sample, k in [1, n]. Used for calibration-quantile

@@ -1,1 +1,21 @@
+include(GoogleTest)
 
+# Tests that read the real PushT data look in PCID_DATA_DIR (environment) or, by default, the
+# shared folder beside the checkout; they skip with a message when it is absent.
+set(PCID_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/pusht")
+
+function(pcid_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE pcid_eval PkgConfig::BLOSC GTest::gtest_main pcid_warnings)
+  target_compile_definitions(${name} PRIVATE PCID_TEST_DATA_DIR="${PCID_TEST_DATA_DIR}"
+                                             PCID_BINARY="$<TARGET_FILE:pcid>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+pcid_test(stats_test stats_test.cc)
+pcid_test(perturb_test perturb_test.cc)
+pcid_test(empirical_test empirical_test.cc)
+pcid_test(data_test data_test.cc test_util.cc)
+pcid_test(config_test config_test.cc)
+pcid_test(protocol_test protocol_test.cc test_util.cc)
+add_dependencies(protocol_test pcid)

@@ -1,0 +1,101 @@
+#include "eval/empirical.h"
+
+#include <gtest/gtest.h>
+
+#include "eval/rng.h"
+#include "eval/standardize.h"
+
+namespace pcid::eval {
+namespace {
+
+TEST(Empirical, ScoresOfAHandWindow) {
+  Window w;
+  w.z.setZero();
+  w.a.setZero();
+  w.z(10, 0) = 3.0;  // one spike: Delta^1 max 3, Delta^2 max 6, Delta^3 max 9 (norms)
+  w.a(5, 1) = 2.0;   // Delta^1 max 2, Delta^2 max 4
+  ReferenceScales s;
+  s.cz = {1.5, 2.0, 3.0};
+  s.ca = {0.5, 1.0};
+  s.eta = 0.15;
+  const EmpiricalScores e = ComputeEmpiricalScores(w, s);
+  EXPECT_DOUBLE_EQ(e.rz[0], 2.0);
+  EXPECT_DOUBLE_EQ(e.rz[1], 3.0);
+  EXPECT_DOUBLE_EQ(e.rz[2], 3.0);
+  EXPECT_DOUBLE_EQ(e.ra[0], 4.0);
+  EXPECT_DOUBLE_EQ(e.ra[1], 4.0);
+  EXPECT_DOUBLE_EQ(e.r_state, 3.0);
+  EXPECT_DOUBLE_EQ(e.r_cmd, 4.0);
+  EXPECT_DOUBLE_EQ(e.r_pair, 3.0 / (1.5 + 0.15));
+}
+
+TEST(Empirical, DifferenceNormsUseBinomialWeights) {
+  Trajectory x(5, 2);
+  x << 0, 0, 1, 0, 4, 0, 9, 0, 16, 0;  // squares: second difference 2, third 0
+  std::vector<double> v;
+  AppendDifferenceNorms(x, 2, v);
+  EXPECT_EQ(v, (std::vector<double>{2, 2, 2}));
+  v.clear();
+  AppendDifferenceNorms(x, 3, v);
+  EXPECT_EQ(v, (std::vector<double>{0, 0}));
+}
+
+TEST(Empirical, ReferenceScalesAreMarginTimesQuantilePlusEpsilon) {
+  Episode e;
+  e.z.resize(4, 2);
+  e.z << 0, 0, 3, 4, 3, 4, 3, 4;  // first-difference norms {5, 0, 0}
+  e.a.resize(4, 2);
+  e.a << 0, 0, 0, 1, 0, 3, 0, 3;  // first-difference norms {1, 2, 0}
+  const Episode* train[] = {&e};
+  ReferenceScaleOptions o;
+  const ReferenceScales s = FitReferenceScales(train, o);
+  EXPECT_DOUBLE_EQ(s.cz[0], 1.25 * (0 + 0.99 * 5) + 1e-6);  // h = 0.995 * 2 = 1.99
+  EXPECT_DOUBLE_EQ(s.ca[0], 1.25 * (1 + 0.99 * 1) + 1e-6);
+  EXPECT_DOUBLE_EQ(s.eta, 0.1 * s.cz[0]);
+}
+
+// Appendix B: r_pair <= r^z_1 for every window, so max{r^z_1, r_pair} = r^z_1.
+TEST(Empirical, PairRatioNeverExceedsOneStepScore) {
+  Rng rng(3);
+  for (int trial = 0; trial < 5000; ++trial) {
+    Window w;
+    const double step = 0.01 + rng.Uniform();
+    w.z.row(0) << rng.Normal(), rng.Normal();
+    for (int i = 1; i <= kHorizon; ++i) {
+      // Mix of smooth drifts, straight lines (the tight case) and jumps.
+      const double kind = rng.Uniform();
+      Eigen::RowVector2d d(rng.Normal(), rng.Normal());
+      if (kind < 0.3) d = Eigen::RowVector2d(step, 0.0);
+      if (kind > 0.95) d *= 20.0;
+      w.z.row(i) = w.z.row(i - 1) + d;
+    }
+    w.a.setZero();
+    ReferenceScales s;
+    s.cz = {0.05 + rng.Uniform(), 1.0, 1.0};
+    s.eta = (trial % 2 ? 0.1 : 0.0) * s.cz[0];
+    const EmpiricalScores e = ComputeEmpiricalScores(w, s);
+    ASSERT_LE(e.r_pair, e.rz[0]) << "trial " << trial;
+    ASSERT_EQ(std::max(e.rz[0], e.r_pair), e.rz[0]);
+  }
+}
+
+TEST(Standardizer, PopulationStdOfTrainFrames) {
+  Episode e1, e2;
+  e1.z.resize(2, 2);
+  e1.z << 0, 10, 2, 10;
+  e1.a = e1.z;
+  e2.z.resize(2, 2);
+  e2.z << 4, 10, 6, 10;
+  e2.a = e2.z;
+  const Episode* train[] = {&e1, &e2};
+  const Standardizer s = Standardizer::Fit(train, 1e-6);
+  EXPECT_DOUBLE_EQ(s.z_mean[0], 3.0);
+  EXPECT_DOUBLE_EQ(s.z_std[0], std::sqrt(5.0));  // population: (9 + 1 + 1 + 9) / 4
+  EXPECT_DOUBLE_EQ(s.z_std[1], 0.0);
+  const Trajectory t = s.StandardizeStates(e2.z);
+  EXPECT_DOUBLE_EQ(t(0, 0), 1.0 / (std::sqrt(5.0) + 1e-6));
+  EXPECT_DOUBLE_EQ(t(0, 1), 0.0);  // constant coordinate: divided by eps, centred at 0
+}
+
+}  // namespace
+}  // namespace pcid::eval

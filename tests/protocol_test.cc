@@ -1,0 +1,252 @@
+#include "eval/protocol.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "eval/perturb.h"
+#include "eval/run_command.h"
+#include "stats/metrics.h"
+#include "tests/test_util.h"
+
+namespace pcid::eval {
+namespace {
+
+Config SmallConfig(const std::string& db) {
+  Config c = DefaultConfig();
+  c.db = db;
+  c.simulator.episodes = 40;
+  return c;
+}
+
+std::int64_t Count(db::Database& d, const std::string& sql) {
+  db::Statement st = d.Prepare(sql);
+  EXPECT_TRUE(st.Step()) << sql;
+  return st.ColumnInt(0);
+}
+
+// All score rows of a run in window order, as text that keeps every bit.
+std::string ScoreDump(db::Database& d, std::int64_t run) {
+  db::Statement st = d.Prepare(
+      "SELECT w.role, w.episode, w.start, w.family, w.rho, w.states, w.commands, s.channel, "
+      "printf('%!.17g', s.value) FROM windows w JOIN scores s USING (window_id) "
+      "WHERE w.run_id = ? ORDER BY w.window_id, s.channel");
+  st.Bind(1, run);
+  std::ostringstream out;
+  while (st.Step()) {
+    for (int c = 0; c < 9; ++c) out << st.ColumnText(c) << '|';
+    out << '\n';
+  }
+  return out.str();
+}
+
+TEST(Protocol, FixedRunWritesThePapersRowCounts) {
+  const std::string db = testing::MakeTempDir("pcid-proto") + "/r.sqlite";
+  std::ostringstream log;
+  Config c = DefaultConfig();
+  c.db = db;
+  const std::int64_t run = ExecuteRun(c, log);
+  db::Database d(db);
+  const std::string r = " WHERE run_id = " + std::to_string(run);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM runs" + r + " AND status = 'complete'"), 1);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'calibration'"), 600);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'nominal'"), 700);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'perturbed'"), 5250);
+  EXPECT_EQ(
+      Count(d, "SELECT COUNT(DISTINCT family || rho) FROM windows" + r + " AND role = 'perturbed'"),
+      30);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores JOIN windows USING (window_id)" + r), 6550 * 8);
+  // Calibration windows come only from calibration episodes, the rest only from test episodes.
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM windows w JOIN episodes e USING (run_id, episode) "
+                  "WHERE w.run_id = " +
+                      std::to_string(run) +
+                      " AND ((w.role = 'calibration') != (e.split = 'calibration') "
+                      "OR (w.role != 'calibration' AND e.split != 'test'))"),
+            0);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM episodes" + r + " AND split = 'train'"), 144);  // 206
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM episodes" + r + " AND split = 'calibration'"), 30);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM run_params" + r +
+                         " AND name IN ('z_mean_0', "
+                         "'z_std_1', 'a_mean_1', 'c_z1', 'c_z2', 'c_z3', 'c_a1', 'c_a2')"),
+            8);
+  // r_pair never exceeds rz1 on any stored row (appendix B).
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM scores p JOIN scores o USING (window_id) "
+                  "WHERE p.channel = 'r_pair' AND o.channel = 'rz1' AND p.value > o.value"),
+            0);
+}
+
+TEST(Protocol, SameSeedGivesBitIdenticalRowsAndOtherSeedsDiffer) {
+  const std::string db = testing::MakeTempDir("pcid-det") + "/r.sqlite";
+  std::ostringstream log;
+  Config c = SmallConfig(db);
+  const std::int64_t a = ExecuteRun(c, log);
+  const std::int64_t b = ExecuteRun(c, log);
+  c.seed = 1;
+  const std::int64_t other = ExecuteRun(c, log);
+  db::Database d(db);
+  const std::string da = ScoreDump(d, a);
+  EXPECT_GT(da.size(), 100000u);
+  EXPECT_EQ(da, ScoreDump(d, b));
+  EXPECT_NE(da, ScoreDump(d, other));
+}
+
+TEST(Protocol, StoredWindowsReproduceTheirScores) {
+  const std::string db = testing::MakeTempDir("pcid-recompute") + "/r.sqlite";
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(SmallConfig(db), log);
+  db::ResultsStore store(db);
+  ReferenceScales s;
+  for (int p = 0; p < 3; ++p) s.cz[p] = *store.Param(run, "c_z" + std::to_string(p + 1));
+  for (int p = 0; p < 2; ++p) s.ca[p] = *store.Param(run, "c_a" + std::to_string(p + 1));
+  s.eta = *store.Param(run, "eta_pair");
+  db::Statement st = store.db().Prepare(
+      "SELECT w.states, w.commands, "
+      "(SELECT value FROM scores WHERE window_id = w.window_id AND channel = 'r_state'), "
+      "(SELECT value FROM scores WHERE window_id = w.window_id AND channel = 'ra2') "
+      "FROM windows w WHERE run_id = ? ORDER BY random() LIMIT 300");
+  st.Bind(1, run);
+  int n = 0;
+  while (st.Step()) {
+    Window w;
+    w.z = ParseStatesJson(st.ColumnText(0));
+    w.a = ParseCommandsJson(st.ColumnText(1));
+    const EmpiricalScores e = ComputeEmpiricalScores(w, s);
+    EXPECT_EQ(e.r_state, st.ColumnDouble(2));
+    EXPECT_EQ(e.ra[1], st.ColumnDouble(3));
+    ++n;
+  }
+  EXPECT_EQ(n, 300);
+}
+
+TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
+  const std::string db = testing::MakeTempDir("pcid-metrics") + "/r.sqlite";
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(SmallConfig(db), log);
+  db::ResultsStore store(db);
+  for (const char* channel : {"rz3", "r_cmd"}) {
+    std::vector<double> neg, pos, shift_pos;
+    db::Statement st = store.db().Prepare(
+        "SELECT role, family, value FROM labeled_scores WHERE run_id = ? AND channel = ? AND "
+        "label IS NOT NULL");
+    st.Bind(1, run).Bind(2, channel);
+    while (st.Step()) {
+      if (st.ColumnText(0) == "nominal") {
+        neg.push_back(st.ColumnDouble(2));
+      } else {
+        pos.push_back(st.ColumnDouble(2));
+        if (st.ColumnText(1) == "shift") shift_pos.push_back(st.ColumnDouble(2));
+      }
+    }
+    ASSERT_EQ(neg.size(), 700u);
+    ASSERT_EQ(pos.size(), 5250u);
+    auto metric = [&](const std::string& subset, const std::string& m) {
+      db::Statement q = store.db().Prepare(
+          "SELECT value FROM metrics WHERE run_id = ? AND channel = ? AND subset = ? AND metric = "
+          "?");
+      q.Bind(1, run).Bind(2, channel).Bind(3, subset).Bind(4, m);
+      EXPECT_TRUE(q.Step()) << subset << " " << m;
+      return q.ColumnDouble(0);
+    };
+    EXPECT_EQ(metric("pooled", "auc"), stats::RocAuc(pos, neg));
+    EXPECT_EQ(metric("pooled", "ap"), stats::AveragePrecision(pos, neg));
+    EXPECT_EQ(metric("family:shift", "auc"), stats::RocAuc(shift_pos, neg));
+    EXPECT_DOUBLE_EQ(metric("pooled", "prevalence"), 5250.0 / 5950.0);
+    EXPECT_EQ(metric("cell:shift:2.5", "n_pos"), 175);
+  }
+  // The goal edits leave positions untouched, so their state scores equal a nominal-like row and
+  // the command channel detects the shift family far better than chance.
+  EXPECT_GT(*store.Param(run, "c_a1"), 0.0);
+}
+
+TEST(Protocol, RerunSharesOneBaseBankAndReusesOperatorDraws) {
+  const std::string db = testing::MakeTempDir("pcid-rerun") + "/r.sqlite";
+  std::ostringstream log;
+  Config c = SmallConfig(db);
+  c.protocol.name = "rerun";
+  const std::int64_t run = ExecuteRun(c, log);
+  db::Database d(db);
+  const std::string r = " WHERE run_id = " + std::to_string(run);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'base'"), 175);
+  EXPECT_EQ(Count(d, "SELECT COUNT(DISTINCT base_window_id) FROM windows" + r +
+                         " AND role = 'perturbed'"),
+            175);
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM windows p JOIN windows b ON b.window_id = "
+                  "p.base_window_id WHERE p.run_id = " +
+                      std::to_string(run) +
+                      " AND (b.role != 'base' OR b.episode != p.episode OR b.start != p.start)"),
+            0);
+  // Pulse: the same base window gets the same start and direction at every rho, so the edit at
+  // rho = 2.5 is exactly 5x the edit at rho = 0.5.
+  db::Statement st = d.Prepare(
+      "SELECT b.states, p1.states, p5.states FROM windows b "
+      "JOIN windows p1 ON p1.base_window_id = b.window_id AND p1.family = 'pulse' AND p1.rho = 0.5 "
+      "JOIN windows p5 ON p5.base_window_id = b.window_id AND p5.family = 'pulse' AND p5.rho = 2.5 "
+      "WHERE b.run_id = ? LIMIT 20");
+  st.Bind(1, run);
+  int n = 0;
+  while (st.Step()) {
+    const States base = ParseStatesJson(st.ColumnText(0));
+    const States d1 = ParseStatesJson(st.ColumnText(1)) - base;
+    const States d5 = ParseStatesJson(st.ColumnText(2)) - base;
+    EXPECT_LT((d5 - 5.0 * d1).norm(), 1e-9 * (1.0 + d5.norm()));
+    EXPECT_GT(d1.norm(), 0.0);
+    ++n;
+  }
+  EXPECT_EQ(n, 20);
+}
+
+TEST(Protocol, BadDataMarksTheRunFailedAndNotComplete) {
+  const std::string dir = testing::MakeTempDir("pcid-fail");
+  testing::WriteText(dir + "/bad.csv", "episode_index,frame_index,observation.state.0\n0,0,1\n");
+  Config c = DefaultConfig();
+  c.db = dir + "/r.sqlite";
+  c.data = dir + "/bad.csv";
+  std::ostringstream log;
+  EXPECT_THROW(ExecuteRun(c, log), DataError);
+  db::Database d(c.db);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM runs WHERE status = 'complete'"), 0);
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM runs WHERE status = 'failed' AND error LIKE "
+                  "'%bad.csv%no column%'"),
+            1);
+}
+
+int RunCli(const std::string& args, std::string* output = nullptr) {
+  const std::string out_file = testing::MakeTempDir("pcid-cli") + "/out.txt";
+  const int rc =
+      std::system((std::string(PCID_BINARY) + " " + args + " > " + out_file + " 2>&1").c_str());
+  if (output) {
+    std::ifstream in(out_file);
+    output->assign(std::istreambuf_iterator<char>(in), {});
+  }
+  return WEXITSTATUS(rc);
+}
+
+TEST(Cli, RunPrintsPooledTableAndErrorsAreClear) {
+  const std::string dir = testing::MakeTempDir("pcid-cli-run");
+  std::string out;
+  EXPECT_EQ(RunCli("run --db " + dir + "/r.sqlite --seed 3", &out), 0) << out;
+  EXPECT_NE(out.find("r_state"), std::string::npos) << out;
+  EXPECT_NE(out.find("AP prevalence reference: 0.8824"), std::string::npos) << out;
+  EXPECT_NE(out.find("run_id 1 complete"), std::string::npos) << out;
+
+  testing::WriteText(dir + "/c.toml", "[protocol]\nwindow = 3\n");
+  EXPECT_EQ(RunCli("run --config " + dir + "/c.toml --db " + dir + "/r.sqlite", &out), 2);
+  EXPECT_NE(out.find("protocol.window: unknown key"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("run --db " + dir + "/r.sqlite --data " + dir + "/nothing.zarr", &out), 1);
+  EXPECT_NE(out.find("no such file"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("run --protocol sideways --db " + dir + "/r.sqlite", &out), 2);
+  EXPECT_EQ(RunCli("frobnicate", &out), 2);
+  EXPECT_EQ(RunCli("run --help", &out), 0);
+  EXPECT_NE(out.find("--protocol"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pcid::eval

@@ -22,7 +22,8 @@ CREATE TABLE IF NOT EXISTS runs(
   code_version TEXT,
   started_at TEXT,
   finished_at TEXT,
-  error TEXT);
+  error TEXT,
+  model_path TEXT);
 
 CREATE TABLE IF NOT EXISTS run_params(
   run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
@@ -40,7 +41,8 @@ CREATE TABLE IF NOT EXISTS episodes(
 CREATE TABLE IF NOT EXISTS windows(
   window_id INTEGER PRIMARY KEY,
   run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  role TEXT NOT NULL CHECK (role IN ('calibration', 'nominal', 'perturbed', 'base')),
+  role TEXT NOT NULL CHECK (role IN ('calibration', 'spread_calibration', 'nominal', 'perturbed',
+                                     'base', 'rollout')),
   episode INTEGER NOT NULL,
   start INTEGER NOT NULL,
   family TEXT,
@@ -66,6 +68,28 @@ CREATE TABLE IF NOT EXISTS metrics(
   value REAL,
   PRIMARY KEY (run_id, channel, subset, metric));
 
+CREATE TABLE IF NOT EXISTS fits(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  predictor TEXT NOT NULL,
+  member INTEGER NOT NULL,
+  minimizer TEXT,
+  iterations INTEGER,
+  initial_cost REAL,
+  final_cost REAL,
+  termination TEXT,
+  seconds REAL,
+  num_residuals INTEGER,
+  num_parameters INTEGER,
+  message TEXT,
+  PRIMARY KEY (run_id, predictor, member));
+
+CREATE TABLE IF NOT EXISTS rollouts(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  predictor TEXT NOT NULL CHECK (predictor IN ('ensemble', 'history', 'direct')),
+  window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE CASCADE,
+  rmse REAL,
+  PRIMARY KEY (run_id, predictor, window_id));
+
 -- Every score row beside what its window is; label is 1 for perturbed rows, 0 for nominal test
 -- rows and NULL for calibration and base rows.
 CREATE VIEW IF NOT EXISTS labeled_scores AS
@@ -79,7 +103,13 @@ CREATE VIEW IF NOT EXISTS labeled_scores AS
 
 struct ResultsStore::Prepared {
   explicit Prepared(Database& db)
-      : param(db.Prepare("INSERT OR REPLACE INTO run_params(run_id, name, value) VALUES (?,?,?)")),
+      : fit(db.Prepare(
+            "INSERT OR REPLACE INTO fits(run_id, predictor, member, minimizer, iterations, "
+            "initial_cost, final_cost, termination, seconds, num_residuals, num_parameters, "
+            "message) VALUES (?,?,?,?,?,?,?,?,?,?,?,?)")),
+        rollout(db.Prepare("INSERT OR REPLACE INTO rollouts(run_id, predictor, window_id, rmse) "
+                           "VALUES (?,?,?,?)")),
+        param(db.Prepare("INSERT OR REPLACE INTO run_params(run_id, name, value) VALUES (?,?,?)")),
         episode(
             db.Prepare("INSERT INTO episodes(run_id, episode, split, frames) VALUES (?,?,?,?)")),
         window(db.Prepare("INSERT INTO windows(run_id, role, episode, start, family, rho, "
@@ -89,7 +119,7 @@ struct ResultsStore::Prepared {
             db.Prepare("INSERT OR REPLACE INTO scores(window_id, channel, value) VALUES (?,?,?)")),
         metric(db.Prepare("INSERT OR REPLACE INTO metrics(run_id, channel, subset, metric, value) "
                           "VALUES (?,?,?,?,?)")) {}
-  Statement param, episode, window, score, metric;
+  Statement fit, rollout, param, episode, window, score, metric;
 };
 
 std::string UtcNow() {
@@ -183,6 +213,34 @@ void ResultsStore::InsertMetric(std::int64_t run_id, const std::string& channel,
                                 double value) {
   prepared_->metric.Bind(1, run_id).Bind(2, channel).Bind(3, subset).Bind(4, metric).Bind(5, value);
   prepared_->metric.Run();
+}
+
+void ResultsStore::InsertFit(const FitRow& f) {
+  prepared_->fit.Bind(1, f.run_id)
+      .Bind(2, f.predictor)
+      .Bind(3, f.member)
+      .Bind(4, f.minimizer)
+      .Bind(5, f.iterations)
+      .Bind(6, f.initial_cost)
+      .Bind(7, f.final_cost)
+      .Bind(8, f.termination)
+      .Bind(9, f.seconds)
+      .Bind(10, f.num_residuals)
+      .Bind(11, f.num_parameters)
+      .Bind(12, f.message);
+  prepared_->fit.Run();
+}
+
+void ResultsStore::InsertRollout(std::int64_t run_id, const std::string& predictor,
+                                 std::int64_t window_id, double rmse) {
+  prepared_->rollout.Bind(1, run_id).Bind(2, predictor).Bind(3, window_id).Bind(4, rmse).Run();
+}
+
+void ResultsStore::SetModelPath(std::int64_t run_id, const std::string& path) {
+  db_.Prepare("UPDATE runs SET model_path = ? WHERE run_id = ?")
+      .Bind(1, path)
+      .Bind(2, run_id)
+      .Run();
 }
 
 std::optional<double> ResultsStore::Param(std::int64_t run_id, const std::string& name) {

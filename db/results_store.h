@@ -27,7 +27,8 @@ struct RunInfo {
 
 struct WindowRow {
   std::int64_t run_id = 0;
-  std::string role;  // 'calibration' | 'nominal' | 'perturbed' | 'base'
+  // 'calibration' | 'spread_calibration' | 'nominal' | 'perturbed' | 'base' | 'rollout'
+  std::string role;
   std::int64_t episode = 0;
   std::int64_t start = 0;
   std::optional<std::string> family;
@@ -35,6 +36,20 @@ struct WindowRow {
   std::optional<std::int64_t> base_window_id;
   std::string states_json;
   std::string commands_json;
+};
+
+// The Ceres summary of one fit.
+struct FitRow {
+  std::int64_t run_id = 0;
+  std::string predictor;
+  std::int64_t member = 0;
+  std::string minimizer;
+  std::int64_t iterations = 0;
+  double initial_cost = 0.0, final_cost = 0.0;
+  std::string termination;
+  double seconds = 0.0;
+  std::int64_t num_residuals = 0, num_parameters = 0;
+  std::string message;
 };
 
 // One score of one window, joined with what the window is.
@@ -68,6 +83,10 @@ class ResultsStore {
   void InsertScore(std::int64_t window_id, const std::string& channel, double value);
   void InsertMetric(std::int64_t run_id, const std::string& channel, const std::string& subset,
                     const std::string& metric, double value);
+  void InsertFit(const FitRow& fit);
+  void InsertRollout(std::int64_t run_id, const std::string& predictor, std::int64_t window_id,
+                     double rmse);
+  void SetModelPath(std::int64_t run_id, const std::string& path);
 
   // Readers.
   std::optional<double> Param(std::int64_t run_id, const std::string& name);

@@ -5,12 +5,13 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 configure_file(pcid_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/pcid_version.h @ONLY)
 
 add_library(pcid_eval
-  config.cc dataset.cc empirical.cc perturb.cc protocol.cc run_command.cc sha256.cc
-  simulator.cc standardize.cc window.cc zarr.cc)
+  channels.cc config.cc dataset.cc empirical.cc models.cc monitor.cc perturb.cc protocol.cc rollout.cc
+  run_command.cc sha256.cc simulator.cc standardize.cc training.cc window.cc zarr.cc)
 target_include_directories(pcid_eval PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(pcid_eval
   PUBLIC pcid_stats pcid_db pcid_predictors Eigen3::Eigen tomlplusplus::tomlplusplus
-  PRIVATE pcid_warnings PkgConfig::BLOSC nlohmann_json::nlohmann_json)
+         nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE pcid_warnings PkgConfig::BLOSC)
 
 add_executable(pcid pcid_main.cc)
 target_link_libraries(pcid PRIVATE pcid_eval Boost::program_options pcid_warnings)

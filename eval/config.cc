@@ -35,6 +35,10 @@ class Section {
       auto v = node->value<std::string>();
       if (!v) Fail(where_, Key(key), "expected a string");
       out = *v;
+    } else if constexpr (std::is_same_v<T, bool>) {
+      auto v = node->value<bool>();
+      if (!v) Fail(where_, Key(key), "expected true or false");
+      out = *v;
     } else if constexpr (std::is_same_v<T, double>) {
       auto v = node->value<double>();  // integers are accepted and widened
       if (!v) Fail(where_, Key(key), "expected a number");
@@ -89,7 +93,83 @@ const toml::table* Sub(const toml::table& root, const std::string& name, const s
   return n->as_table();
 }
 
+void ReadPredictor(const toml::table& root, const std::string& name, const std::string& where,
+                   PredictorConfig& p, std::int64_t* members) {
+  Section sec(Sub(root, name, where), name, where);
+  if (members) sec.Get("members", *members);
+  sec.Get("samples", p.samples);
+  sec.Get("hidden", p.hidden);
+  sec.Get("activation", p.activation);
+  sec.Get("linear_skip", p.linear_skip);
+  sec.Get("minimizer", p.fit.minimizer);
+  sec.Get("linear_solver", p.fit.linear_solver);
+  sec.Get("max_iterations", p.fit.max_iterations);
+  sec.Get("batch_size", p.fit.batch_size);
+  sec.Get("function_tolerance", p.fit.function_tolerance);
+  sec.Get("gradient_tolerance", p.fit.gradient_tolerance);
+  sec.Get("parameter_tolerance", p.fit.parameter_tolerance);
+  sec.Get("l2", p.fit.l2);
+  sec.Get("linear_init", p.fit.linear_init);
+  sec.Get("ridge", p.fit.ridge);
+  sec.Get("output_init_scale", p.fit.output_init_scale);
+  sec.Get("lbfgs_rank", p.fit.lbfgs_rank);
+  sec.RejectUnknown();
+}
+
+toml::table PredictorTable(const PredictorConfig& p, const std::int64_t* members) {
+  toml::array hidden;
+  for (int h : p.hidden) hidden.push_back(h);
+  toml::table t{{"samples", p.samples},
+                {"hidden", hidden},
+                {"activation", p.activation},
+                {"linear_skip", p.linear_skip},
+                {"minimizer", p.fit.minimizer},
+                {"linear_solver", p.fit.linear_solver},
+                {"max_iterations", p.fit.max_iterations},
+                {"batch_size", p.fit.batch_size},
+                {"function_tolerance", p.fit.function_tolerance},
+                {"gradient_tolerance", p.fit.gradient_tolerance},
+                {"parameter_tolerance", p.fit.parameter_tolerance},
+                {"l2", p.fit.l2},
+                {"linear_init", p.fit.linear_init},
+                {"ridge", p.fit.ridge},
+                {"output_init_scale", p.fit.output_init_scale},
+                {"lbfgs_rank", p.fit.lbfgs_rank}};
+  if (members) t.insert("members", *members);
+  return t;
+}
+
+void ValidatePredictor(const PredictorConfig& p, const std::string& name, const std::string& w) {
+  auto key = [&](const char* k) { return name + "." + k; };
+  if (p.samples < 16) Fail(w, key("samples"), "must be >= 16");
+  for (int h : p.hidden) {
+    if (h < 1 || h > 4096) Fail(w, key("hidden"), "widths must lie in [1, 4096]");
+  }
+  if (!predictors::ParseActivation(p.activation)) {
+    Fail(w, key("activation"), "must be \"tanh\" or \"silu\", not \"" + p.activation + "\"");
+  }
+  if (p.fit.minimizer != "levenberg_marquardt" && p.fit.minimizer != "lbfgs") {
+    Fail(w, key("minimizer"), "must be \"levenberg_marquardt\" or \"lbfgs\"");
+  }
+  if (p.fit.linear_solver != "dense_normal_cholesky" && p.fit.linear_solver != "dense_qr" &&
+      p.fit.linear_solver != "cgnr") {
+    Fail(w, key("linear_solver"), "must be dense_normal_cholesky, dense_qr or cgnr");
+  }
+  if (p.fit.max_iterations < 0) Fail(w, key("max_iterations"), "must be >= 0");
+  if (p.fit.batch_size < 1) Fail(w, key("batch_size"), "must be >= 1");
+  if (p.fit.l2 < 0) Fail(w, key("l2"), "must be >= 0");
+  if (p.fit.ridge < 0) Fail(w, key("ridge"), "must be >= 0");
+  if (p.fit.lbfgs_rank < 1) Fail(w, key("lbfgs_rank"), "must be >= 1");
+}
+
 }  // namespace
+
+const std::vector<std::string>& ChannelNames() {
+  static const std::vector<std::string> kNames = {
+      "u",       "d_rms", "r_spread", "r_state", "d_max", "r_cmd", "d_plant",
+      "trigger", "rz1",   "rz2",      "rz3",     "ra1",   "ra2",   "r_pair"};
+  return kNames;
+}
 
 Config ParseConfig(const std::string& toml_text, const std::string& where) {
   toml::table root;
@@ -105,7 +185,12 @@ Config ParseConfig(const std::string& toml_text, const std::string& where) {
   Section top(&root, "", where);
   top.Get("seed", c.seed);
   top.Get("db", c.db);
-  for (const char* t : {"data", "simulator", "split", "scores", "protocol"}) top.Mark(t);
+  top.Get("num_threads", c.num_threads);
+  top.Get("model_out", c.model_out);
+  for (const char* t : {"data", "simulator", "split", "scores", "protocol", "ensemble", "history",
+                        "direct", "plant", "channels", "trigger", "rollout"}) {
+    top.Mark(t);
+  }
   top.RejectUnknown();
 
   Section data(Sub(root, "data", where), "data", where);
@@ -156,6 +241,34 @@ Config ParseConfig(const std::string& toml_text, const std::string& where) {
   protocol.Get("rho", c.protocol.rho);
   protocol.Get("families", c.protocol.families);
   protocol.RejectUnknown();
+
+  ReadPredictor(root, "ensemble", where, c.ensemble, &c.ensemble_members);
+  ReadPredictor(root, "history", where, c.history, nullptr);
+  ReadPredictor(root, "direct", where, c.direct, nullptr);
+
+  Section plant(Sub(root, "plant", where), "plant", where);
+  plant.Get("control_hz", c.plant.plant.control_hz);
+  plant.Get("substeps", c.plant.plant.substeps);
+  plant.Get("kp_init", c.plant.kp_init);
+  plant.Get("kv_init", c.plant.kv_init);
+  plant.Get("max_iterations", c.plant.max_iterations);
+  plant.RejectUnknown();
+
+  Section channels(Sub(root, "channels", where), "channels", where);
+  channels.Get("lambda", c.channels.lambda);
+  channels.Get("spread_margin", c.channels.spread_margin);
+  channels.Get("spread_quantile", c.channels.spread_quantile);
+  channels.Get("spread_calibration_windows", c.channels.spread_calibration_windows);
+  channels.RejectUnknown();
+
+  Section trigger(Sub(root, "trigger", where), "trigger", where);
+  trigger.Get("score", c.trigger.score);
+  trigger.Get("level", c.trigger.level);
+  trigger.RejectUnknown();
+
+  Section rollout(Sub(root, "rollout", where), "rollout", where);
+  rollout.Get("windows", c.rollout_windows);
+  rollout.RejectUnknown();
 
   ValidateConfig(c, where);
   return c;
@@ -216,6 +329,28 @@ void ValidateConfig(const Config& c, const std::string& w) {
                 "] (the delay operator needs round(1 + rho) <= 25)");
     require(seen_rho.insert(r).second, "protocol.rho", "values must be distinct");
   }
+  require(c.num_threads >= 1 && c.num_threads <= 256, "num_threads", "must lie in [1, 256]");
+  require(c.ensemble_members >= 2, "ensemble.members", "must be >= 2 (sigma needs M - 1 > 0)");
+  ValidatePredictor(c.ensemble, "ensemble", w);
+  ValidatePredictor(c.history, "history", w);
+  ValidatePredictor(c.direct, "direct", w);
+  require(c.plant.plant.control_hz > 0, "plant.control_hz", "must be > 0");
+  require(c.plant.plant.substeps >= 1, "plant.substeps", "must be >= 1");
+  require(c.plant.kp_init > 0, "plant.kp_init", "must be > 0");
+  require(c.plant.kv_init >= 0, "plant.kv_init", "must be >= 0");
+  require(c.plant.max_iterations >= 1, "plant.max_iterations", "must be >= 1");
+  require(c.channels.lambda > 0, "channels.lambda", "must be > 0");
+  require(c.channels.spread_margin > 0, "channels.spread_margin", "must be > 0");
+  require(c.channels.spread_quantile > 0 && c.channels.spread_quantile <= 1,
+          "channels.spread_quantile", "must be in (0, 1]");
+  require(c.channels.spread_calibration_windows >= 1, "channels.spread_calibration_windows",
+          "must be >= 1");
+  require(std::find(ChannelNames().begin(), ChannelNames().end(), c.trigger.score) !=
+                  ChannelNames().end() &&
+              c.trigger.score != "trigger",
+          "trigger.score", "unknown channel \"" + c.trigger.score + "\"");
+  require(c.trigger.level > 0 && c.trigger.level < 1, "trigger.level", "must be in (0, 1)");
+  require(c.rollout_windows >= 1, "rollout.windows", "must be >= 1");
   require(!c.protocol.families.empty(), "protocol.families", "must not be empty");
   std::set<std::string> seen_family;
   for (const std::string& f : c.protocol.families) {
@@ -241,6 +376,8 @@ std::string ToToml(const Config& c) {
   toml::table t{
       {"seed", static_cast<std::int64_t>(c.seed)},
       {"db", c.db},
+      {"num_threads", c.num_threads},
+      {"model_out", c.model_out},
       {"data", toml::table{{"path", c.data},
                            {"max_frames", c.load.max_frames},
                            {"zarr_state_array", c.load.zarr_state_array},
@@ -275,6 +412,21 @@ std::string ToToml(const Config& c) {
                                {"windows_per_cell", c.protocol.windows_per_cell},
                                {"rho", rho},
                                {"families", strs(c.protocol.families)}}},
+      {"ensemble", PredictorTable(c.ensemble, &c.ensemble_members)},
+      {"history", PredictorTable(c.history, nullptr)},
+      {"direct", PredictorTable(c.direct, nullptr)},
+      {"plant", toml::table{{"control_hz", c.plant.plant.control_hz},
+                            {"substeps", c.plant.plant.substeps},
+                            {"kp_init", c.plant.kp_init},
+                            {"kv_init", c.plant.kv_init},
+                            {"max_iterations", c.plant.max_iterations}}},
+      {"channels",
+       toml::table{{"lambda", c.channels.lambda},
+                   {"spread_margin", c.channels.spread_margin},
+                   {"spread_quantile", c.channels.spread_quantile},
+                   {"spread_calibration_windows", c.channels.spread_calibration_windows}}},
+      {"trigger", toml::table{{"score", c.trigger.score}, {"level", c.trigger.level}}},
+      {"rollout", toml::table{{"windows", c.rollout_windows}}},
   };
   std::ostringstream out;
   out << t << "\n";

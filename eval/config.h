@@ -10,6 +10,8 @@
 
 #include "eval/dataset.h"
 #include "eval/simulator.h"
+#include "predictors/fit.h"
+#include "predictors/plant_fit.h"
 
 namespace pcid::eval {
 
@@ -41,6 +43,27 @@ struct ProtocolConfig {
   std::vector<std::string> families = {"pulse", "delay", "compress", "rotate", "reorder", "shift"};
 };
 
+// One learned predictor: its network and how Ceres fits it.
+struct PredictorConfig {
+  std::int64_t samples = 8192;  // training samples drawn (episode-uniform, then index-uniform)
+  std::vector<int> hidden = {32};
+  std::string activation = "tanh";  // "tanh" | "silu"
+  bool linear_skip = true;          // a linear input-to-output path beside the hidden layers
+  predictors::FitOptions fit;
+};
+
+struct ChannelConfig {
+  double lambda = 0.03;         // spread floor in e^sr (eq. 12)
+  double spread_margin = 1.20;  // c_sr = 1.20 Q_0.995(V_sr) + eps (eq. 13)
+  double spread_quantile = 0.995;
+  std::int64_t spread_calibration_windows = 600;  // B_sr
+};
+
+struct TriggerConfig {
+  std::string score = "d_max";  // any channel
+  double level = 0.95;          // k = 1 + ceil(level (B - 1)), tau = d_(k) over calibration windows
+};
+
 struct Config {
   std::uint64_t seed = 0;
   std::string db = "results.sqlite";
@@ -51,7 +74,31 @@ struct Config {
   SplitConfig split;
   ScoreConfig scores;
   ProtocolConfig protocol;
+  std::int64_t ensemble_members = 5;  // M
+  PredictorConfig ensemble;           // f_m(z~_i, a~_i) -> Delta z~
+  PredictorConfig history = [] {      // (z~_{i-3..i}, a~_{i-4..i-1}, a~_i) -> Delta z~
+    PredictorConfig p;
+    p.hidden = {16};
+    return p;
+  }();
+  PredictorConfig direct = [] {  // (z~_0, a~_{0..31}) -> z~_{1..32} - z~_0
+    PredictorConfig p;
+    p.samples = 4096;
+    p.hidden = {32};
+    p.fit.minimizer = "lbfgs";
+    p.fit.max_iterations = 300;
+    return p;
+  }();
+  predictors::PlantFitOptions plant;  // grey-box PD plant
+  ChannelConfig channels;
+  TriggerConfig trigger;
+  std::int64_t rollout_windows = 700;  // test windows for rollout RMSE_K
+  int num_threads = 2;                 // fits and scoring run on this many threads
+  std::string model_out;               // where to save the fitted models ("" = beside the db)
 };
+
+// Every channel a run writes, in the order reports list them.
+const std::vector<std::string>& ChannelNames();
 
 // Parses TOML text; `where` names the source in errors. Validates the result.
 Config ParseConfig(const std::string& toml_text, const std::string& where);

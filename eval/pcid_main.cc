@@ -1,6 +1,7 @@
 // pcid: evaluate runtime monitors at the prediction-control interface. A thin command line over
 // the eval, db and reports libraries.
 #include <boost/program_options.hpp>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -8,6 +9,7 @@
 #include "db/database.h"
 #include "eval/config.h"
 #include "eval/dataset.h"
+#include "eval/monitor.h"
 #include "eval/run_command.h"
 #include "pcid_version.h"
 
@@ -22,7 +24,9 @@ constexpr const char* kUsage =
 Usage: pcid <command> [options]
 
 Commands:
-  run       sample windows, perturb them, score every channel, write every row to SQLite
+  run       fit the predictors, sample windows, perturb them, score every channel, write
+            every row to SQLite and save the fitted models
+  score     score proposals online with a saved model set (no database)
   config    print the built-in default configuration (configs/pusht.toml)
   version   print the code version recorded in each run
 
@@ -64,6 +68,69 @@ int RunMain(const std::vector<std::string>& args) {
   return 0;
 }
 
+int ScoreMain(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "pcid score --model FILE [--input FILE | -]\n\n"
+      "Scores proposals with a model set saved by 'pcid run' and prints one CSV line per\n"
+      "proposal: line, trigger, then every channel. Each input line is one proposal in the\n"
+      "data's own units: 130 comma-separated numbers, the 33 positions (x, y) then the 32\n"
+      "goals (x, y). Blank lines and lines starting with '#' are skipped. A malformed line\n"
+      "gets an error on stderr and the stream goes on; the exit code is 1 if any line was\n"
+      "malformed.\n\nOptions");
+  std::string model, input = "-";
+  opts.add_options()("help,h", "show this help")("model", po::value(&model),
+                                                 "model file written by pcid run")(
+      "input", po::value(&input), "proposal file, or - for standard input (default)");
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).run(), vm);
+  po::notify(vm);
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return 0;
+  }
+  if (model.empty()) throw po::error("--model is required");
+  eval::Monitor monitor(eval::LoadModelSet(model));
+  std::ifstream file;
+  std::istream* in = &std::cin;
+  if (input != "-") {
+    file.open(input);
+    if (!file) throw std::runtime_error(input + ": cannot open input");
+    in = &file;
+  }
+  std::cout << "line,trigger";
+  eval::WindowScores header;
+  header.ForEachChannel([](const char* name, double) {
+    if (std::string(name) != "trigger") std::cout << "," << name;
+  });
+  std::cout << "\n";
+  std::string line;
+  std::int64_t line_no = 0;
+  int bad = 0;
+  eval::Proposal proposal;
+  char buf[32];
+  while (std::getline(*in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos) {
+      continue;
+    }
+    if (auto err = eval::ParseProposalLine(line, proposal)) {
+      std::cerr << "pcid score: line " << line_no << ": " << *err << "\n";
+      ++bad;
+      continue;
+    }
+    const eval::MonitorResult r = monitor.Score(proposal);
+    std::cout << line_no << "," << (r.trigger ? 1 : 0);
+    r.scores.ForEachChannel([&](const char* name, double v) {
+      if (std::string(name) == "trigger") return;
+      std::snprintf(buf, sizeof buf, "%.9g", v);
+      std::cout << "," << buf;
+    });
+    std::cout << "\n";
+  }
+  std::cout << std::flush;
+  return bad ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -76,6 +143,7 @@ int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 2, argv + argc);
   try {
     if (command == "run") return RunMain(args);
+    if (command == "score") return ScoreMain(args);
     if (command == "config") {
       std::cout << eval::DefaultConfigText();
       return 0;

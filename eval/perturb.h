@@ -22,7 +22,7 @@
 #include <string_view>
 
 #include "eval/empirical.h"
-#include "eval/rng.h"
+#include "eval/random.h"
 #include "eval/window.h"
 
 namespace pcid::eval {

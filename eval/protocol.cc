@@ -7,8 +7,12 @@
 #include <map>
 #include <stdexcept>
 
+#include "eval/parallel.h"
 #include "eval/perturb.h"
-#include "eval/rng.h"
+#include "eval/random.h"
+#include "eval/rollout.h"
+#include "eval/training.h"
+#include "pcid_version.h"
 #include "stats/metrics.h"
 
 namespace pcid::eval {
@@ -150,45 +154,186 @@ std::vector<PendingWindow> SampleAll(const Config& c, const PreparedData& p) {
 
 }  // namespace
 
+std::int64_t ThresholdIndex(std::int64_t b, double level) {
+  // Guard the ceiling against representation error (0.95 * 599 = 569.05 exactly in decimal).
+  const double x = level * static_cast<double>(b - 1);
+  auto k = static_cast<std::int64_t>(std::ceil(x - 1e-9 * std::max(1.0, x)));
+  return std::min<std::int64_t>(b, 1 + k);
+}
+
+namespace {
+
+RolloutWindow SampleRolloutWindow(const std::vector<const Episode*>& pool, Rng& rng) {
+  const Episode* e =
+      pool[static_cast<std::size_t>(rng.UniformInt(0, static_cast<std::int64_t>(pool.size()) - 1))];
+  RolloutWindow rw;
+  Window& w = rw.window;
+  w.episode = e->id;
+  w.start = rng.UniformInt(kHistory, e->frames() - (kHorizon + 1));
+  w.z = e->z.middleRows(w.start, kHorizon + 1);
+  w.a = e->a.middleRows(w.start, kHorizon);
+  rw.z_before = e->z.middleRows(w.start - 3, 3);
+  rw.a_before = e->a.middleRows(w.start - 4, 4);
+  return rw;
+}
+
+void WriteParams(db::ResultsStore& store, std::int64_t run_id, const Dataset& data,
+                 const PreparedData& p) {
+  const Standardizer& s = p.standardizer;
+  for (int k = 0; k < 2; ++k) {
+    const std::string i = std::to_string(k);
+    store.SetParam(run_id, "z_mean_" + i, s.z_mean[k]);
+    store.SetParam(run_id, "z_std_" + i, s.z_std[k]);
+    store.SetParam(run_id, "a_mean_" + i, s.a_mean[k]);
+    store.SetParam(run_id, "a_std_" + i, s.a_std[k]);
+  }
+  store.SetParam(run_id, "epsilon", s.epsilon);
+  for (int k = 0; k < 3; ++k) store.SetParam(run_id, "c_z" + std::to_string(k + 1), p.scales.cz[k]);
+  for (int k = 0; k < 2; ++k) store.SetParam(run_id, "c_a" + std::to_string(k + 1), p.scales.ca[k]);
+  store.SetParam(run_id, "eta_pair", p.scales.eta);
+  store.SetParam(run_id, "frames_read", static_cast<double>(data.frames_read));
+  store.SetParam(run_id, "episodes_read", static_cast<double>(data.episodes_read));
+  store.SetParam(run_id, "episodes_dropped_short",
+                 static_cast<double>(data.episodes_dropped_short));
+  store.SetParam(run_id, "episodes_train", static_cast<double>(p.train.size()));
+  store.SetParam(run_id, "episodes_calibration", static_cast<double>(p.calibration.size()));
+  store.SetParam(run_id, "episodes_test", static_cast<double>(p.test.size()));
+  store.SetParam(run_id, "horizon", kHorizon);
+  for (std::size_t i = 0; i < data.episodes.size(); ++i) {
+    store.InsertEpisode(run_id, data.episodes[i].id, p.split[i], data.episodes[i].frames());
+  }
+}
+
+std::string DefaultModelPath(const std::string& db_path, std::int64_t run_id) {
+  std::string base = db_path;
+  const std::string ext = ".sqlite";
+  if (base.size() > ext.size() && base.compare(base.size() - ext.size(), ext.size(), ext) == 0) {
+    base.resize(base.size() - ext.size());
+  }
+  return base + ".run" + std::to_string(run_id) + ".model.json";
+}
+
+}  // namespace
+
 RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore& store,
-                    std::int64_t run_id, const ProgressFn& progress) {
+                    std::int64_t run_id, const ProgressFn& progress, FitProgress* fit_progress) {
   RunSummary summary;
   summary.run_id = run_id;
   progress("prepare", 0, 1);
   const PreparedData p = PrepareData(data, config);
   {
     db::Transaction tx(store.db());
-    const Standardizer& s = p.standardizer;
-    for (int k = 0; k < 2; ++k) {
-      const std::string i = std::to_string(k);
-      store.SetParam(run_id, "z_mean_" + i, s.z_mean[k]);
-      store.SetParam(run_id, "z_std_" + i, s.z_std[k]);
-      store.SetParam(run_id, "a_mean_" + i, s.a_mean[k]);
-      store.SetParam(run_id, "a_std_" + i, s.a_std[k]);
-    }
-    store.SetParam(run_id, "epsilon", s.epsilon);
-    for (int k = 0; k < 3; ++k)
-      store.SetParam(run_id, "c_z" + std::to_string(k + 1), p.scales.cz[k]);
-    for (int k = 0; k < 2; ++k)
-      store.SetParam(run_id, "c_a" + std::to_string(k + 1), p.scales.ca[k]);
-    store.SetParam(run_id, "eta_pair", p.scales.eta);
-    store.SetParam(run_id, "frames_read", static_cast<double>(data.frames_read));
-    store.SetParam(run_id, "episodes_read", static_cast<double>(data.episodes_read));
-    store.SetParam(run_id, "episodes_dropped_short",
-                   static_cast<double>(data.episodes_dropped_short));
-    store.SetParam(run_id, "episodes_train", static_cast<double>(p.train.size()));
-    store.SetParam(run_id, "episodes_calibration", static_cast<double>(p.calibration.size()));
-    store.SetParam(run_id, "episodes_test", static_cast<double>(p.test.size()));
-    store.SetParam(run_id, "horizon", kHorizon);
-    for (std::size_t i = 0; i < data.episodes.size(); ++i) {
-      store.InsertEpisode(run_id, data.episodes[i].id, p.split[i], data.episodes[i].frames());
-    }
+    WriteParams(store, run_id, data, p);
     tx.Commit();
   }
   progress("prepare", 1, 1);
 
-  const std::vector<PendingWindow> pending = SampleAll(config, p);
+  // Fit every predictor.
+  TrainingResult trained = TrainModels(config, p, fit_progress);
+  ModelSet& models = trained.models;
+  {
+    db::Transaction tx(store.db());
+    for (const FitRecord& f : trained.fits) {
+      store.InsertFit({run_id, f.predictor, f.member, f.summary.minimizer, f.summary.iterations,
+                       f.summary.initial_cost, f.summary.final_cost, f.summary.termination,
+                       f.summary.seconds, f.summary.num_residuals, f.summary.num_parameters,
+                       f.summary.message});
+    }
+    store.SetParam(run_id, "plant_kp", trained.plant.kp);
+    store.SetParam(run_id, "plant_kv", trained.plant.kv);
+    store.SetParam(run_id, "plant_kp_se", trained.plant.kp_se);
+    store.SetParam(run_id, "plant_kv_se", trained.plant.kv_se);
+    store.SetParam(run_id, "plant_rms", trained.plant_rms_standardized);
+    store.SetParam(run_id, "plant_rms_raw", trained.plant.rms);
+    store.SetParam(run_id, "ensemble_members", static_cast<double>(models.ensemble.size()));
+    store.SetParam(run_id, "lambda", models.lambda);
+    tx.Commit();
+  }
+
+  std::vector<PendingWindow> pending = SampleAll(config, p);
+  {
+    Rng rng(DeriveSeed(config.seed, {Tag("spread-calibration")}));
+    for (std::int64_t i = 0; i < config.channels.spread_calibration_windows; ++i) {
+      pending.push_back({SampleWindow(p.calibration, rng), "spread_calibration", {}, {}, -1});
+    }
+  }
+  const int threads = config.num_threads;
   const auto total = static_cast<std::int64_t>(pending.size());
+  constexpr std::int64_t kChunk = 256;
+  const std::int64_t chunks = (total + kChunk - 1) / kChunk;
+
+  // c_sr from every transition of the spread-calibration windows (eq. 13).
+  {
+    std::vector<double> e_sr;
+    std::vector<std::size_t> idx;
+    for (std::size_t i = 0; i < pending.size(); ++i) {
+      if (pending[i].role == "spread_calibration") idx.push_back(i);
+    }
+    e_sr.resize(idx.size() * kHorizon);
+    models.c_sr = 1.0;
+    ParallelFor(static_cast<std::int64_t>((idx.size() + kChunk - 1) / kChunk), threads,
+                [&](std::int64_t c) {
+                  ChannelScorer scorer(models);
+                  for (std::size_t n = std::size_t(c) * kChunk;
+                       n < std::min(idx.size(), std::size_t(c + 1) * kChunk); ++n) {
+                    scorer.Score(pending[idx[n]].window);
+                    for (int i = 0; i < kHorizon; ++i) e_sr[n * kHorizon + i] = scorer.e_sr()[i];
+                  }
+                });
+    models.c_sr = config.channels.spread_margin *
+                      stats::QuantileLinear(e_sr, config.channels.spread_quantile) +
+                  config.scores.epsilon;
+  }
+
+  // Every channel of every window.
+  std::vector<WindowScores> scores(pending.size());
+  models.tau = std::numeric_limits<double>::infinity();
+  ParallelFor(chunks, threads, [&](std::int64_t c) {
+    ChannelScorer scorer(models);
+    for (std::int64_t i = c * kChunk; i < std::min(total, (c + 1) * kChunk); ++i) {
+      scores[static_cast<std::size_t>(i)] =
+          scorer.Score(pending[static_cast<std::size_t>(i)].window);
+    }
+    progress("score windows", std::min(total, (c + 1) * kChunk), total);
+  });
+
+  // Thresholds tau_d = d_(k) over the B calibration windows, for every channel (eq. 17).
+  const std::int64_t B = config.protocol.calibration_windows;
+  const std::int64_t k = ThresholdIndex(B, config.trigger.level);
+  std::map<std::string, double> tau;
+  for (const std::string& ch : ChannelNames()) {
+    if (ch == "trigger") continue;
+    std::vector<double> cal;
+    for (std::size_t i = 0; i < pending.size(); ++i) {
+      if (pending[i].role == "calibration") cal.push_back(scores[i].Channel(ch));
+    }
+    tau[ch] = stats::OrderStatistic(cal, static_cast<std::size_t>(k));
+  }
+  models.tau = tau.at(models.trigger_score);
+  for (WindowScores& s : scores) s.trigger = s.Channel(models.trigger_score) > models.tau ? 1 : 0;
+
+  // Rollouts on test windows with recorded context.
+  std::vector<const Episode*> rollout_pool;
+  for (const Episode* e : p.test) {
+    if (e->frames() >= kHorizon + 1 + kHistory) rollout_pool.push_back(e);
+  }
+  std::vector<RolloutWindow> rollout_windows;
+  std::vector<RolloutErrors> rollout_errors;
+  if (!rollout_pool.empty()) {
+    Rng rng(DeriveSeed(config.seed, {Tag("rollout")}));
+    for (std::int64_t i = 0; i < config.rollout_windows; ++i) {
+      rollout_windows.push_back(SampleRolloutWindow(rollout_pool, rng));
+    }
+    rollout_errors.resize(rollout_windows.size());
+    const auto n = static_cast<std::int64_t>(rollout_windows.size());
+    ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
+      RolloutEvaluator ev(models);
+      for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+        rollout_errors[std::size_t(i)] = ev.Evaluate(rollout_windows[std::size_t(i)]);
+      }
+    });
+  }
+
   {
     db::Transaction tx(store.db());
     std::vector<std::int64_t> ids(pending.size(), 0);
@@ -207,19 +352,53 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
                               .states_json = StatesJson(pw.window.z),
                               .commands_json = CommandsJson(pw.window.a)};
       ids[i] = store.InsertWindow(row);
-      WindowScores scores;
-      scores.empirical = ComputeEmpiricalScores(pw.window, p.scales);
-      scores.ForEachChannel([&](const char* channel, double value) {
+      scores[i].ForEachChannel([&](const char* channel, double value) {
         store.InsertScore(ids[i], channel, value);
         ++summary.score_rows;
       });
-      if ((i + 1) % 500 == 0 || i + 1 == pending.size()) {
-        progress("score windows", static_cast<std::int64_t>(i + 1), total);
+    }
+    for (std::size_t i = 0; i < rollout_windows.size(); ++i) {
+      const Window& w = rollout_windows[i].window;
+      const db::WindowRow row{.run_id = run_id,
+                              .role = "rollout",
+                              .episode = w.episode,
+                              .start = w.start,
+                              .family = std::nullopt,
+                              .rho = std::nullopt,
+                              .base_window_id = std::nullopt,
+                              .states_json = StatesJson(w.z),
+                              .commands_json = CommandsJson(w.a)};
+      const std::int64_t id = store.InsertWindow(row);
+      store.InsertRollout(run_id, "ensemble", id, rollout_errors[i].ensemble);
+      store.InsertRollout(run_id, "history", id, rollout_errors[i].history);
+      store.InsertRollout(run_id, "direct", id, rollout_errors[i].direct);
+    }
+    store.SetParam(run_id, "c_sr", models.c_sr);
+    store.SetParam(run_id, "tau_k", static_cast<double>(k));
+    store.SetParam(run_id, "tau_B", static_cast<double>(B));
+    store.SetParam(run_id, "trigger_level", config.trigger.level);
+    for (const auto& [ch, value] : tau) {
+      store.SetParam(run_id, "tau_" + ch, value);
+      store.SetParam(run_id, "tau_k_" + ch, static_cast<double>(k));
+      store.SetParam(run_id, "tau_B_" + ch, static_cast<double>(B));
+    }
+    store.SetParam(run_id, "tau", models.tau);
+    for (const char* pred : {"ensemble", "history", "direct"}) {
+      db::Statement st = store.db().Prepare(
+          "SELECT AVG(rmse), COUNT(*), SUM(rmse * rmse) FROM rollouts WHERE run_id = ? AND "
+          "predictor = ?");
+      st.Bind(1, run_id).Bind(2, pred);
+      if (st.Step() && st.ColumnInt(1) > 1) {
+        const double mean = st.ColumnDouble(0), n = double(st.ColumnInt(1));
+        const double var = std::max(0.0, (st.ColumnDouble(2) - n * mean * mean) / (n - 1.0));
+        store.SetParam(run_id, std::string("rollout_rmse_mean_") + pred, mean);
+        store.SetParam(run_id, std::string("rollout_rmse_std_") + pred, std::sqrt(var));
       }
     }
     tx.Commit();
   }
-  summary.windows = total;
+  summary.windows = total + static_cast<std::int64_t>(rollout_windows.size());
+
   progress("metrics", 0, 1);
   {
     db::Transaction tx(store.db());
@@ -227,6 +406,11 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
     tx.Commit();
   }
   progress("metrics", 1, 1);
+  summary.model_path =
+      config.model_out.empty() ? DefaultModelPath(config.db, run_id) : config.model_out;
+  models.code_version = kPcidCodeVersion;
+  SaveModelSet(models, summary.model_path);
+  store.SetModelPath(run_id, summary.model_path);
   return summary;
 }
 

@@ -12,6 +12,11 @@
 //   random draws for a family and base window are reused at every rho, so cells are paired
 //   across rho (perturbed rows carry base_window_id).
 //
+// Before sampling, every predictor is fitted on the train split (training.h); calibration
+// windows fix c_sr (a separate draw of B_sr windows, role 'spread_calibration') and tau per
+// channel (the B calibration windows); `rollout_windows` test windows starting at frame >= 4
+// (role 'rollout') give rollout RMSE per predictor.
+//
 // Every random stream is derived from the run seed and a fixed tag (see rng.h), so the same
 // config and seed give bit-identical rows.
 #pragma once
@@ -22,12 +27,17 @@
 #include <vector>
 
 #include "db/results_store.h"
+#include "eval/channels.h"
 #include "eval/config.h"
 #include "eval/dataset.h"
 #include "eval/empirical.h"
-#include "eval/rng.h"
+#include "eval/random.h"
 #include "eval/standardize.h"
 #include "eval/window.h"
+
+namespace pcid::eval {
+struct FitProgress;
+}
 
 namespace pcid::eval {
 
@@ -47,23 +57,6 @@ PreparedData PrepareData(const Dataset& data, const Config& config);
 // Draws one window from the pool: episode uniformly, then start uniformly.
 Window SampleWindow(const std::vector<const Episode*>& pool, Rng& rng);
 
-// Every score channel of one window. New channels are added here and in ForEachChannel.
-struct WindowScores {
-  EmpiricalScores empirical;
-
-  template <typename F>
-  void ForEachChannel(F&& f) const {
-    f("rz1", empirical.rz[0]);
-    f("rz2", empirical.rz[1]);
-    f("rz3", empirical.rz[2]);
-    f("ra1", empirical.ra[0]);
-    f("ra2", empirical.ra[1]);
-    f("r_state", empirical.r_state);
-    f("r_cmd", empirical.r_cmd);
-    f("r_pair", empirical.r_pair);
-  }
-};
-
 using ProgressFn =
     std::function<void(const std::string& stage, std::int64_t done, std::int64_t total)>;
 
@@ -71,12 +64,17 @@ struct RunSummary {
   std::int64_t run_id = 0;
   std::int64_t windows = 0;
   std::int64_t score_rows = 0;
+  std::string model_path;  // where the fitted model set was saved
 };
 
 // Writes the whole run into `store` (run_params, episodes, windows, scores, metrics) for an
 // already-begun run and marks it complete. Throws on failure; the caller marks the run failed.
+// `fits` (may be null) sees every predictor fit.
 RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore& store,
-                    std::int64_t run_id, const ProgressFn& progress);
+                    std::int64_t run_id, const ProgressFn& progress, FitProgress* fits);
+
+// The threshold index k = 1 + ceil(level (B - 1)) (eq. 17); 571 for B = 600 at level 0.95.
+std::int64_t ThresholdIndex(std::int64_t calibration_windows, double level);
 
 // Computes metrics from the score rows in the database (nominal test rows negative, perturbed
 // rows positive): AUC and AP pooled, per family and per (family, rho) cell, for every channel,

@@ -6,15 +6,73 @@
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
+#include <mutex>
 #include <ostream>
+#include <vector>
 
 #include "db/results_store.h"
 #include "eval/default_config.h"
 #include "eval/protocol.h"
 #include "eval/simulator.h"
+#include "eval/training.h"
 #include "pcid_version.h"
 
 namespace pcid::eval {
+namespace {
+
+// Fit progress: on a terminal, one line per fit updated in place (cursor movement); otherwise a
+// plain line when each fit finishes.
+class FitBoard : public FitProgress {
+ public:
+  FitBoard(std::ostream& out, bool tty) : out_(out), tty_(tty) {}
+  void Start(int slot, const std::string& name) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (static_cast<int>(names_.size()) <= slot) {
+      names_.resize(static_cast<std::size_t>(slot) + 1);
+      row_.resize(static_cast<std::size_t>(slot) + 1, -1);
+    }
+    names_[static_cast<std::size_t>(slot)] = name;
+    if (tty_) {
+      row_[static_cast<std::size_t>(slot)] = lines_++;
+      out_ << "  fit " << name << ": starting\n" << std::flush;
+    }
+  }
+  void Iteration(int slot, int iteration, double cost) override {
+    if (!tty_) return;
+    std::lock_guard<std::mutex> lock(mu_);
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "  fit %s: iteration %d, cost %.6g",
+                  names_[static_cast<std::size_t>(slot)].c_str(), iteration, cost);
+    Rewrite(slot, buf);
+  }
+  void Finish(int slot, const FitRecord& r) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "  fit %s: %s, %d iterations, cost %.6g -> %.6g, %.1f s",
+                  names_[static_cast<std::size_t>(slot)].c_str(), r.summary.termination.c_str(),
+                  r.summary.iterations, r.summary.initial_cost, r.summary.final_cost,
+                  r.summary.seconds);
+    if (tty_) {
+      Rewrite(slot, buf);
+    } else {
+      out_ << buf << "\n" << std::flush;
+    }
+  }
+
+ private:
+  void Rewrite(int slot, const char* text) {
+    const int up = lines_ - row_[static_cast<std::size_t>(slot)];
+    out_ << "\033[" << up << "A\r\033[2K" << text << "\033[" << up << "B\r" << std::flush;
+  }
+  std::ostream& out_;
+  bool tty_;
+  std::mutex mu_;
+  std::vector<std::string> names_;
+  std::vector<int> row_;
+  int lines_ = 0;
+};
+
+}  // namespace
 
 const char* DefaultConfigText() { return kDefaultConfigToml; }
 
@@ -61,7 +119,9 @@ std::int64_t ExecuteRun(const Config& config, std::ostream& log) {
         .Bind(2, data.sha256)
         .Bind(3, run_id)
         .Run();
-    WriteRun(config, data, store, run_id, progress);
+    FitBoard board(log, tty);
+    const RunSummary summary = WriteRun(config, data, store, run_id, progress, &board);
+    log << "  models saved to " << summary.model_path << "\n";
     store.FinishRun(run_id, true);
   } catch (const std::exception& e) {
     try {

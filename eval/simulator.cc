@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "eval/rng.h"
+#include "eval/random.h"
 #include "eval/sha256.h"
 
 namespace pcid::eval {

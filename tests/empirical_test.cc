@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "eval/rng.h"
+#include "eval/random.h"
 #include "eval/standardize.h"
 
 namespace pcid::eval {

@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "eval/monitor.h"
 #include "eval/perturb.h"
 #include "eval/run_command.h"
 #include "stats/metrics.h"
@@ -16,9 +17,21 @@
 namespace pcid::eval {
 namespace {
 
-Config SmallConfig(const std::string& db) {
+// The paper's window counts with light predictor fits, so protocol tests run in seconds.
+Config FastConfig(const std::string& db) {
   Config c = DefaultConfig();
   c.db = db;
+  for (PredictorConfig* p : {&c.ensemble, &c.history, &c.direct}) {
+    p->samples = 512;
+    p->hidden = {8};
+    p->fit.max_iterations = 5;
+  }
+  c.rollout_windows = 50;
+  return c;
+}
+
+Config SmallConfig(const std::string& db) {
+  Config c = FastConfig(db);
   c.simulator.episodes = 40;
   return c;
 }
@@ -47,9 +60,7 @@ std::string ScoreDump(db::Database& d, std::int64_t run) {
 TEST(Protocol, FixedRunWritesThePapersRowCounts) {
   const std::string db = testing::MakeTempDir("pcid-proto") + "/r.sqlite";
   std::ostringstream log;
-  Config c = DefaultConfig();
-  c.db = db;
-  const std::int64_t run = ExecuteRun(c, log);
+  const std::int64_t run = ExecuteRun(FastConfig(db), log);
   db::Database d(db);
   const std::string r = " WHERE run_id = " + std::to_string(run);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM runs" + r + " AND status = 'complete'"), 1);
@@ -59,14 +70,23 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
   EXPECT_EQ(
       Count(d, "SELECT COUNT(DISTINCT family || rho) FROM windows" + r + " AND role = 'perturbed'"),
       30);
-  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores JOIN windows USING (window_id)" + r), 6550 * 8);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'spread_calibration'"), 600);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'rollout'"), 50);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM rollouts" + r), 150);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores JOIN windows USING (window_id)" + r),
+            (600 + 600 + 700 + 5250) * 14);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r), 5 + 3);
+  // The trigger fires on calibration windows exactly B - k times at most (ties can lower it).
+  EXPECT_LE(Count(d, "SELECT SUM(value) FROM labeled_scores" + r +
+                         " AND role = 'calibration' AND channel = 'trigger'"),
+            600 - 571);
   // Calibration windows come only from calibration episodes, the rest only from test episodes.
   EXPECT_EQ(Count(d,
                   "SELECT COUNT(*) FROM windows w JOIN episodes e USING (run_id, episode) "
                   "WHERE w.run_id = " +
                       std::to_string(run) +
-                      " AND ((w.role = 'calibration') != (e.split = 'calibration') "
-                      "OR (w.role != 'calibration' AND e.split != 'test'))"),
+                      " AND ((w.role LIKE '%calibration') != (e.split = 'calibration') "
+                      "OR (w.role NOT LIKE '%calibration' AND e.split != 'test'))"),
             0);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM episodes" + r + " AND split = 'train'"), 144);  // 206
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM episodes" + r + " AND split = 'calibration'"), 30);
@@ -86,6 +106,7 @@ TEST(Protocol, SameSeedGivesBitIdenticalRowsAndOtherSeedsDiffer) {
   std::ostringstream log;
   Config c = SmallConfig(db);
   const std::int64_t a = ExecuteRun(c, log);
+  c.num_threads = 1;  // same rows on one thread as on two
   const std::int64_t b = ExecuteRun(c, log);
   c.seed = 1;
   const std::int64_t other = ExecuteRun(c, log);
@@ -109,7 +130,7 @@ TEST(Protocol, StoredWindowsReproduceTheirScores) {
       "SELECT w.states, w.commands, "
       "(SELECT value FROM scores WHERE window_id = w.window_id AND channel = 'r_state'), "
       "(SELECT value FROM scores WHERE window_id = w.window_id AND channel = 'ra2') "
-      "FROM windows w WHERE run_id = ? ORDER BY random() LIMIT 300");
+      "FROM windows w WHERE run_id = ? AND role != 'rollout' ORDER BY random() LIMIT 300");
   st.Bind(1, run);
   int n = 0;
   while (st.Step()) {
@@ -122,6 +143,59 @@ TEST(Protocol, StoredWindowsReproduceTheirScores) {
     ++n;
   }
   EXPECT_EQ(n, 300);
+}
+
+TEST(Protocol, SavedModelsReproduceStoredScoresExactly) {
+  const std::string db = testing::MakeTempDir("pcid-model") + "/r.sqlite";
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(SmallConfig(db), log);
+  db::ResultsStore store(db);
+  db::Statement path = store.db().Prepare("SELECT model_path FROM runs WHERE run_id = ?");
+  path.Bind(1, run);
+  ASSERT_TRUE(path.Step());
+  const ModelSet models = LoadModelSet(path.ColumnText(0));
+  EXPECT_EQ(models.ensemble.size(), 5u);
+  EXPECT_EQ(models.c_sr, *store.Param(run, "c_sr"));
+  EXPECT_EQ(models.tau, *store.Param(run, "tau_d_max"));
+  ChannelScorer scorer(models);
+  Monitor monitor(models);
+  db::Statement st = store.db().Prepare(
+      "SELECT window_id, states, commands FROM windows WHERE run_id = ? AND role IN "
+      "('nominal', 'perturbed', 'calibration') ORDER BY window_id LIMIT 400");
+  st.Bind(1, run);
+  int n = 0;
+  while (st.Step()) {
+    Window w;
+    w.z = ParseStatesJson(st.ColumnText(1));
+    w.a = ParseCommandsJson(st.ColumnText(2));
+    const WindowScores s = scorer.Score(w);
+    // Online scoring of the same proposal in raw units agrees to rounding.
+    const Standardizer& sd = models.standardizer;
+    Proposal raw;
+    raw.states =
+        ((w.z.array().rowwise() * (sd.z_std.array() + sd.epsilon)).rowwise() + sd.z_mean.array())
+            .matrix();
+    raw.commands =
+        ((w.a.array().rowwise() * (sd.a_std.array() + sd.epsilon)).rowwise() + sd.a_mean.array())
+            .matrix();
+    const MonitorResult online = monitor.Score(raw);
+    db::Statement q = store.db().Prepare("SELECT channel, value FROM scores WHERE window_id = ?");
+    q.Bind(1, st.ColumnInt(0));
+    int channels = 0;
+    while (q.Step()) {
+      const std::string ch = q.ColumnText(0);
+      EXPECT_EQ(s.Channel(ch), q.ColumnDouble(1)) << ch;
+      if (ch != "trigger" && ch != "d_plant") {
+        EXPECT_NEAR(online.scores.Channel(ch), q.ColumnDouble(1), 1e-8 * (1 + q.ColumnDouble(1)))
+            << ch;
+      }
+      ++channels;
+    }
+    EXPECT_EQ(channels, 14);
+    ++n;
+  }
+  EXPECT_EQ(n, 400);
+  EXPECT_THROW(LoadModelSet(db), std::runtime_error);  // not a model file
 }
 
 TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {

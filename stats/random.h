@@ -11,7 +11,7 @@
 #include <initializer_list>
 #include <numbers>
 
-namespace pcid::eval {
+namespace pcid::stats {
 
 inline std::uint64_t SplitMix64(std::uint64_t& state) {
   std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
@@ -99,4 +99,4 @@ class Rng {
   bool has_spare_ = false;
 };
 
-}  // namespace pcid::eval
+}  // namespace pcid::stats

@@ -1,0 +1,154 @@
+#include "predictors/fit.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+#include <chrono>
+#include <memory>
+#include <stdexcept>
+
+#include "predictors/mlp_cost.h"
+#include "stats/random.h"
+
+namespace pcid::predictors {
+namespace {
+
+class Callback : public ceres::IterationCallback {
+ public:
+  explicit Callback(const IterationFn& fn) : fn_(fn) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (fn_) fn_(s.iteration, s.cost);
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const IterationFn& fn_;
+};
+
+ceres::LinearSolverType LinearSolver(const std::string& name) {
+  if (name == "dense_normal_cholesky") return ceres::DENSE_NORMAL_CHOLESKY;
+  if (name == "dense_qr") return ceres::DENSE_QR;
+  if (name == "cgnr") return ceres::CGNR;
+  throw std::invalid_argument("unknown linear solver '" + name + "'");
+}
+
+}  // namespace
+
+void LinearLeastSquares(const Eigen::MatrixXd& x, const Eigen::MatrixXd& t, double ridge,
+                        Eigen::MatrixXd& S, Eigen::VectorXd& b) {
+  const Eigen::Index d = x.rows(), n = x.cols();
+  Eigen::MatrixXd x1(d + 1, n);
+  x1.topRows(d) = x;
+  x1.row(d).setOnes();
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(d + 1, d + 1);
+  gram.selfadjointView<Eigen::Lower>().rankUpdate(x1);
+  gram = gram.selfadjointView<Eigen::Lower>();
+  const double lambda = ridge * gram.trace() / static_cast<double>(d + 1);
+  gram.diagonal().array() += lambda;
+  const Eigen::MatrixXd coef = gram.ldlt().solve(x1 * t.transpose());  // (d+1) x outputs
+  S = coef.topRows(d).transpose();
+  b = coef.row(d).transpose();
+}
+
+FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixXd& t,
+                  const Eigen::VectorXd& weights, const FitOptions& options, std::uint64_t seed,
+                  std::vector<double>& theta, const IterationFn& on_iteration) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int P = mlp.num_parameters();
+  const MlpArchitecture& arch = mlp.architecture();
+  if (x.rows() != arch.inputs || t.rows() != arch.outputs || x.cols() != t.cols()) {
+    throw std::invalid_argument("FitMlp: data shape does not match the architecture");
+  }
+  if (weights.size() != 0 && weights.size() != arch.outputs) {
+    throw std::invalid_argument("FitMlp: one weight per output expected");
+  }
+  if (options.warm_start) {
+    if (static_cast<int>(theta.size()) != P) {
+      throw std::invalid_argument("FitMlp: warm start with the wrong number of parameters");
+    }
+  } else {
+    theta.assign(static_cast<std::size_t>(P), 0.0);
+    stats::Rng rng(seed);
+    mlp.Initialize([&] { return rng.Uniform(); }, options.output_init_scale, theta.data());
+  }
+  if (options.linear_init && !options.warm_start) {
+    Eigen::MatrixXd S;
+    Eigen::VectorXd b;
+    LinearLeastSquares(x, t, options.ridge, S, b);
+    const Mlp::Layer& out = mlp.layers().back();
+    Eigen::Map<Eigen::VectorXd>(theta.data() + out.b_offset, arch.outputs) = b;
+    if (mlp.skip_offset() >= 0) {
+      Eigen::Map<Eigen::MatrixXd>(theta.data() + mlp.skip_offset(), arch.outputs, arch.inputs) = S;
+    } else if (arch.hidden.empty()) {
+      Eigen::Map<Eigen::MatrixXd>(theta.data() + out.w_offset, arch.outputs, arch.inputs) = S;
+    }
+  }
+
+  FitSummary summary;
+  summary.minimizer = options.minimizer;
+  summary.num_parameters = P;
+  summary.num_residuals = t.size();
+  Callback callback(on_iteration);
+  const Eigen::VectorXd sqrt_w =
+      weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
+
+  if (options.minimizer == "levenberg_marquardt") {
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    const Eigen::Index n = x.cols();
+    for (Eigen::Index begin = 0; begin < n; begin += options.batch_size) {
+      const Eigen::Index m = std::min<Eigen::Index>(options.batch_size, n - begin);
+      problem.AddResidualBlock(
+          new MlpBatchCost(&mlp, x.middleCols(begin, m), t.middleCols(begin, m),
+                           weights.size() ? &sqrt_w : nullptr),
+          nullptr, theta.data());
+    }
+    if (options.l2 > 0) problem.AddResidualBlock(new L2Cost(P, options.l2), nullptr, theta.data());
+    ceres::Solver::Options so;
+    so.minimizer_type = ceres::TRUST_REGION;
+    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    so.linear_solver_type = LinearSolver(options.linear_solver);
+    so.max_num_iterations = options.max_iterations;
+    so.function_tolerance = options.function_tolerance;
+    so.gradient_tolerance = options.gradient_tolerance;
+    so.parameter_tolerance = options.parameter_tolerance;
+    so.num_threads = options.num_threads;
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = false;
+    so.callbacks.push_back(&callback);
+    ceres::Solver::Summary s;
+    ceres::Solve(so, &problem, &s);
+    summary.iterations = static_cast<int>(s.iterations.size()) - 1;
+    summary.initial_cost = s.initial_cost;
+    summary.final_cost = s.final_cost;
+    summary.termination = ceres::TerminationTypeToString(s.termination_type);
+    summary.message = s.message;
+  } else if (options.minimizer == "lbfgs") {
+    ceres::GradientProblem problem(new MlpLeastSquaresFunction(
+        &mlp, &x, &t, weights.size() ? &weights : nullptr, options.l2, options.batch_size));
+    ceres::GradientProblemSolver::Options so;
+    so.line_search_direction_type = ceres::LBFGS;
+    so.max_lbfgs_rank = options.lbfgs_rank;
+    so.max_num_iterations = options.max_iterations;
+    so.function_tolerance = options.function_tolerance;
+    so.gradient_tolerance = options.gradient_tolerance;
+    so.parameter_tolerance = options.parameter_tolerance;
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = false;
+    so.callbacks.push_back(&callback);
+    ceres::GradientProblemSolver::Summary s;
+    ceres::Solve(so, problem, theta.data(), &s);
+    summary.iterations = static_cast<int>(s.iterations.size()) - 1;
+    summary.initial_cost = s.initial_cost;
+    summary.final_cost = s.final_cost;
+    summary.termination = ceres::TerminationTypeToString(s.termination_type);
+    summary.message = s.message;
+  } else {
+    throw std::invalid_argument("unknown minimizer '" + options.minimizer + "'");
+  }
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return summary;
+}
+
+}  // namespace pcid::predictors

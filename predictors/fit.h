@@ -1,0 +1,67 @@
+// Fitting an Mlp to (x, t) pairs as a nonlinear least-squares problem in Ceres.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "predictors/mlp.h"
+
+namespace pcid::predictors {
+
+struct FitOptions {
+  // "levenberg_marquardt": Ceres' trust-region LM on residual blocks of batch_size samples with
+  //   the analytic Jacobian (memory: samples x outputs x parameters doubles).
+  // "lbfgs": Ceres' line-search L-BFGS on the same objective with a backpropagated gradient
+  //   (memory: the data and the parameters), for networks whose Jacobian would not fit.
+  std::string minimizer = "levenberg_marquardt";
+  // LM only: "dense_normal_cholesky" | "dense_qr" | "cgnr" (iterative, conjugate gradients).
+  std::string linear_solver = "dense_normal_cholesky";
+  int max_iterations = 50;
+  int batch_size = 256;  // samples per residual block (LM) or per gradient batch (L-BFGS)
+  int num_threads = 1;   // Ceres threads inside one fit; 1 keeps the fit bit-reproducible
+  double function_tolerance = 1e-12;
+  double gradient_tolerance = 1e-16;
+  double parameter_tolerance = 1e-12;
+  double l2 = 0.0;  // weight decay: adds (l2 / 2) ||theta||^2
+  // Start from the least-squares linear map: S and b_L solve the (ridge-regularized) linear
+  // regression of t on x, so the hidden units start by fitting what the linear path leaves.
+  bool linear_init = true;
+  double ridge = 1e-9;              // ridge on the linear initialization (relative to trace)
+  double output_init_scale = 0.01;  // scale of the initial output-layer weights
+  int lbfgs_rank = 20;
+  // Start from the theta passed in (it must have num_parameters() entries) instead of a random
+  // initialization; linear_init is then ignored.
+  bool warm_start = false;
+};
+
+struct FitSummary {
+  std::string minimizer;
+  int iterations = 0;
+  double initial_cost = 0.0;  // 1/2 sum of squared (weighted) residuals at the start
+  double final_cost = 0.0;
+  std::string termination;  // Ceres' termination type: CONVERGENCE, NO_CONVERGENCE, ...
+  std::string message;
+  double seconds = 0.0;
+  std::int64_t num_residuals = 0;
+  int num_parameters = 0;
+};
+
+// Called after every iteration with (iteration, cost).
+using IterationFn = std::function<void(int, double)>;
+
+// Fits theta for x (inputs x n) -> t (outputs x n) with per-output weights (size outputs, or
+// empty for 1). `seed` draws the initial hidden weights. theta is resized and overwritten (or,
+// with warm_start, read as the starting point).
+FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixXd& t,
+                  const Eigen::VectorXd& weights, const FitOptions& options, std::uint64_t seed,
+                  std::vector<double>& theta, const IterationFn& on_iteration = {});
+
+// Least-squares [S b] for t ~ S x + b with per-output weights irrelevant (each output's
+// regression is separate): returns S (outputs x inputs) and b.
+void LinearLeastSquares(const Eigen::MatrixXd& x, const Eigen::MatrixXd& t, double ridge,
+                        Eigen::MatrixXd& S, Eigen::VectorXd& b);
+
+}  // namespace pcid::predictors

@@ -1,0 +1,159 @@
+#include "predictors/mlp.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace pcid::predictors {
+
+using Eigen::Map;
+using Eigen::MatrixXd;
+
+std::optional<Activation> ParseActivation(std::string_view name) {
+  if (name == "tanh") return Activation::kTanh;
+  if (name == "silu") return Activation::kSilu;
+  return std::nullopt;
+}
+
+std::string_view ActivationName(Activation a) { return a == Activation::kTanh ? "tanh" : "silu"; }
+
+Mlp::Mlp(MlpArchitecture architecture) : arch_(std::move(architecture)) {
+  if (arch_.inputs <= 0 || arch_.outputs <= 0)
+    throw std::invalid_argument("Mlp: empty input/output");
+  int in = arch_.inputs, offset = 0;
+  std::vector<int> widths = arch_.hidden;
+  widths.push_back(arch_.outputs);
+  for (int w : widths) {
+    if (w <= 0) throw std::invalid_argument("Mlp: layer widths must be positive");
+    Layer L{in, w, offset, offset + in * w};
+    offset += in * w + w;
+    layers_.push_back(L);
+    in = w;
+  }
+  if (arch_.linear_skip) {
+    skip_offset_ = offset;
+    offset += arch_.outputs * arch_.inputs;
+  }
+  num_parameters_ = offset;
+}
+
+void Mlp::Prepare(Workspace& ws, Eigen::Index n) const {
+  const std::size_t L = layers_.size();
+  if (ws.post.size() != L) {
+    ws.post.assign(L, MatrixXd());
+    ws.slope.assign(L, MatrixXd());
+  }
+  ws.post[0].resize(arch_.inputs, n);
+  for (std::size_t l = 1; l < L; ++l) {
+    ws.post[l].resize(layers_[l - 1].out, n);
+    ws.slope[l].resize(layers_[l - 1].out, n);
+  }
+}
+
+// tanh(a) = 1 - 2 / (exp(2a) + 1) and silu(a) = a / (1 + exp(-a)), written with Eigen's
+// vectorized exp; both saturate cleanly (no NaN) for large |a|.
+void Mlp::Activate(const MatrixXd& pre, MatrixXd& post, MatrixXd& slope) const {
+  if (arch_.activation == Activation::kTanh) {
+    post.array() = 1.0 - 2.0 / ((2.0 * pre.array()).exp() + 1.0);
+    slope.array() = 1.0 - post.array().square();
+  } else {
+    slope.array() = 1.0 / (1.0 + (-pre.array()).exp());  // sigmoid, temporarily
+    post.array() = pre.array() * slope.array();
+    slope.array() = slope.array() * (1.0 + pre.array() * (1.0 - slope.array()));
+  }
+}
+
+void Mlp::Forward(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eigen::Ref<MatrixXd> y,
+                  Workspace& ws) const {
+  const Eigen::Index n = x.cols();
+  Prepare(ws, n);
+  ws.post[0] = x;
+  const std::size_t L = layers_.size();
+  for (std::size_t l = 0; l + 1 < L; ++l) {
+    const Layer& ly = layers_[l];
+    Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
+    Map<const Eigen::VectorXd> b(theta + ly.b_offset, ly.out);
+    ws.delta.noalias() = W * ws.post[l];  // pre-activation a_{l+1}
+    ws.delta.colwise() += b;
+    Activate(ws.delta, ws.post[l + 1], ws.slope[l + 1]);
+  }
+  const Layer& out = layers_.back();
+  Map<const MatrixXd> W(theta + out.w_offset, out.out, out.in);
+  Map<const Eigen::VectorXd> b(theta + out.b_offset, out.out);
+  y.noalias() = W * ws.post[L - 1];
+  y.colwise() += b;
+  if (skip_offset_ >= 0) {
+    Map<const MatrixXd> S(theta + skip_offset_, arch_.outputs, arch_.inputs);
+    y.noalias() += S * x;
+  }
+}
+
+void Mlp::ForwardJacobian(const double* theta, const Eigen::Ref<const MatrixXd>& x,
+                          Eigen::Ref<MatrixXd> y, const double* row_scale, double* jacobian,
+                          Workspace& ws) const {
+  Forward(theta, x, y, ws);
+  const Eigen::Index n = x.cols();
+  const int P = num_parameters_;
+  const int O = arch_.outputs;
+  const std::size_t L = layers_.size();
+  Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jacobian, n * O, P);
+  J.setZero();
+  const Layer& out = layers_.back();
+  for (int o = 0; o < O; ++o) {
+    const double s = row_scale ? row_scale[o] : 1.0;
+    // Output layer and linear path: only row o of W_L, b_L and S touch output o.
+    for (Eigen::Index b = 0; b < n; ++b) {
+      double* row = jacobian + (b * O + o) * P;
+      for (int j = 0; j < out.in; ++j) row[out.w_offset + j * O + o] = s * ws.post[L - 1](j, b);
+      row[out.b_offset + o] = s;
+      if (skip_offset_ >= 0) {
+        for (int j = 0; j < arch_.inputs; ++j) row[skip_offset_ + j * O + o] = s * x(j, b);
+      }
+    }
+    if (L == 1) continue;
+    // delta_{L-1} = W_L(o, :)^T .* act'(a_{L-1}), then back through the hidden layers.
+    Map<const MatrixXd> WL(theta + out.w_offset, out.out, out.in);
+    ws.delta = ws.slope[L - 1].array().colwise() * (s * WL.row(o).transpose()).array();
+    for (std::size_t l = L - 1; l >= 1; --l) {
+      const Layer& ly = layers_[l - 1];  // maps h_{l-1} -> h_l
+      for (Eigen::Index b = 0; b < n; ++b) {
+        double* row = jacobian + (b * O + o) * P;
+        Map<MatrixXd>(row + ly.w_offset, ly.out, ly.in).noalias() =
+            ws.delta.col(b) * ws.post[l - 1].col(b).transpose();
+        Map<Eigen::VectorXd>(row + ly.b_offset, ly.out) = ws.delta.col(b);
+      }
+      if (l == 1) break;
+      Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
+      ws.delta_prev.noalias() = W.transpose() * ws.delta;
+      ws.delta = ws.delta_prev.cwiseProduct(ws.slope[l - 1]);
+    }
+  }
+}
+
+void Mlp::Backward(const double* theta, const Eigen::Ref<const MatrixXd>& x,
+                   const Eigen::Ref<const MatrixXd>& dl_dy, double* grad, Workspace& ws) const {
+  const std::size_t L = layers_.size();
+  const Layer& out = layers_.back();
+  Map<MatrixXd>(grad + out.w_offset, out.out, out.in).noalias() +=
+      dl_dy * ws.post[L - 1].transpose();
+  Map<Eigen::VectorXd>(grad + out.b_offset, out.out) += dl_dy.rowwise().sum();
+  if (skip_offset_ >= 0) {
+    Map<MatrixXd>(grad + skip_offset_, arch_.outputs, arch_.inputs).noalias() +=
+        dl_dy * x.transpose();
+  }
+  if (L == 1) return;
+  Map<const MatrixXd> WL(theta + out.w_offset, out.out, out.in);
+  ws.delta_prev.noalias() = WL.transpose() * dl_dy;
+  ws.delta = ws.delta_prev.cwiseProduct(ws.slope[L - 1]);
+  for (std::size_t l = L - 1; l >= 1; --l) {
+    const Layer& ly = layers_[l - 1];
+    Map<MatrixXd>(grad + ly.w_offset, ly.out, ly.in).noalias() +=
+        ws.delta * ws.post[l - 1].transpose();
+    Map<Eigen::VectorXd>(grad + ly.b_offset, ly.out) += ws.delta.rowwise().sum();
+    if (l == 1) break;
+    Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
+    ws.delta_prev.noalias() = W.transpose() * ws.delta;
+    ws.delta = ws.delta_prev.cwiseProduct(ws.slope[l - 1]);
+  }
+}
+
+}  // namespace pcid::predictors

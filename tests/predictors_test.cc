@@ -1,0 +1,193 @@
+#include <ceres/ceres.h>
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include "eval/simulator.h"
+#include "predictors/fit.h"
+#include "predictors/mlp.h"
+#include "predictors/mlp_cost.h"
+#include "predictors/plant_fit.h"
+#include "stats/random.h"
+
+namespace pcid::predictors {
+namespace {
+
+std::vector<double> RandomTheta(const Mlp& mlp, std::uint64_t seed, double scale = 0.7) {
+  stats::Rng rng(seed);
+  std::vector<double> theta(static_cast<std::size_t>(mlp.num_parameters()));
+  for (double& t : theta) t = scale * rng.Normal();
+  return theta;
+}
+
+Eigen::MatrixXd RandomMatrix(int rows, int cols, std::uint64_t seed) {
+  stats::Rng rng(seed);
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = rng.Normal();
+  return m;
+}
+
+// The analytic Jacobian of each cost function against Ceres' numeric differentiation.
+class MlpJacobian : public ::testing::TestWithParam<std::tuple<Activation, bool, int>> {};
+
+TEST_P(MlpJacobian, MatchesNumericDifferentiation) {
+  const auto [act, skip, depth] = GetParam();
+  MlpArchitecture arch{3, std::vector<int>(static_cast<std::size_t>(depth), 5), 2, act, skip};
+  const Mlp mlp(arch);
+  const Eigen::MatrixXd x = RandomMatrix(3, 7, 1), t = RandomMatrix(2, 7, 2);
+  const Eigen::VectorXd sqrt_w = Eigen::Vector2d(1.0, std::sqrt(1.5));
+  MlpBatchCost cost(&mlp, x, t, &sqrt_w);
+  std::vector<double> theta = RandomTheta(mlp, 3);
+  std::vector<const ceres::Manifold*> manifolds = {nullptr};
+  ceres::NumericDiffOptions nd;
+  ceres::GradientChecker checker(&cost, &manifolds, nd);
+  ceres::GradientChecker::ProbeResults results;
+  const double* params[] = {theta.data()};
+  EXPECT_TRUE(checker.Probe(params, 1e-7, &results)) << results.error_log;
+  EXPECT_LT(results.maximum_relative_error, 1e-7);
+}
+
+INSTANTIATE_TEST_SUITE_P(Architectures, MlpJacobian,
+                         ::testing::Combine(::testing::Values(Activation::kTanh, Activation::kSilu),
+                                            ::testing::Bool(), ::testing::Values(0, 1, 2)));
+
+TEST(L2Cost, JacobianMatchesNumericDifferentiation) {
+  L2Cost cost(6, 0.3);
+  std::vector<double> theta = {0.1, -2, 3, 0.5, 7, -1};
+  std::vector<const ceres::Manifold*> manifolds = {nullptr};
+  ceres::GradientChecker checker(&cost, &manifolds, ceres::NumericDiffOptions());
+  ceres::GradientChecker::ProbeResults results;
+  const double* params[] = {theta.data()};
+  EXPECT_TRUE(checker.Probe(params, 1e-8, &results)) << results.error_log;
+}
+
+TEST(MlpLeastSquaresFunction, GradientMatchesJacobianTransposeResidual) {
+  MlpArchitecture arch{4, {6, 3}, 3, Activation::kSilu, true};
+  const Mlp mlp(arch);
+  const Eigen::MatrixXd x = RandomMatrix(4, 11, 4), t = RandomMatrix(3, 11, 5);
+  const Eigen::VectorXd w = Eigen::Vector3d(1.0, 1.25, 1.5);
+  std::vector<double> theta = RandomTheta(mlp, 6);
+  MlpLeastSquaresFunction f(&mlp, &x, &t, &w, 0.01, 4);  // batches of 4: 4 + 4 + 3
+  std::vector<double> grad(theta.size());
+  double cost = 0;
+  ASSERT_TRUE(f.Evaluate(theta.data(), &cost, grad.data()));
+  // Central differences of the cost.
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    std::vector<double> tp = theta, tm = theta;
+    const double h = 1e-6;
+    tp[i] += h;
+    tm[i] -= h;
+    double cp, cm;
+    f.Evaluate(tp.data(), &cp, nullptr);
+    f.Evaluate(tm.data(), &cm, nullptr);
+    EXPECT_NEAR(grad[i], (cp - cm) / (2 * h), 1e-6 * (1 + std::abs(grad[i]))) << i;
+  }
+  // Same cost as the residual form.
+  const Eigen::VectorXd sqrt_w = w.cwiseSqrt();
+  MlpBatchCost residual_form(&mlp, x, t, &sqrt_w);
+  Eigen::VectorXd r(33);
+  const double* params[] = {theta.data()};
+  residual_form.Evaluate(params, r.data(), nullptr);
+  const double l2 =
+      0.5 * 0.01 * Eigen::Map<Eigen::VectorXd>(theta.data(), theta.size()).squaredNorm();
+  EXPECT_NEAR(cost, 0.5 * r.squaredNorm() + l2, 1e-12);
+}
+
+TEST(FitMlp, RecoversKnownWeightsFromAPerturbedStart) {
+  // No linear path: with it, small hidden weights are nearly collinear with S x and the weights
+  // are only weakly identified.
+  MlpArchitecture arch{2, {4}, 2, Activation::kTanh, false};
+  const Mlp mlp(arch);
+  // Well-separated units, so the weights are identified (up to symmetries a near start avoids).
+  // Layout: W_1 (4 x 2, column-major), b_1, W_2 (2 x 4, column-major), b_2.
+  const std::vector<double> truth = {1.0, -0.7, 0.4,  1.3,  -0.5, 0.9, 1.2, 0.3,   // W_1
+                                     0.2, -0.3, 0.5,  -0.1,                        // b_1
+                                     0.8, -0.5, -1.1, 0.7,  0.6,  1.2, 0.9, -0.4,  // W_2
+                                     0.1, -0.2};                                   // b_2
+  ASSERT_EQ(static_cast<int>(truth.size()), mlp.num_parameters());
+  const Eigen::MatrixXd x = RandomMatrix(2, 400, 10);
+  Eigen::MatrixXd t(2, 400);
+  Mlp::Workspace ws;
+  mlp.Forward(truth.data(), x, t, ws);
+  std::vector<double> theta = truth;
+  stats::Rng rng(13);
+  for (double& v : theta) v += 0.05 * rng.Normal();
+  FitOptions o;
+  o.warm_start = true;
+  o.max_iterations = 100;
+  o.linear_solver = "dense_qr";  // normal equations square the conditioning: QR for exactness
+  const FitSummary s = FitMlp(mlp, x, t, Eigen::VectorXd(), o, 0, theta);
+  EXPECT_GT(s.initial_cost, 1e-3);
+  EXPECT_LT(s.final_cost, 1e-18) << s.message;
+  for (std::size_t i = 0; i < truth.size(); ++i) EXPECT_NEAR(theta[i], truth[i], 1e-7) << i;
+}
+
+TEST(FitMlp, FromRandomStartFitsANetworkFunctionClosely) {
+  MlpArchitecture arch{2, {8}, 1, Activation::kTanh, true};
+  const Mlp mlp(arch);
+  const Eigen::MatrixXd x = RandomMatrix(2, 500, 14);
+  Eigen::MatrixXd t = (x.row(0).array() * 1.5).tanh() - 0.5 * x.row(1).array() * x.row(0).array();
+  std::vector<double> theta;
+  FitOptions o;
+  o.max_iterations = 100;
+  const FitSummary s = FitMlp(mlp, x, t, Eigen::VectorXd(), o, 3, theta);
+  EXPECT_LT(s.final_cost, 1e-3 * s.initial_cost) << s.message;
+}
+
+TEST(FitMlp, LinearPathIsExactAfterLinearInitAndLbfgsMatches) {
+  MlpArchitecture arch{3, {5}, 2, Activation::kTanh, true};
+  const Mlp mlp(arch);
+  const Eigen::MatrixXd x = RandomMatrix(3, 300, 12);
+  Eigen::MatrixXd S(2, 3);
+  S << 1, -2, 0.5, 0.25, 3, -1;
+  const Eigen::MatrixXd t = (S * x).colwise() + Eigen::Vector2d(0.3, -0.7);
+  for (const char* minimizer : {"levenberg_marquardt", "lbfgs"}) {
+    std::vector<double> theta;
+    FitOptions o;
+    o.minimizer = minimizer;
+    o.max_iterations = 30;
+    const FitSummary s = FitMlp(mlp, x, t, Eigen::VectorXd(), o, 1, theta);
+    EXPECT_LT(s.final_cost, 1e-12) << minimizer << ": " << s.message;
+    EXPECT_EQ(s.num_parameters, mlp.num_parameters());
+    EXPECT_EQ(s.num_residuals, 600);
+  }
+}
+
+TEST(FitPlant, RecoversSimulatorGainsFromAFarStart) {
+  for (const auto& [kp, kv] : {std::pair{100.0, 20.0}, std::pair{80.0, 12.0}}) {
+    eval::SimulatorOptions so;
+    so.episodes = 20;
+    so.kp = kp;
+    so.kv = kv;
+    const auto episodes = eval::SimulateEpisodes(so, 4);
+    std::vector<PlantSample> samples;
+    for (const auto& e : episodes) {
+      for (Eigen::Index i = 1; i + 1 < e.frames(); ++i) {
+        samples.push_back({e.z.row(i - 1).transpose(), e.z.row(i).transpose(),
+                           e.z.row(i + 1).transpose(), e.a.row(i - 1).transpose(),
+                           e.a.row(i).transpose()});
+      }
+    }
+    PlantFitOptions o;
+    const PlantFitResult r = FitPlant(samples, o);
+    EXPECT_NEAR(r.kp, kp, 1e-6 * kp) << r.termination;
+    EXPECT_NEAR(r.kv, kv, 1e-6 * kv);
+    EXPECT_LT(r.rms, 1e-8);
+    EXPECT_GT(r.iterations, 1);
+  }
+}
+
+TEST(PlantModel, TwoSampleFormPredictsThePlantExactly) {
+  PdPlantOptions o;
+  const PeriodMap<double> m = ComputePeriodMap<double>(100.0, 20.0, o);
+  Eigen::Vector2d x(3, -1), v(40, 7), a0(10, 2), a1(12, 5), a2(0, 0);
+  const Eigen::Vector2d x0 = x;
+  PdPlantStep<double>(100.0, 20.0, o, a0, x, v);
+  const Eigen::Vector2d x1 = x;
+  PdPlantStep<double>(100.0, 20.0, o, a1, x, v);
+  const Eigen::Array2d pred = PredictNextPosition<double, Eigen::Array2d>(m, x0.array(), a0.array(),
+                                                                          x1.array(), a1.array());
+  EXPECT_NEAR((pred.matrix() - x).norm(), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace pcid::predictors

@@ -1,1 +1,9 @@
-# Paper-scale benchmarks are added here.
+# Benchmarks: paper-scale measurements kept out of the timed test suite.
+#   online_scoring_bench   Google Benchmark of Monitor::Score (one proposal, all channels)
+#   pusht_targets.sh       the default run on real PushT, checked against the issue targets
+if(benchmark_FOUND)
+  add_executable(online_scoring_bench online_scoring_bench.cc)
+  target_link_libraries(online_scoring_bench PRIVATE pcid_eval benchmark::benchmark pcid_warnings)
+else()
+  message(STATUS "Google Benchmark not found: bench/online_scoring_bench is not built")
+endif()

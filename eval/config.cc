@@ -36,9 +36,8 @@ class Section {
       if (!v) Fail(where_, Key(key), "expected a string");
       out = *v;
     } else if constexpr (std::is_same_v<T, bool>) {
-      auto v = node->value<bool>();
-      if (!v) Fail(where_, Key(key), "expected true or false");
-      out = *v;
+      if (!node->is_boolean()) Fail(where_, Key(key), "expected true or false");
+      out = *node->value<bool>();
     } else if constexpr (std::is_same_v<T, double>) {
       auto v = node->value<double>();  // integers are accepted and widened
       if (!v) Fail(where_, Key(key), "expected a number");

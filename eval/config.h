@@ -75,7 +75,11 @@ struct Config {
   ScoreConfig scores;
   ProtocolConfig protocol;
   std::int64_t ensemble_members = 5;  // M
-  PredictorConfig ensemble;           // f_m(z~_i, a~_i) -> Delta z~
+  PredictorConfig ensemble = [] {  // f_m(z~_i, a~_i) -> Delta z~
+    PredictorConfig p;
+    p.hidden = {16};
+    return p;
+  }();
   PredictorConfig history = [] {      // (z~_{i-3..i}, a~_{i-4..i-1}, a~_i) -> Delta z~
     PredictorConfig p;
     p.hidden = {16};

@@ -8,6 +8,10 @@ namespace pcid::predictors {
 using Eigen::Map;
 using Eigen::MatrixXd;
 
+namespace {
+constexpr Eigen::Index kSmallBatch = 64;
+}  // namespace
+
 std::optional<Activation> ParseActivation(std::string_view name) {
   if (name == "tanh") return Activation::kTanh;
   if (name == "silu") return Activation::kSilu;
@@ -72,18 +76,31 @@ void Mlp::Forward(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eige
     const Layer& ly = layers_[l];
     Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
     Map<const Eigen::VectorXd> b(theta + ly.b_offset, ly.out);
-    ws.delta.noalias() = W * ws.post[l];  // pre-activation a_{l+1}
+    // Small batches (online scoring: one window) skip GEMM packing via a coefficient-wise product.
+    if (n <= kSmallBatch) {
+      ws.delta.noalias() = W.lazyProduct(ws.post[l]);  // pre-activation a_{l+1}
+    } else {
+      ws.delta.noalias() = W * ws.post[l];
+    }
     ws.delta.colwise() += b;
     Activate(ws.delta, ws.post[l + 1], ws.slope[l + 1]);
   }
   const Layer& out = layers_.back();
   Map<const MatrixXd> W(theta + out.w_offset, out.out, out.in);
   Map<const Eigen::VectorXd> b(theta + out.b_offset, out.out);
-  y.noalias() = W * ws.post[L - 1];
+  if (n <= kSmallBatch) {
+    y.noalias() = W.lazyProduct(ws.post[L - 1]);
+  } else {
+    y.noalias() = W * ws.post[L - 1];
+  }
   y.colwise() += b;
   if (skip_offset_ >= 0) {
     Map<const MatrixXd> S(theta + skip_offset_, arch_.outputs, arch_.inputs);
-    y.noalias() += S * x;
+    if (n <= kSmallBatch) {
+      y.noalias() += S.lazyProduct(x);
+    } else {
+      y.noalias() += S * x;
+    }
   }
 }
 

@@ -8,7 +8,8 @@ function(pcid_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE pcid_eval PkgConfig::BLOSC GTest::gtest_main pcid_warnings)
   target_compile_definitions(${name} PRIVATE PCID_TEST_DATA_DIR="${PCID_TEST_DATA_DIR}"
-                                             PCID_BINARY="$<TARGET_FILE:pcid>")
+                                             PCID_BINARY="$<TARGET_FILE:pcid>"
+                                             PCID_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -35,6 +35,20 @@ TEST(Config, DefaultIsThePapersProtocol) {
   EXPECT_EQ(ToToml(c), ToToml(ParseConfig("", "empty")));
 }
 
+TEST(Config, ShippedConfigFilesParse) {
+  const Config paper = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_paper_arch.toml");
+  EXPECT_EQ(paper.ensemble.hidden, (std::vector<int>{256, 256, 256, 256}));
+  EXPECT_EQ(paper.ensemble.activation, "silu");
+  EXPECT_EQ(paper.direct.hidden.size(), 5u);
+  EXPECT_EQ(paper.direct.fit.minimizer, "lbfgs");
+  const Config def = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht.toml");
+  EXPECT_EQ(ToToml(def), ToToml(DefaultConfig()));
+  EXPECT_EQ(def.ensemble_members, 5);
+  EXPECT_EQ(def.trigger.score, "d_max");
+  EXPECT_DOUBLE_EQ(def.channels.lambda, 0.03);
+  EXPECT_DOUBLE_EQ(def.channels.spread_margin, 1.20);
+}
+
 TEST(Config, RoundTripsThroughToml) {
   Config c = ParseConfig("seed = 9\n[protocol]\nname = \"rerun\"\nrho = [0.25, 3.0]\n", "t");
   const Config d = ParseConfig(ToToml(c), "round trip");
@@ -61,6 +75,15 @@ TEST(Config, RejectsUnknownAndOutOfRangeKeys) {
             std::string::npos);
   EXPECT_NE(ErrorOf("[protocol\n").find("test.toml:1"), std::string::npos);
   EXPECT_NE(ErrorOf("data = 3\n").find("expected a table"), std::string::npos);
+  EXPECT_NE(ErrorOf("[ensemble]\nmembers = 1\n").find("ensemble.members"), std::string::npos);
+  EXPECT_NE(ErrorOf("[ensemble]\nactivation = \"relu\"\n").find("ensemble.activation"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[direct]\nminimizer = \"adam\"\n").find("direct.minimizer"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[trigger]\nscore = \"nothing\"\n").find("trigger.score"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[history]\nlinear_skip = 3\n").find("expected true or false"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,0 +1,215 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "stats/bootstrap.h"
+#include "stats/intervals.h"
+#include "stats/metrics.h"
+
+namespace pcid::stats {
+namespace {
+
+// Three episodes (clusters), each with one positive and one negative row.
+struct Tiny {
+  std::vector<double> score = {0.9, 0.2, 0.4, 0.5, 0.7, 0.7};
+  std::vector<std::uint8_t> pos = {1, 0, 1, 0, 1, 0};
+  std::vector<std::int32_t> cluster = {0, 0, 1, 1, 2, 2};
+};
+
+// The AUC and AP of the rows duplicated by multiplicity: the definition the weights stand for.
+std::pair<double, double> Materialized(const Tiny& t, const std::vector<double>& counts) {
+  std::vector<double> p, n;
+  for (std::size_t i = 0; i < t.score.size(); ++i) {
+    for (int k = 0; k < counts[static_cast<std::size_t>(t.cluster[i])]; ++k) {
+      (t.pos[i] ? p : n).push_back(t.score[i]);
+    }
+  }
+  return {RocAuc(p, n), AveragePrecision(p, n)};
+}
+
+TEST(ClusterBootstrap, WeightedMetricsEqualMaterializedRowsForEveryResample) {
+  const Tiny t;
+  const RankedScores ranked(t.score, t.pos, t.cluster, 3);
+  int n = 0;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      for (int c = 0; c < 3; ++c) {
+        std::vector<double> counts(3, 0.0);
+        counts[a] += 1;
+        counts[b] += 1;
+        counts[c] += 1;
+        const auto m = ranked.Evaluate(counts);
+        const auto [auc, ap] = Materialized(t, counts);
+        EXPECT_NEAR(m.auc, auc, 1e-12);
+        EXPECT_NEAR(m.ap, ap, 1e-12);
+        ++n;
+      }
+    }
+  }
+  EXPECT_EQ(n, 27);
+}
+
+TEST(ClusterBootstrap, ReplicateDistributionMatchesTheEnumeratedOne) {
+  const Tiny t;
+  const RankedScores ranked(t.score, t.pos, t.cluster, 3);
+  // Exact distribution: the 27 equally likely ordered draws of three episodes.
+  std::map<double, double> exact;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      for (int c = 0; c < 3; ++c) {
+        std::vector<double> counts(3, 0.0);
+        counts[a] += 1;
+        counts[b] += 1;
+        counts[c] += 1;
+        exact[std::round(ranked.Evaluate(counts).auc * 1e9) / 1e9] += 1.0 / 27.0;
+      }
+    }
+  }
+  BootstrapOptions o;
+  o.replicates = 54000;
+  o.seed = 17;
+  const RankedScores* ch[] = {&ranked};
+  std::vector<std::vector<double>> auc, ap;
+  ClusterBootstrap(ch, o, auc, ap);
+  std::map<double, double> seen;
+  for (double v : auc[0]) seen[std::round(v * 1e9) / 1e9] += 1.0 / double(o.replicates);
+  ASSERT_EQ(seen.size(), exact.size());
+  for (const auto& [value, prob] : exact) {
+    // Binomial standard error at 54,000 draws is below 0.0022; allow 4 of them.
+    EXPECT_NEAR(seen[value], prob, 0.009) << "AUC value " << value;
+  }
+  // Same replicates whatever the thread count.
+  std::vector<std::vector<double>> auc1, ap1;
+  o.num_threads = 1;
+  ClusterBootstrap(ch, o, auc1, ap1);
+  EXPECT_EQ(auc, auc1);
+  EXPECT_EQ(ap, ap1);
+}
+
+TEST(ClusterBootstrap, UnitWeightsGiveThePointEstimates) {
+  std::mt19937_64 gen(3);
+  std::normal_distribution<double> normal;
+  std::vector<double> s;
+  std::vector<std::uint8_t> pos;
+  std::vector<std::int32_t> cl;
+  std::vector<double> p, n;
+  for (int i = 0; i < 500; ++i) {
+    pos.push_back(i % 4 != 0);
+    s.push_back(std::round((normal(gen) + pos.back()) * 4) / 4);  // many ties
+    cl.push_back(i % 13);
+    (pos.back() ? p : n).push_back(s.back());
+  }
+  const RankedScores r(s, pos, cl, 13);
+  const auto m = r.Evaluate(std::vector<double>(13, 1.0));
+  EXPECT_NEAR(m.auc, RocAuc(p, n), 1e-12);
+  EXPECT_NEAR(m.ap, AveragePrecision(p, n), 1e-12);
+  std::vector<double> jack_auc, jack_ap;
+  ClusterJackknife(r, jack_auc, jack_ap);
+  ASSERT_EQ(jack_auc.size(), 13u);
+  for (double j : jack_auc) EXPECT_NEAR(j, m.auc, 0.05);
+}
+
+TEST(DeLong, HandComputedVariance) {
+  // V10 = (1, 5/6, 1/3), V01 = (2/3, 1, 1/2): AUC 13/18, S10 = 13/108, S01 = 7/108,
+  // Var = S10 / 3 + S01 / 3 = 5/81.
+  const std::vector<double> pos = {0.9, 0.8, 0.4}, neg = {0.5, 0.3, 0.8};
+  const DeLongResult r = DeLong(pos, neg, 0.95);
+  EXPECT_NEAR(r.auc, 13.0 / 18.0, 1e-15);
+  EXPECT_NEAR(r.variance, 5.0 / 81.0, 1e-15);
+  const double half = 1.959963984540054 * std::sqrt(5.0 / 81.0);
+  EXPECT_NEAR(r.interval.lower, 13.0 / 18.0 - half, 1e-12);
+  EXPECT_EQ(r.interval.upper, 1.0);  // clipped like pROC
+}
+
+// Structural components by the O(PQ) definition, for the paired test.
+void BruteComponents(const std::vector<double>& p, const std::vector<double>& n,
+                     std::vector<double>& v10, std::vector<double>& v01) {
+  v10.assign(p.size(), 0.0);
+  v01.assign(n.size(), 0.0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (std::size_t j = 0; j < n.size(); ++j) {
+      const double psi = p[i] > n[j] ? 1.0 : (p[i] == n[j] ? 0.5 : 0.0);
+      v10[i] += psi / double(n.size());
+      v01[j] += psi / double(p.size());
+    }
+  }
+}
+
+double Cov(const std::vector<double>& a, const std::vector<double>& b) {
+  double ma = 0, mb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ma += a[i] / double(a.size());
+    mb += b[i] / double(b.size());
+  }
+  double s = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += (a[i] - ma) * (b[i] - mb);
+  return s / double(a.size() - 1);
+}
+
+TEST(DeLong, PairedTestMatchesTheDefinition) {
+  std::mt19937_64 gen(8);
+  std::normal_distribution<double> normal;
+  std::vector<double> pa, na, pb, nb;
+  for (int i = 0; i < 60; ++i) {
+    const double x = normal(gen) + 1.0;
+    pa.push_back(std::round(x * 3) / 3);
+    pb.push_back(std::round((0.5 * x + normal(gen)) * 3) / 3);
+  }
+  for (int i = 0; i < 40; ++i) {
+    const double y = normal(gen);
+    na.push_back(std::round(y * 3) / 3);
+    nb.push_back(std::round((0.5 * y + normal(gen)) * 3) / 3);
+  }
+  const PairedDeLongResult r = PairedDeLong(pa, na, pb, nb, 0.95);
+  std::vector<double> a10, a01, b10, b01;
+  BruteComponents(pa, na, a10, a01);
+  BruteComponents(pb, nb, b10, b01);
+  const double var = (Cov(a10, a10) + Cov(b10, b10) - 2 * Cov(a10, b10)) / 60.0 +
+                     (Cov(a01, a01) + Cov(b01, b01) - 2 * Cov(a01, b01)) / 40.0;
+  EXPECT_NEAR(r.auc_a, RocAuc(pa, na), 1e-12);
+  EXPECT_NEAR(r.auc_b, RocAuc(pb, nb), 1e-12);
+  EXPECT_NEAR(r.variance, var, 1e-12);
+  EXPECT_NEAR(r.z, (r.auc_a - r.auc_b) / std::sqrt(var), 1e-9);
+  EXPECT_NEAR(r.p_value, 2 * (1 - NormalCdf(std::abs(r.z))), 1e-12);
+  // A score against itself: no difference, zero variance, p = 1.
+  const PairedDeLongResult same = PairedDeLong(pa, na, pa, na, 0.95);
+  EXPECT_EQ(same.difference, 0.0);
+  EXPECT_NEAR(same.variance, 0.0, 1e-15);
+  EXPECT_EQ(same.p_value, 1.0);
+}
+
+TEST(Wilson, KnownValues) {
+  const Interval w = WilsonInterval(8, 10, 0.95);
+  EXPECT_NEAR(w.lower, 0.4901624715, 1e-9);
+  EXPECT_NEAR(w.upper, 0.9433178485, 1e-9);
+  const Interval zero = WilsonInterval(0, 20, 0.95);
+  EXPECT_EQ(zero.lower, 0.0);
+  EXPECT_NEAR(zero.upper, 0.1611, 1e-4);
+  EXPECT_FALSE(WilsonInterval(0, 0, 0.95).defined);
+}
+
+TEST(Bootstrap, PercentileAndBcaIntervals) {
+  std::vector<double> reps;
+  for (int i = 0; i < 1001; ++i) reps.push_back(i / 1000.0);  // uniform on [0, 1]
+  const Interval p = PercentileInterval(reps, 0.95);
+  EXPECT_NEAR(p.lower, 0.025, 1e-12);
+  EXPECT_NEAR(p.upper, 0.975, 1e-12);
+  // With the estimate at the replicates' median and a symmetric jackknife, BCa = percentile.
+  const std::vector<double> jack = {0.4, 0.5, 0.6};
+  const Interval b = BcaInterval(reps, 0.5, jack, 0.95);
+  ASSERT_TRUE(b.defined);
+  EXPECT_NEAR(b.lower, 0.025, 1e-3);
+  EXPECT_NEAR(b.upper, 0.975, 1e-3);
+  // An estimate below every replicate leaves z0 infinite: undefined.
+  EXPECT_FALSE(BcaInterval(reps, -1.0, jack, 0.95).defined);
+  EXPECT_FALSE(BcaInterval(reps, 0.5, std::vector<double>{0.5, 0.5}, 0.95).defined);
+  // A skewed bootstrap distribution moves BCa away from the percentile interval.
+  const Interval shifted = BcaInterval(reps, 0.6, jack, 0.95);
+  ASSERT_TRUE(shifted.defined);
+  EXPECT_GT(shifted.lower, p.lower);
+}
+
+}  // namespace
+}  // namespace pcid::stats

@@ -40,9 +40,10 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   ClusterBootstrap(ptrs, o, auc, ap);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("cluster bootstrap: %lld replicates x %d channels x %d rows (%d clusters), %d threads: "
-              "%.3f s (AUC and AP per replicate; target <= 5 s)\n",
-              static_cast<long long>(replicates), kChannels, kRows, kClusters, threads, secs);
+  std::printf(
+      "cluster bootstrap: %lld replicates x %d channels x %d rows (%d clusters), %d threads: "
+      "%.3f s (AUC and AP per replicate; target <= 5 s)\n",
+      static_cast<long long>(replicates), kChannels, kRows, kClusters, threads, secs);
   std::printf("check: channel 0 replicate 0 AUC %.6f AP %.6f\n", auc[0][0], ap[0][0]);
   return secs <= 5.0 ? 0 : 1;
 }

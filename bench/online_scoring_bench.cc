@@ -40,7 +40,8 @@ void BM_MonitorScore(benchmark::State& state) {
   Eigen::RowVector2d x(256, 256);
   for (int i = 0; i <= kHorizon; ++i) {
     p.states.row(i) = x;
-    if (i < kHorizon) p.commands.row(i) = x + Eigen::RowVector2d(8 * rng.Normal(), 8 * rng.Normal());
+    if (i < kHorizon)
+      p.commands.row(i) = x + Eigen::RowVector2d(8 * rng.Normal(), 8 * rng.Normal());
     x += Eigen::RowVector2d(3.0, -2.0);
   }
   double sink = 0;

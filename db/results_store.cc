@@ -90,6 +90,34 @@ CREATE TABLE IF NOT EXISTS rollouts(
   rmse REAL,
   PRIMARY KEY (run_id, predictor, window_id));
 
+CREATE TABLE IF NOT EXISTS intervals(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  channel TEXT NOT NULL,
+  subset TEXT NOT NULL,
+  metric TEXT NOT NULL,
+  method TEXT NOT NULL CHECK (method IN ('cluster_bootstrap', 'bca', 'delong', 'wilson')),
+  level REAL NOT NULL,
+  estimate REAL,
+  lower REAL,
+  upper REAL,
+  replicates INTEGER,
+  seed INTEGER,
+  PRIMARY KEY (run_id, channel, subset, metric, method, level));
+
+CREATE TABLE IF NOT EXISTS paired_tests(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  channel_a TEXT NOT NULL,
+  channel_b TEXT NOT NULL,
+  subset TEXT NOT NULL,
+  method TEXT NOT NULL,
+  auc_a REAL,
+  auc_b REAL,
+  difference REAL,
+  variance REAL,
+  z REAL,
+  p_value REAL,
+  PRIMARY KEY (run_id, channel_a, channel_b, subset, method));
+
 -- Every score row beside what its window is; label is 1 for perturbed rows, 0 for nominal test
 -- rows and NULL for calibration and base rows.
 CREATE VIEW IF NOT EXISTS labeled_scores AS
@@ -109,6 +137,12 @@ struct ResultsStore::Prepared {
             "message) VALUES (?,?,?,?,?,?,?,?,?,?,?,?)")),
         rollout(db.Prepare("INSERT OR REPLACE INTO rollouts(run_id, predictor, window_id, rmse) "
                            "VALUES (?,?,?,?)")),
+        interval(db.Prepare(
+            "INSERT OR REPLACE INTO intervals(run_id, channel, subset, metric, method, level, "
+            "estimate, lower, upper, replicates, seed) VALUES (?,?,?,?,?,?,?,?,?,?,?)")),
+        paired(db.Prepare(
+            "INSERT OR REPLACE INTO paired_tests(run_id, channel_a, channel_b, subset, method, "
+            "auc_a, auc_b, difference, variance, z, p_value) VALUES (?,?,?,?,?,?,?,?,?,?,?)")),
         param(db.Prepare("INSERT OR REPLACE INTO run_params(run_id, name, value) VALUES (?,?,?)")),
         episode(
             db.Prepare("INSERT INTO episodes(run_id, episode, split, frames) VALUES (?,?,?,?)")),
@@ -119,7 +153,7 @@ struct ResultsStore::Prepared {
             db.Prepare("INSERT OR REPLACE INTO scores(window_id, channel, value) VALUES (?,?,?)")),
         metric(db.Prepare("INSERT OR REPLACE INTO metrics(run_id, channel, subset, metric, value) "
                           "VALUES (?,?,?,?,?)")) {}
-  Statement fit, rollout, param, episode, window, score, metric;
+  Statement fit, rollout, interval, paired, param, episode, window, score, metric;
 };
 
 std::string UtcNow() {
@@ -234,6 +268,38 @@ void ResultsStore::InsertFit(const FitRow& f) {
 void ResultsStore::InsertRollout(std::int64_t run_id, const std::string& predictor,
                                  std::int64_t window_id, double rmse) {
   prepared_->rollout.Bind(1, run_id).Bind(2, predictor).Bind(3, window_id).Bind(4, rmse).Run();
+}
+
+void ResultsStore::InsertInterval(const IntervalRow& r) {
+  Statement& st = prepared_->interval;
+  st.Bind(1, r.run_id)
+      .Bind(2, r.channel)
+      .Bind(3, r.subset)
+      .Bind(4, r.metric)
+      .Bind(5, r.method)
+      .Bind(6, r.level)
+      .Bind(7, r.estimate)
+      .Bind(8, r.lower)
+      .Bind(9, r.upper)
+      .Bind(10, r.replicates)
+      .Bind(11, r.seed);
+  st.Run();
+}
+
+void ResultsStore::InsertPairedTest(const PairedTestRow& r) {
+  Statement& st = prepared_->paired;
+  st.Bind(1, r.run_id)
+      .Bind(2, r.channel_a)
+      .Bind(3, r.channel_b)
+      .Bind(4, r.subset)
+      .Bind(5, r.method)
+      .Bind(6, r.auc_a)
+      .Bind(7, r.auc_b)
+      .Bind(8, r.difference)
+      .Bind(9, r.variance)
+      .Bind(10, r.z)
+      .Bind(11, r.p_value);
+  st.Run();
 }
 
 void ResultsStore::SetModelPath(std::int64_t run_id, const std::string& path) {

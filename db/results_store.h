@@ -52,6 +52,21 @@ struct FitRow {
   std::string message;
 };
 
+// One interval of one metric (see the README's schema for methods and subsets).
+struct IntervalRow {
+  std::int64_t run_id = 0;
+  std::string channel, subset, metric, method;
+  double level = 0.95;
+  std::optional<double> estimate, lower, upper;
+  std::optional<std::int64_t> replicates, seed;
+};
+
+struct PairedTestRow {
+  std::int64_t run_id = 0;
+  std::string channel_a, channel_b, subset, method;
+  double auc_a = 0, auc_b = 0, difference = 0, variance = 0, z = 0, p_value = 1;
+};
+
 // One score of one window, joined with what the window is.
 struct ScoreRow {
   std::int64_t window_id = 0;
@@ -87,6 +102,8 @@ class ResultsStore {
   void InsertRollout(std::int64_t run_id, const std::string& predictor, std::int64_t window_id,
                      double rmse);
   void SetModelPath(std::int64_t run_id, const std::string& path);
+  void InsertInterval(const IntervalRow& row);
+  void InsertPairedTest(const PairedTestRow& row);
 
   // Readers.
   std::optional<double> Param(std::int64_t run_id, const std::string& name);

@@ -6,6 +6,7 @@ configure_file(pcid_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/pcid_version.h @ONL
 
 add_library(pcid_eval
   channels.cc config.cc dataset.cc empirical.cc models.cc monitor.cc perturb.cc protocol.cc rollout.cc
+  uncertainty.cc
   run_command.cc sha256.cc simulator.cc standardize.cc training.cc window.cc zarr.cc)
 target_include_directories(pcid_eval PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(pcid_eval

@@ -187,7 +187,7 @@ Config ParseConfig(const std::string& toml_text, const std::string& where) {
   top.Get("num_threads", c.num_threads);
   top.Get("model_out", c.model_out);
   for (const char* t : {"data", "simulator", "split", "scores", "protocol", "ensemble", "history",
-                        "direct", "plant", "channels", "trigger", "rollout"}) {
+                        "direct", "plant", "channels", "trigger", "rollout", "intervals"}) {
     top.Mark(t);
   }
   top.RejectUnknown();
@@ -268,6 +268,11 @@ Config ParseConfig(const std::string& toml_text, const std::string& where) {
   Section rollout(Sub(root, "rollout", where), "rollout", where);
   rollout.Get("windows", c.rollout_windows);
   rollout.RejectUnknown();
+
+  Section intervals(Sub(root, "intervals", where), "intervals", where);
+  intervals.Get("replicates", c.intervals.replicates);
+  intervals.Get("level", c.intervals.level);
+  intervals.RejectUnknown();
 
   ValidateConfig(c, where);
   return c;
@@ -350,6 +355,9 @@ void ValidateConfig(const Config& c, const std::string& w) {
           "trigger.score", "unknown channel \"" + c.trigger.score + "\"");
   require(c.trigger.level > 0 && c.trigger.level < 1, "trigger.level", "must be in (0, 1)");
   require(c.rollout_windows >= 1, "rollout.windows", "must be >= 1");
+  require(c.intervals.replicates >= 2 && c.intervals.replicates <= 10000000, "intervals.replicates",
+          "must lie in [2, 10000000]");
+  require(c.intervals.level > 0 && c.intervals.level < 1, "intervals.level", "must be in (0, 1)");
   require(!c.protocol.families.empty(), "protocol.families", "must not be empty");
   std::set<std::string> seen_family;
   for (const std::string& f : c.protocol.families) {
@@ -426,6 +434,8 @@ std::string ToToml(const Config& c) {
                    {"spread_calibration_windows", c.channels.spread_calibration_windows}}},
       {"trigger", toml::table{{"score", c.trigger.score}, {"level", c.trigger.level}}},
       {"rollout", toml::table{{"windows", c.rollout_windows}}},
+      {"intervals",
+       toml::table{{"replicates", c.intervals.replicates}, {"level", c.intervals.level}}},
   };
   std::ostringstream out;
   out << t << "\n";

@@ -64,6 +64,11 @@ struct TriggerConfig {
   double level = 0.95;          // k = 1 + ceil(level (B - 1)), tau = d_(k) over calibration windows
 };
 
+struct IntervalConfig {
+  std::int64_t replicates = 2000;  // cluster-bootstrap replicates over test episodes
+  double level = 0.95;
+};
+
 struct Config {
   std::uint64_t seed = 0;
   std::string db = "results.sqlite";
@@ -75,12 +80,12 @@ struct Config {
   ScoreConfig scores;
   ProtocolConfig protocol;
   std::int64_t ensemble_members = 5;  // M
-  PredictorConfig ensemble = [] {  // f_m(z~_i, a~_i) -> Delta z~
+  PredictorConfig ensemble = [] {     // f_m(z~_i, a~_i) -> Delta z~
     PredictorConfig p;
     p.hidden = {16};
     return p;
   }();
-  PredictorConfig history = [] {      // (z~_{i-3..i}, a~_{i-4..i-1}, a~_i) -> Delta z~
+  PredictorConfig history = [] {  // (z~_{i-3..i}, a~_{i-4..i-1}, a~_i) -> Delta z~
     PredictorConfig p;
     p.hidden = {16};
     return p;
@@ -97,8 +102,9 @@ struct Config {
   ChannelConfig channels;
   TriggerConfig trigger;
   std::int64_t rollout_windows = 700;  // test windows for rollout RMSE_K
-  int num_threads = 2;                 // fits and scoring run on this many threads
-  std::string model_out;               // where to save the fitted models ("" = beside the db)
+  IntervalConfig intervals;
+  int num_threads = 2;    // fits and scoring run on this many threads
+  std::string model_out;  // where to save the fitted models ("" = beside the db)
 };
 
 // Every channel a run writes, in the order reports list them.

@@ -12,6 +12,7 @@
 #include "eval/random.h"
 #include "eval/rollout.h"
 #include "eval/training.h"
+#include "eval/uncertainty.h"
 #include "pcid_version.h"
 #include "stats/metrics.h"
 
@@ -406,6 +407,18 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
     tx.Commit();
   }
   progress("metrics", 1, 1);
+  progress("intervals", 0, 1);
+  {
+    IntervalOptions io;
+    io.replicates = config.intervals.replicates;
+    io.level = config.intervals.level;
+    io.seed = DeriveSeed(config.seed, {Tag("bootstrap")});
+    io.num_threads = threads;
+    db::Transaction tx(store.db());
+    WriteIntervals(store, run_id, io);
+    tx.Commit();
+  }
+  progress("intervals", 1, 1);
   summary.model_path =
       config.model_out.empty() ? DefaultModelPath(config.db, run_id) : config.model_out;
   models.code_version = kPcidCodeVersion;
@@ -440,6 +453,16 @@ void WriteMetrics(db::ResultsStore& store, std::int64_t run_id) {
       store.InsertMetric(run_id, channel, subset, "n_pos", np);
       store.InsertMetric(run_id, channel, subset, "n_neg", nn);
       store.InsertMetric(run_id, channel, subset, "prevalence", np / (np + nn));
+      if (channel == "trigger") {  // detection rate on this subset's positives
+        double hits = 0;
+        for (double v : positives) hits += v;
+        store.InsertMetric(run_id, channel, subset, "rate", hits / np);
+      }
+    }
+    if (channel == "trigger" && !negatives.empty()) {  // false-alarm rate on nominal test rows
+      double alarms = 0;
+      for (double v : negatives) alarms += v;
+      store.InsertMetric(run_id, channel, "nominal", "rate", alarms / double(negatives.size()));
     }
   }
 }

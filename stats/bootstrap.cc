@@ -32,7 +32,8 @@ RankedScores::RankedScores(std::span<const double> scores, std::span<const std::
   neg_per_cluster_.assign(static_cast<std::size_t>(num_clusters), 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t c = cluster[order[i]];
-    if (c < 0 || c >= num_clusters) throw std::invalid_argument("RankedScores: cluster out of range");
+    if (c < 0 || c >= num_clusters)
+      throw std::invalid_argument("RankedScores: cluster out of range");
     cluster_[i] = c;
     positive_[i] = positive[order[i]] ? 1 : 0;
     (positive_[i] ? pos_per_cluster_ : neg_per_cluster_)[static_cast<std::size_t>(c)] += 1.0;

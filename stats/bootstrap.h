@@ -38,8 +38,8 @@ class RankedScores {
 
  private:
   std::int32_t num_clusters_;
-  std::vector<std::int32_t> cluster_;    // rows in descending score order
-  std::vector<std::uint8_t> positive_;   // same order
+  std::vector<std::int32_t> cluster_;     // rows in descending score order
+  std::vector<std::uint8_t> positive_;    // same order
   std::vector<std::uint32_t> group_end_;  // end (exclusive) of each tie group
   std::vector<double> pos_per_cluster_, neg_per_cluster_;
 };
@@ -55,8 +55,9 @@ void ReplicateCounts(std::uint64_t seed, std::int64_t replicate, std::int32_t nu
                      std::vector<double>& counts);
 
 // auc[k][r], ap[k][r] for every channel k and replicate r. All channels must share clusters.
-void ClusterBootstrap(std::span<const RankedScores* const> channels, const BootstrapOptions& options,
-                      std::vector<std::vector<double>>& auc, std::vector<std::vector<double>>& ap);
+void ClusterBootstrap(std::span<const RankedScores* const> channels,
+                      const BootstrapOptions& options, std::vector<std::vector<double>>& auc,
+                      std::vector<std::vector<double>>& ap);
 
 // Leave-one-cluster-out values (for BCa's acceleration): jack_auc[c] with cluster c removed.
 void ClusterJackknife(const RankedScores& channel, std::vector<double>& jack_auc,

@@ -26,7 +26,7 @@ std::vector<double> Finite(std::span<const double> v) {
 // For each v in `values`: the number of entries of the sorted pool below v, plus half of those
 // equal to v (binary search, O(log n) each).
 void CountBelowHalfTies(std::span<const double> values, const std::vector<double>& sorted_pool,
-              std::vector<double>& out) {
+                        std::vector<double>& out) {
   out.resize(values.size());
   for (std::size_t i = 0; i < values.size(); ++i) {
     const auto lo = std::lower_bound(sorted_pool.begin(), sorted_pool.end(), values[i]);
@@ -146,7 +146,7 @@ PairedDeLongResult PairedDeLong(std::span<const double> pos_a, std::span<const d
                (Covariance(a01, a01) + Covariance(b01, b01) - 2 * Covariance(a01, b01)) / Q;
   if (r.variance > 0) {
     r.z = r.difference / std::sqrt(r.variance);
-    r.p_value = 2.0 * (1.0 - NormalCdf(std::abs(r.z)));
+    r.p_value = 2.0 * NormalCdf(-std::abs(r.z));  // the lower tail keeps tiny p-values
     const double half = NormalQuantile((1.0 + level) / 2.0) * std::sqrt(r.variance);
     r.interval = {r.difference - half, r.difference + half, true};
   } else {

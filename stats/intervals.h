@@ -52,7 +52,7 @@ DeLongResult DeLong(std::span<const double> positives, std::span<const double> n
 
 // Paired DeLong test of two AUCs computed on the same rows (positives and negatives in the same
 // order for both scores): Var(A - B) = (S10_aa + S10_bb - 2 S10_ab) / P + (same for S01) / Q,
-// z = (A - B) / sqrt(Var), two-sided p = 2 (1 - Phi(|z|)); interval (A - B) -+ z_level sqrt(Var).
+// z = (A - B) / sqrt(Var), two-sided p = 2 Phi(-|z|); interval (A - B) -+ z_level sqrt(Var).
 struct PairedDeLongResult {
   double auc_a = 0.0, auc_b = 0.0;
   double difference = 0.0;

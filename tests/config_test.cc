@@ -36,7 +36,8 @@ TEST(Config, DefaultIsThePapersProtocol) {
 }
 
 TEST(Config, ShippedConfigFilesParse) {
-  const Config paper = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_paper_arch.toml");
+  const Config paper =
+      LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_paper_arch.toml");
   EXPECT_EQ(paper.ensemble.hidden, (std::vector<int>{256, 256, 256, 256}));
   EXPECT_EQ(paper.ensemble.activation, "silu");
   EXPECT_EQ(paper.direct.hidden.size(), 5u);
@@ -80,8 +81,7 @@ TEST(Config, RejectsUnknownAndOutOfRangeKeys) {
             std::string::npos);
   EXPECT_NE(ErrorOf("[direct]\nminimizer = \"adam\"\n").find("direct.minimizer"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("[trigger]\nscore = \"nothing\"\n").find("trigger.score"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf("[trigger]\nscore = \"nothing\"\n").find("trigger.score"), std::string::npos);
   EXPECT_NE(ErrorOf("[history]\nlinear_skip = 3\n").find("expected true or false"),
             std::string::npos);
 }

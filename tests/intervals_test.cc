@@ -1,3 +1,5 @@
+#include "stats/intervals.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -5,7 +7,6 @@
 #include <random>
 
 #include "stats/bootstrap.h"
-#include "stats/intervals.h"
 #include "stats/metrics.h"
 
 namespace pcid::stats {

@@ -15,4 +15,4 @@ target_link_libraries(pcid_eval
   PRIVATE pcid_warnings PkgConfig::BLOSC)
 
 add_executable(pcid pcid_main.cc)
-target_link_libraries(pcid PRIVATE pcid_eval Boost::program_options pcid_warnings)
+target_link_libraries(pcid PRIVATE pcid_eval pcid_reports Boost::program_options pcid_warnings)

@@ -12,6 +12,7 @@
 #include "eval/monitor.h"
 #include "eval/run_command.h"
 #include "pcid_version.h"
+#include "reports/report.h"
 
 namespace po = boost::program_options;
 using namespace pcid;
@@ -27,6 +28,8 @@ Commands:
   run       fit the predictors, sample windows, perturb them, score every channel, write
             every row to SQLite and save the fitted models
   score     score proposals online with a saved model set (no database)
+  report    tables and figures of a run, from the database (md, latex, csv, html)
+  compare   several runs side by side: seed-to-seed spread, paired rerun differences
   config    print the built-in default configuration (configs/pusht.toml)
   version   print the code version recorded in each run
 
@@ -65,6 +68,33 @@ int RunMain(const std::vector<std::string>& args) {
   const std::int64_t run_id = eval::ExecuteRun(config, std::clog);
   eval::PrintPooledTable(config.db, run_id, std::cout);
   std::cout << "run_id " << run_id << " complete in " << config.db << "\n";
+  return 0;
+}
+
+int ReportMain(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "pcid report --db FILE [--run ID] [--format md|latex|csv|html] [--out DIR]\n\n"
+      "Writes the paper's tables for one run -- detection with 95 % episode-bootstrap intervals\n"
+      "(Table 2), paired differences, rollout RMSE, per-family AUC, detection by family and\n"
+      "rho, the trigger's operating point, the plant fit, each channel's meaning -- read from\n"
+      "the database alone. html adds SVG figures in one self-contained page; csv writes one\n"
+      "file per table with full-precision numbers.\n\nOptions");
+  std::string db = "results.sqlite", format = "md", out = "report";
+  std::int64_t run = 0;
+  opts.add_options()("help,h", "show this help")("db", po::value(&db), "results database")(
+      "run", po::value(&run), "run id (default: the latest complete run)")(
+      "format", po::value(&format), "md | latex | csv | html (default md)")(
+      "out", po::value(&out), "output directory (default ./report)");
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).run(), vm);
+  po::notify(vm);
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return 0;
+  }
+  for (const std::string& path : reports::WriteReport(db, run, format, out)) {
+    std::cout << path << "\n";
+  }
   return 0;
 }
 
@@ -144,6 +174,7 @@ int main(int argc, char** argv) {
   try {
     if (command == "run") return RunMain(args);
     if (command == "score") return ScoreMain(args);
+    if (command == "report") return ReportMain(args);
     if (command == "config") {
       std::cout << eval::DefaultConfigText();
       return 0;

@@ -82,6 +82,29 @@ double AveragePrecision(std::span<const double> positives, std::span<const doubl
   return ap;
 }
 
+std::vector<std::pair<double, double>> RocCurve(std::span<const double> positives,
+                                                std::span<const double> negatives) {
+  RejectNaN(positives, "RocCurve");
+  RejectNaN(negatives, "RocCurve");
+  std::vector<std::pair<double, double>> curve = {{0.0, 0.0}};
+  if (positives.empty() || negatives.empty()) return curve;
+  std::vector<Labeled> rows = Pool(positives, negatives);
+  std::sort(rows.begin(), rows.end(),
+            [](const Labeled& x, const Labeled& y) { return x.score > y.score; });
+  const double P = static_cast<double>(positives.size()), Q = static_cast<double>(negatives.size());
+  double tp = 0, fp = 0;
+  for (std::size_t i = 0; i < rows.size();) {
+    std::size_t j = i;
+    while (j < rows.size() && rows[j].score == rows[i].score) {
+      (rows[j].positive ? tp : fp) += 1.0;
+      ++j;
+    }
+    curve.emplace_back(fp / Q, tp / P);
+    i = j;
+  }
+  return curve;
+}
+
 double QuantileLinear(std::vector<double> values, double alpha) {
   if (values.empty()) throw std::invalid_argument("QuantileLinear: empty sample");
   if (!(alpha >= 0.0 && alpha <= 1.0))

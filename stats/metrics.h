@@ -31,6 +31,12 @@ double RocAuc(std::span<const double> positives, std::span<const double> negativ
 // P / (P + Q), not 1/2. Returns NaN when P = 0. NaN scores are rejected (std::invalid_argument).
 double AveragePrecision(std::span<const double> positives, std::span<const double> negatives);
 
+// The empirical ROC curve: (false-positive rate, true-positive rate) at every distinct threshold,
+// from (0, 0) to (1, 1), tied scores entering together (a diagonal step). Its trapezoidal area
+// equals RocAuc.
+std::vector<std::pair<double, double>> RocCurve(std::span<const double> positives,
+                                                std::span<const double> negatives);
+
 // Empirical alpha-quantile with linear interpolation between order statistics (numpy's default
 // "linear" method, type 7 of Hyndman and Fan): with x_(0) <= ... <= x_(n-1) and h = alpha (n - 1),
 //   Q = x_(floor h) + (h - floor h) (x_(floor h + 1) - x_(floor h)).

@@ -1,0 +1,288 @@
+#include "reports/figures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "stats/metrics.h"
+
+namespace pcid::reports {
+namespace {
+
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                         "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+// A plotting frame: data coordinates to pixels, with axes and ticks.
+struct Frame {
+  double x0, y0, w, h;            // pixel box of the plot area
+  double xmin, xmax, ymin, ymax;  // data range
+  bool logx = false, logy = false;
+  double X(double x) const {
+    const double t =
+        logx ? (std::log10(x) - std::log10(xmin)) / (std::log10(xmax) - std::log10(xmin))
+             : (x - xmin) / (xmax - xmin);
+    return x0 + std::clamp(t, 0.0, 1.0) * w;
+  }
+  double Y(double y) const {
+    const double t =
+        logy ? (std::log10(y) - std::log10(ymin)) / (std::log10(ymax) - std::log10(ymin))
+             : (y - ymin) / (ymax - ymin);
+    return y0 + h - std::clamp(t, 0.0, 1.0) * h;
+  }
+};
+
+// xticks = 0 leaves the x axis without ticks (bar charts).
+void Axes(std::ostringstream& o, const Frame& f, const std::string& xlabel,
+          const std::string& ylabel, int xticks = 5, int yticks = 5) {
+  o << "<rect x='" << f.x0 << "' y='" << f.y0 << "' width='" << f.w << "' height='" << f.h
+    << "' fill='none' stroke='#444'/>";
+  auto tick = [&](bool xaxis, double v) {
+    if (xaxis) {
+      const double px = f.X(v);
+      o << "<line x1='" << px << "' y1='" << f.y0 + f.h << "' x2='" << px << "' y2='"
+        << f.y0 + f.h + 4 << "' stroke='#444'/><text x='" << px << "' y='" << f.y0 + f.h + 16
+        << "' font-size='10' text-anchor='middle'>" << Num(v) << "</text>";
+    } else {
+      const double py = f.Y(v);
+      o << "<line x1='" << f.x0 - 4 << "' y1='" << py << "' x2='" << f.x0 << "' y2='" << py
+        << "' stroke='#444'/><text x='" << f.x0 - 6 << "' y='" << py + 3
+        << "' font-size='10' text-anchor='end'>" << Num(v) << "</text>";
+    }
+  };
+  for (int axis = 0; axis < 2; ++axis) {
+    const bool xa = axis == 0;
+    if (xa && xticks == 0) continue;
+    const bool lg = xa ? f.logx : f.logy;
+    const double lo = xa ? f.xmin : f.ymin, hi = xa ? f.xmax : f.ymax;
+    if (lg) {
+      for (double d = std::floor(std::log10(lo)); d <= std::ceil(std::log10(hi)); d += 1.0) {
+        const double v = std::pow(10.0, d);
+        if (v >= lo * 0.999 && v <= hi * 1.001) tick(xa, v);
+      }
+    } else {
+      const int n = xa ? xticks : yticks;
+      for (int i = 0; i <= n; ++i) tick(xa, lo + (hi - lo) * i / n);
+    }
+  }
+  o << "<text x='" << f.x0 + f.w / 2 << "' y='" << f.y0 + f.h + 32
+    << "' font-size='11' text-anchor='middle'>" << xlabel << "</text>";
+  o << "<text x='" << f.x0 - 50 << "' y='" << f.y0 + f.h / 2 << "' font-size='11' "
+    << "text-anchor='middle' transform='rotate(-90 " << f.x0 - 50 << " " << f.y0 + f.h / 2 << ")'>"
+    << ylabel << "</text>";
+}
+
+std::string Svg(double width, double height, const std::string& body) {
+  std::ostringstream o;
+  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << width << "' height='" << height
+    << "' viewBox='0 0 " << width << " " << height << "' font-family='sans-serif'>" << body
+    << "</svg>";
+  return o.str();
+}
+
+std::vector<std::pair<std::string, double>> LabeledValues(db::Database& db, std::int64_t run,
+                                                          const std::string& channel) {
+  db::Statement st = db.Prepare(
+      "SELECT COALESCE(family, 'nominal'), value FROM labeled_scores WHERE run_id = ? AND "
+      "channel = ? AND label IS NOT NULL");
+  st.Bind(1, run).Bind(2, channel);
+  std::vector<std::pair<std::string, double>> out;
+  while (st.Step()) out.emplace_back(st.ColumnText(0), st.ColumnDouble(1));
+  return out;
+}
+
+Figure Distributions(db::Database& db, std::int64_t run, const std::string& score,
+                     const std::vector<std::string>& families, double tau) {
+  const auto rows = LabeledValues(db, run, score);
+  std::map<std::string, std::vector<double>> by;
+  double lo = 1e300, hi = 0;
+  for (const auto& [f, v] : rows) {
+    by[f].push_back(v);
+    if (v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
+  }
+  if (!(lo < hi)) lo = 0.1, hi = 10;
+  lo = std::pow(10.0, std::floor(std::log10(lo)));
+  hi = std::pow(10.0, std::ceil(std::log10(hi)));
+  constexpr int kBins = 30;
+  auto hist = [&](const std::vector<double>& v) {
+    std::vector<double> h(kBins, 0.0);
+    for (double x : v) {
+      const double t =
+          (std::log10(std::max(x, lo)) - std::log10(lo)) / (std::log10(hi) - std::log10(lo));
+      h[static_cast<std::size_t>(std::clamp(int(t * kBins), 0, kBins - 1))] +=
+          1.0 / double(v.size());
+    }
+    return h;
+  };
+  const std::vector<double> nominal = hist(by["nominal"]);
+  std::ostringstream o;
+  const int cols = 3;
+  const double pw = 260, ph = 150;
+  for (std::size_t k = 0; k < families.size(); ++k) {
+    const double ox = 60 + double(k % cols) * (pw + 70), oy = 30 + double(k / cols) * (ph + 70);
+    const std::vector<double> fam = hist(by[families[k]]);
+    const double ymax = std::max(*std::max_element(nominal.begin(), nominal.end()),
+                                 *std::max_element(fam.begin(), fam.end())) *
+                            1.1 +
+                        1e-9;
+    Frame f{ox, oy, pw, ph, lo, hi, 0.0, ymax, true, false};
+    Axes(o, f, score + " (log scale)", "fraction", 5, 4);
+    for (int b = 0; b < kBins; ++b) {
+      const double e0 =
+          std::pow(10.0, std::log10(lo) + (std::log10(hi) - std::log10(lo)) * b / kBins);
+      const double e1 =
+          std::pow(10.0, std::log10(lo) + (std::log10(hi) - std::log10(lo)) * (b + 1) / kBins);
+      for (int s = 0; s < 2; ++s) {
+        const double v = s == 0 ? nominal[std::size_t(b)] : fam[std::size_t(b)];
+        if (v <= 0) continue;
+        o << "<rect x='" << f.X(e0) << "' y='" << f.Y(v) << "' width='" << f.X(e1) - f.X(e0)
+          << "' height='" << f.Y(0) - f.Y(v) << "' fill='" << (s == 0 ? "#888" : kColors[k % 8])
+          << "' fill-opacity='" << (s == 0 ? 0.45 : 0.55) << "'/>";
+      }
+    }
+    o << "<line x1='" << f.X(tau) << "' y1='" << oy << "' x2='" << f.X(tau) << "' y2='" << oy + ph
+      << "' stroke='black' stroke-dasharray='5,3'/>";
+    o << "<text x='" << ox + pw / 2 << "' y='" << oy - 8 << "' font-size='12' text-anchor='middle'>"
+      << families[k] << " vs nominal (grey)</text>";
+  }
+  const double rows_n = double((families.size() + cols - 1) / cols);
+  return {"distributions", "Score distributions by family with the threshold",
+          Svg(60 + cols * (pw + 70), 30 + rows_n * (ph + 70), o.str()),
+          "Histograms of " + score + " for the 700 nominal test rows (grey) and each family's " +
+              "perturbed rows, log-scale bins; the dashed line is tau (paper figure 4)."};
+}
+
+Figure Detection(db::Database& db, std::int64_t run, const std::vector<std::string>& families,
+                 const std::vector<double>& rhos) {
+  std::ostringstream o;
+  if (rhos.empty()) return {"detection", "Detection by family and rho", Svg(10, 10, ""), ""};
+  const double xmin = rhos.front(), xmax = rhos.size() > 1 ? rhos.back() : rhos.front() + 1;
+  Frame f{70, 20, 480, 260, xmin, xmax, 0.0, 1.0};
+  Axes(o, f, "rho", "detection fraction", int(rhos.size()) - 1 > 0 ? int(rhos.size()) - 1 : 1, 5);
+  // Detection rates per cell from the metrics table: subsets "cell:<family>:<rho>".
+  std::map<std::pair<std::string, double>, double> rate;
+  {
+    db::Statement st = db.Prepare(
+        "SELECT subset, value FROM metrics WHERE run_id = ? AND channel = 'trigger' AND "
+        "metric = 'rate' AND subset LIKE 'cell:%'");
+    st.Bind(1, run);
+    while (st.Step()) {
+      const std::string subset = st.ColumnText(0);
+      const std::size_t colon = subset.rfind(':');
+      rate[{subset.substr(5, colon - 5), std::stod(subset.substr(colon + 1))}] = st.ColumnDouble(1);
+    }
+  }
+  for (std::size_t k = 0; k < families.size(); ++k) {
+    std::string pts;
+    for (double r : rhos) {
+      const auto it = rate.find({families[k], r});
+      if (it == rate.end()) continue;
+      const double v = it->second;
+      pts += Num(f.X(r)) + "," + Num(f.Y(v)) + " ";
+      o << "<circle cx='" << f.X(r) << "' cy='" << f.Y(v) << "' r='3' fill='" << kColors[k % 8]
+        << "'/>";
+    }
+    o << "<polyline points='" << pts << "' fill='none' stroke='" << kColors[k % 8]
+      << "' stroke-width='2'/>";
+    o << "<text x='" << 570 << "' y='" << 30 + 16 * k << "' font-size='11' fill='" << kColors[k % 8]
+      << "'>" << families[k] << "</text>";
+  }
+  return {"detection", "Detection fraction by family and rho", Svg(660, 330, o.str()),
+          "Fraction of each cell's rows with trigger = 1 (paper figure 5)."};
+}
+
+Figure Roc(db::Database& db, std::int64_t run) {
+  std::ostringstream o;
+  Frame f{60, 20, 320, 320, 0.0, 1.0, 0.0, 1.0};
+  Axes(o, f, "false-positive rate", "true-positive rate", 5, 5);
+  o << "<line x1='" << f.X(0) << "' y1='" << f.Y(0) << "' x2='" << f.X(1) << "' y2='" << f.Y(1)
+    << "' stroke='#bbb' stroke-dasharray='3,3'/>";
+  int k = 0;
+  for (const char* ch : {"d_rms", "r_spread", "d_max", "r_state", "u", "d_plant"}) {
+    std::vector<double> pos, neg;
+    for (const auto& [fam, v] : LabeledValues(db, run, ch))
+      (fam == "nominal" ? neg : pos).push_back(v);
+    if (pos.empty() || neg.empty()) continue;
+    const auto curve = stats::RocCurve(pos, neg);
+    std::string pts;
+    const std::size_t step = std::max<std::size_t>(1, curve.size() / 400);
+    for (std::size_t i = 0; i < curve.size(); i += step) {
+      pts += Num(f.X(curve[i].first)) + "," + Num(f.Y(curve[i].second)) + " ";
+    }
+    pts += Num(f.X(curve.back().first)) + "," + Num(f.Y(curve.back().second));
+    o << "<polyline points='" << pts << "' fill='none' stroke='" << kColors[k % 8]
+      << "' stroke-width='1.8'/>";
+    o << "<text x='400' y='" << 40 + 16 * k << "' font-size='11' fill='" << kColors[k % 8] << "'>"
+      << ch << "</text>";
+    ++k;
+  }
+  return {"roc", "ROC curves of the main channels", Svg(480, 380, o.str()),
+          "Empirical ROC curves, nominal test rows against all perturbed rows."};
+}
+
+Figure RolloutBars(db::Database& db, std::int64_t run) {
+  std::ostringstream o;
+  struct Bar {
+    std::string name;
+    double mean, sd;
+  };
+  std::vector<Bar> bars;
+  for (const char* p : {"ensemble", "history", "direct"}) {
+    db::Statement st = db.Prepare(
+        "SELECT AVG(rmse), COUNT(*), SUM(rmse * rmse) FROM rollouts WHERE run_id = ? AND "
+        "predictor = ?");
+    st.Bind(1, run).Bind(2, p);
+    st.Step();
+    const double m = st.ColumnDouble(0), n = double(st.ColumnInt(1));
+    const double sd =
+        n > 1 ? std::sqrt(std::max(0.0, (st.ColumnDouble(2) - n * m * m) / (n - 1))) : 0;
+    bars.push_back({p, m, sd});
+  }
+  double lo = 1e300, hi = 0;
+  for (const Bar& b : bars) {
+    if (b.mean > 0) lo = std::min(lo, b.mean), hi = std::max(hi, b.mean + b.sd);
+  }
+  if (!(lo < hi)) lo = 1e-6, hi = 1;
+  lo = std::pow(10.0, std::floor(std::log10(lo)) - 1);
+  hi = std::pow(10.0, std::ceil(std::log10(hi)));
+  Frame f{90, 20, 360, 260, 0, 3, lo, hi, false, true};
+  Axes(o, f, "", "RMSE_32 (standardized, log scale)", 0, 4);
+  for (std::size_t i = 0; i < bars.size(); ++i) {
+    const double cx = f.X(double(i) + 0.5);
+    const double m = std::max(bars[i].mean, lo);
+    o << "<rect x='" << cx - 40 << "' y='" << f.Y(m) << "' width='80' height='" << f.Y(lo) - f.Y(m)
+      << "' fill='" << kColors[i] << "' fill-opacity='0.7'/>";
+    if (bars[i].sd > 0) {
+      o << "<line x1='" << cx << "' y1='" << f.Y(std::max(bars[i].mean - bars[i].sd, lo))
+        << "' x2='" << cx << "' y2='" << f.Y(bars[i].mean + bars[i].sd) << "' stroke='black'/>";
+    }
+    o << "<text x='" << cx << "' y='" << f.y0 + f.h + 30 << "' font-size='12' "
+      << "text-anchor='middle'>" << bars[i].name << " " << Num(bars[i].mean) << "</text>";
+  }
+  return {"rollouts", "Rollout RMSE by predictor", Svg(480, 330, o.str()),
+          "Mean 32-step rollout RMSE with one standard deviation (paper figure 3)."};
+}
+
+}  // namespace
+
+std::vector<Figure> BuildFigures(db::Database& db, std::int64_t run,
+                                 const std::string& trigger_score,
+                                 const std::vector<std::string>& families,
+                                 const std::vector<double>& rhos) {
+  double tau = 1.0;
+  {
+    db::Statement st = db.Prepare("SELECT value FROM run_params WHERE run_id = ? AND name = 'tau'");
+    st.Bind(1, run);
+    if (st.Step()) tau = st.ColumnDouble(0);
+  }
+  return {Distributions(db, run, trigger_score, families, tau), Detection(db, run, families, rhos),
+          Roc(db, run), RolloutBars(db, run)};
+}
+
+}  // namespace pcid::reports

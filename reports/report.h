@@ -1,0 +1,71 @@
+// Report generators. Everything a report shows is read from the results database (SQL over the
+// runs, run_params, metrics, intervals, paired_tests, rollouts and score rows); nothing is
+// recomputed from in-memory results of a run.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "db/database.h"
+
+namespace pcid::reports {
+
+// A table cell: text, or a number with an optional interval.
+struct Cell {
+  std::string text;
+  double value = std::nan("");
+  double lower = std::nan("");
+  double upper = std::nan("");
+  bool has_interval = false;
+  int digits = 3;  // significant decimals in md / latex / html; csv prints full precision
+  static Cell Text(std::string t) { return Cell{std::move(t)}; }
+  static Cell Number(double v, int digits = 3) {
+    return Cell{"", v, std::nan(""), std::nan(""), false, digits};
+  }
+  static Cell Estimate(double v, double lo, double hi, int digits = 3) {
+    return Cell{"", v, lo, hi, true, digits};
+  }
+};
+
+struct Table {
+  std::string id;  // file stem for csv
+  std::string title;
+  std::vector<std::string> header;
+  std::vector<std::vector<Cell>> rows;
+  std::string note;
+};
+
+struct Figure {
+  std::string id, title, svg, caption;
+};
+
+struct Report {
+  std::int64_t run_id = 0;
+  std::string title;
+  std::vector<std::pair<std::string, std::string>> run_info;
+  std::vector<Table> tables;
+  std::vector<Figure> figures;  // rendered in html only
+};
+
+// The latest complete run when run_id is 0. Throws std::runtime_error for a missing or
+// incomplete run.
+std::int64_t ResolveRun(db::Database& db, std::int64_t run_id);
+
+// Builds the report of one run: the paper's Table 2 with 95 % episode-bootstrap intervals, paired
+// differences, rollout RMSE, per-family AUC, detection by family and rho, the trigger's operating
+// point, the plant fit, and each channel's meaning; with `figures`, the SVG figures too.
+Report BuildReport(db::Database& db, std::int64_t run_id, bool figures);
+
+std::string RenderMarkdown(const Report& report);
+std::string RenderLatex(const Report& report);
+std::string RenderHtml(const Report& report);
+// One CSV file per table, named <table id>.csv, in `dir`; returns the paths written.
+std::vector<std::string> WriteCsv(const Report& report, const std::string& dir);
+
+// Writes the report in `format` (md | latex | csv | html) into `dir`; returns the paths written.
+std::vector<std::string> WriteReport(const std::string& db_path, std::int64_t run_id,
+                                     const std::string& format, const std::string& dir);
+
+}  // namespace pcid::reports

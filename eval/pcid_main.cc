@@ -1,6 +1,7 @@
 // pcid: evaluate runtime monitors at the prediction-control interface. A thin command line over
 // the eval, db and reports libraries.
 #include <boost/program_options.hpp>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -12,6 +13,7 @@
 #include "eval/monitor.h"
 #include "eval/run_command.h"
 #include "pcid_version.h"
+#include "reports/compare.h"
 #include "reports/report.h"
 
 namespace po = boost::program_options;
@@ -42,7 +44,7 @@ int RunMain(const std::vector<std::string>& args) {
       "Runs the evaluation protocol and writes one run (params, episodes, windows, scores,\n"
       "metrics) into the database, then prints pooled AUC/AP per channel read back from it.\n"
       "With no --data it runs on the embedded PushT pusher simulator.\n\nOptions");
-  std::string config_path, data, db, protocol;
+  std::string config_path, data, db, protocol, seeds;
   std::uint64_t seed = 0;
   opts.add_options()("help,h", "show this help")(
       "config", po::value(&config_path),
@@ -50,6 +52,8 @@ int RunMain(const std::vector<std::string>& args) {
       "data", po::value(&data), "a .zarr replay-buffer directory or a LeRobot-style .csv file")(
       "db", po::value(&db), "results database file (default from config: results.sqlite)")(
       "seed", po::value(&seed), "run seed (overrides the config)")(
+      "seeds", po::value(&seeds),
+      "A..B: one run per seed A, A+1, ..., B into the same database, two at a time")(
       "protocol", po::value(&protocol), "fixed | rerun (overrides the config)");
   po::variables_map vm;
   po::store(po::command_line_parser(args).options(opts).run(), vm);
@@ -65,6 +69,26 @@ int RunMain(const std::vector<std::string>& args) {
   if (vm.count("seed")) config.seed = seed;
   if (vm.count("protocol")) config.protocol.name = protocol;
   eval::ValidateConfig(config, "command line");
+  if (!seeds.empty()) {
+    const std::size_t dots = seeds.find("..");
+    std::uint64_t first = 0, last = 0;
+    try {
+      if (dots == std::string::npos) throw std::invalid_argument(seeds);
+      first = std::stoull(seeds.substr(0, dots));
+      last = std::stoull(seeds.substr(dots + 2));
+    } catch (const std::exception&) {
+      throw po::error("--seeds takes A..B with whole numbers A <= B, not '" + seeds + "'");
+    }
+    if (first > last || last - first > 10000) {
+      throw po::error("--seeds takes A..B with A <= B (at most 10,001 seeds)");
+    }
+    const std::vector<std::int64_t> ids = eval::ExecuteSeedRuns(config, first, last, std::clog);
+    std::cout << "runs";
+    for (std::int64_t id : ids) std::cout << " " << id;
+    std::cout << " complete in " << config.db << " (compare them with: pcid compare --db "
+              << config.db << ")\n";
+    return 0;
+  }
   const std::int64_t run_id = eval::ExecuteRun(config, std::clog);
   eval::PrintPooledTable(config.db, run_id, std::cout);
   std::cout << "run_id " << run_id << " complete in " << config.db << "\n";
@@ -95,6 +119,35 @@ int ReportMain(const std::vector<std::string>& args) {
   for (const std::string& path : reports::WriteReport(db, run, format, out)) {
     std::cout << path << "\n";
   }
+  return 0;
+}
+
+int CompareMain(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "pcid compare --db FILE [RUN_ID ...]\n\n"
+      "Prints (Markdown) the pooled AUC and AP of every main channel for each run with the\n"
+      "mean, standard deviation and range across runs (seed-to-seed spread; fixed and rerun\n"
+      "protocols side by side), and for each rerun-protocol run the paired AUC differences\n"
+      "between consecutive rho values of every family with cluster-bootstrap intervals. With\n"
+      "no run ids, every complete run in the database.\n\nOptions");
+  std::string db = "results.sqlite";
+  std::vector<std::int64_t> runs;
+  reports::CompareOptions co;
+  opts.add_options()("help,h", "show this help")("db", po::value(&db), "results database")(
+      "replicates", po::value(&co.replicates), "bootstrap replicates (default 2000)")(
+      "run", po::value(&runs)->multitoken(), "run ids (also accepted as plain arguments)");
+  po::positional_options_description positional;
+  positional.add("run", -1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
+  po::notify(vm);
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return 0;
+  }
+  if (!std::filesystem::exists(db)) throw std::runtime_error(db + ": no such database");
+  db::Database database(db);
+  std::cout << reports::CompareRuns(database, runs, co);
   return 0;
 }
 
@@ -175,6 +228,7 @@ int main(int argc, char** argv) {
     if (command == "run") return RunMain(args);
     if (command == "score") return ScoreMain(args);
     if (command == "report") return ReportMain(args);
+    if (command == "compare") return CompareMain(args);
     if (command == "config") {
       std::cout << eval::DefaultConfigText();
       return 0;

@@ -8,10 +8,12 @@
 #include <iostream>
 #include <mutex>
 #include <ostream>
+#include <sstream>
 #include <vector>
 
 #include "db/results_store.h"
 #include "eval/default_config.h"
+#include "eval/parallel.h"
 #include "eval/protocol.h"
 #include "eval/simulator.h"
 #include "eval/training.h"
@@ -131,6 +133,41 @@ std::int64_t ExecuteRun(const Config& config, std::ostream& log) {
     throw;
   }
   return run_id;
+}
+
+std::vector<std::int64_t> ExecuteSeedRuns(const Config& config, std::uint64_t first,
+                                          std::uint64_t last, std::ostream& log) {
+  const auto n = static_cast<std::int64_t>(last - first + 1);
+  std::vector<std::int64_t> ids(static_cast<std::size_t>(n), 0);
+  std::mutex log_mutex;
+  { db::ResultsStore create(config.db); }  // create the schema once, before concurrent writers
+  ParallelFor(n, std::min(2, std::max(1, config.num_threads)), [&](std::int64_t i) {
+    Config c = config;
+    c.seed = first + static_cast<std::uint64_t>(i);
+    c.num_threads = 1;
+    c.model_out = "";
+    const auto t0 = std::chrono::steady_clock::now();
+    {
+      std::lock_guard<std::mutex> lock(log_mutex);
+      log << "pcid: seed " << c.seed << " started\n" << std::flush;
+    }
+    std::ostringstream run_log;
+    try {
+      ids[static_cast<std::size_t>(i)] = ExecuteRun(c, run_log);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(log_mutex);
+      log << "pcid: seed " << c.seed << " failed: " << e.what() << "\n" << std::flush;
+      throw;
+    }
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::lock_guard<std::mutex> lock(log_mutex);
+    log << "pcid: seed " << c.seed << " complete as run " << ids[static_cast<std::size_t>(i)]
+        << " (" << std::fixed << std::setprecision(1) << secs << " s)\n"
+        << std::flush;
+    log.unsetf(std::ios::floatfield);
+  });
+  return ids;
 }
 
 void PrintPooledTable(const std::string& db_path, std::int64_t run_id, std::ostream& out) {

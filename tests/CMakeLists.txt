@@ -6,7 +6,8 @@ set(PCID_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/pusht")
 
 function(pcid_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE pcid_eval PkgConfig::BLOSC GTest::gtest_main pcid_warnings)
+  target_link_libraries(${name} PRIVATE pcid_eval pcid_reports PkgConfig::BLOSC GTest::gtest_main
+                                        pcid_warnings)
   target_compile_definitions(${name} PRIVATE PCID_TEST_DATA_DIR="${PCID_TEST_DATA_DIR}"
                                              PCID_BINARY="$<TARGET_FILE:pcid>"
                                              PCID_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -23,3 +24,4 @@ add_dependencies(protocol_test pcid)
 pcid_test(predictors_test predictors_test.cc)
 pcid_test(channels_test channels_test.cc test_util.cc)
 pcid_test(intervals_test intervals_test.cc)
+pcid_test(reports_test reports_test.cc test_util.cc)

@@ -1,0 +1,32 @@
+// Comparing runs: metrics of several runs side by side with their seed-to-seed spread, and, for
+// rerun-protocol runs, paired per-cell differences across rho with cluster-bootstrap intervals.
+// Reads only the results database.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "db/database.h"
+
+namespace pcid::reports {
+
+struct CompareOptions {
+  std::vector<std::string> channels = {"u",     "d_rms", "r_spread", "r_state",
+                                       "d_max", "r_cmd", "d_plant"};
+  std::int64_t replicates = 2000;  // for the paired rerun differences
+  std::uint64_t seed = 0;
+  double level = 0.95;
+  int num_threads = 2;
+};
+
+// A Markdown document: (1) pooled AUC and AP per channel for every run, with mean, standard
+// deviation (n - 1) and range across the runs; (2) for each rerun-protocol run, for every
+// family and consecutive pair of rho values, the paired AUC difference AUC(rho_b) - AUC(rho_a)
+// of each channel with a cluster-bootstrap interval over test episodes (the two cells share base
+// windows and operator draws, so the episode resampling keeps the pairing), and the mean paired
+// score difference over base windows.
+std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs,
+                        const CompareOptions& options);
+
+}  // namespace pcid::reports

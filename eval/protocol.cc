@@ -1,6 +1,8 @@
 #include "eval/protocol.h"
 
 #include <algorithm>
+#include <atomic>
+#include <mutex>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -289,13 +291,17 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
   // Every channel of every window.
   std::vector<WindowScores> scores(pending.size());
   models.tau = std::numeric_limits<double>::infinity();
+  std::atomic<std::int64_t> scored{0};
+  std::mutex progress_mutex;  // progress lines come from worker threads
   ParallelFor(chunks, threads, [&](std::int64_t c) {
     ChannelScorer scorer(models);
-    for (std::int64_t i = c * kChunk; i < std::min(total, (c + 1) * kChunk); ++i) {
+    const std::int64_t end = std::min(total, (c + 1) * kChunk);
+    for (std::int64_t i = c * kChunk; i < end; ++i) {
       scores[static_cast<std::size_t>(i)] =
           scorer.Score(pending[static_cast<std::size_t>(i)].window);
     }
-    progress("score windows", std::min(total, (c + 1) * kChunk), total);
+    std::lock_guard<std::mutex> lock(progress_mutex);  // count and report in order
+    progress("score windows", scored += end - c * kChunk, total);
   });
 
   // Thresholds tau_d = d_(k) over the B calibration windows, for every channel (eq. 17).

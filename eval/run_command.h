@@ -20,8 +20,9 @@ std::int64_t ExecuteRun(const Config& config, std::ostream& log);
 
 // Runs seeds first..last with the same config into config.db, two runs at a time (each with
 // num_threads = 1, so every run's rows are those a single run with that seed gives). Progress
-// lines carry the seed. Returns the run ids in seed order; rethrows the first failure after the
-// other runs finish.
+// lines carry the seed. Returns the run ids in seed order (ids are assigned as runs begin, so
+// they need not increase with the seed). On a failure, runs already going finish, later seeds are
+// not started, and the first error is rethrown.
 std::vector<std::int64_t> ExecuteSeedRuns(const Config& config, std::uint64_t first,
                                           std::uint64_t last, std::ostream& log);
 

@@ -174,6 +174,18 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
              "point estimates.";
     rep.tables.push_back(std::move(t));
   }
+  // Next to the numbers: what each channel supports and does not establish.
+  {
+    Table t{"semantics",
+            "What each channel supports and does not establish (paper Table 1)",
+            {"Channel", "Supports", "Does not establish"},
+            {},
+            ""};
+    for (const ChannelInfo& c : MainChannels()) {
+      t.rows.push_back({Cell::Text(c.name), Cell::Text(c.supports), Cell::Text(c.not_established)});
+    }
+    rep.tables.push_back(std::move(t));
+  }
   // Paired differences.
   {
     Table t{"paired_differences",
@@ -307,17 +319,6 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
     num("k_v standard error", "plant_kv_se", -1);
     num("one-step RMS residual (standardized)", "plant_rms", -1);
     num("one-step RMS residual (pixels)", "plant_rms_raw", -1);
-    rep.tables.push_back(std::move(t));
-  }
-  {
-    Table t{"semantics",
-            "What each channel supports and does not establish (paper Table 1)",
-            {"Channel", "Supports", "Does not establish"},
-            {},
-            ""};
-    for (const ChannelInfo& c : MainChannels()) {
-      t.rows.push_back({Cell::Text(c.name), Cell::Text(c.supports), Cell::Text(c.not_established)});
-    }
     rep.tables.push_back(std::move(t));
   }
   if (figures) rep.figures = BuildFigures(db, run, trigger_score, families, rhos);

@@ -2,13 +2,14 @@
 
 #include <algorithm>
 #include <atomic>
-#include <mutex>
 #include <bit>
 #include <charconv>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <stdexcept>
 
+#include "db/queries.h"
 #include "eval/parallel.h"
 #include "eval/perturb.h"
 #include "eval/random.h"
@@ -391,15 +392,10 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
     }
     store.SetParam(run_id, "tau", models.tau);
     for (const char* pred : {"ensemble", "history", "direct"}) {
-      db::Statement st = store.db().Prepare(
-          "SELECT AVG(rmse), COUNT(*), SUM(rmse * rmse) FROM rollouts WHERE run_id = ? AND "
-          "predictor = ?");
-      st.Bind(1, run_id).Bind(2, pred);
-      if (st.Step() && st.ColumnInt(1) > 1) {
-        const double mean = st.ColumnDouble(0), n = double(st.ColumnInt(1));
-        const double var = std::max(0.0, (st.ColumnDouble(2) - n * mean * mean) / (n - 1.0));
-        store.SetParam(run_id, std::string("rollout_rmse_mean_") + pred, mean);
-        store.SetParam(run_id, std::string("rollout_rmse_std_") + pred, std::sqrt(var));
+      const db::RolloutSummary r = db::RolloutStats(store.db(), run_id, pred);
+      if (r.count > 1) {
+        store.SetParam(run_id, std::string("rollout_rmse_mean_") + pred, r.mean);
+        store.SetParam(run_id, std::string("rollout_rmse_std_") + pred, r.std);
       }
     }
     tx.Commit();

@@ -4,6 +4,7 @@
 #include <map>
 #include <set>
 
+#include "db/queries.h"
 #include "eval/protocol.h"
 #include "stats/bootstrap.h"
 #include "stats/intervals.h"
@@ -30,16 +31,7 @@ struct Subset {
 
 void WriteIntervals(db::ResultsStore& store, std::int64_t run_id, const IntervalOptions& o) {
   // Clusters: the run's test episodes.
-  std::map<std::int64_t, std::int32_t> cluster_of;
-  {
-    db::Statement st = store.db().Prepare(
-        "SELECT episode FROM episodes WHERE run_id = ? AND split = 'test' ORDER BY episode");
-    st.Bind(1, run_id);
-    while (st.Step()) {
-      const auto next = static_cast<std::int32_t>(cluster_of.size());
-      cluster_of[st.ColumnInt(0)] = next;
-    }
-  }
+  const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(store.db(), run_id);
   const auto C = static_cast<std::int32_t>(cluster_of.size());
   const std::vector<std::string> channels = store.Channels(run_id);
   if (C == 0 || channels.empty()) return;

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "db/queries.h"
 #include "reports/report.h"
 #include "stats/bootstrap.h"
 #include "stats/intervals.h"
@@ -51,31 +52,10 @@ void Spread(const std::vector<double>& v, double& mean, double& sd, double& lo, 
 
 void RerunDifferences(db::Database& db, std::int64_t run, const CompareOptions& o,
                       std::ostringstream& out) {
-  // Clusters: test episodes.
-  std::map<std::int64_t, std::int32_t> cluster_of;
-  {
-    db::Statement st = db.Prepare(
-        "SELECT episode FROM episodes WHERE run_id = ? AND split = 'test' ORDER BY episode");
-    st.Bind(1, run);
-    while (st.Step()) {
-      const auto next = static_cast<std::int32_t>(cluster_of.size());
-      cluster_of[st.ColumnInt(0)] = next;
-    }
-  }
+  const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(db, run);
   const auto C = static_cast<std::int32_t>(cluster_of.size());
-  std::vector<std::string> families;
-  std::vector<double> rhos;
-  {
-    db::Statement st = db.Prepare(
-        "SELECT family FROM windows WHERE run_id = ? AND role = 'perturbed' GROUP BY family "
-        "ORDER BY MIN(window_id)");
-    st.Bind(1, run);
-    while (st.Step()) families.push_back(st.ColumnText(0));
-    db::Statement sr = db.Prepare(
-        "SELECT DISTINCT rho FROM windows WHERE run_id = ? AND role = 'perturbed' ORDER BY rho");
-    sr.Bind(1, run);
-    while (sr.Step()) rhos.push_back(sr.ColumnDouble(0));
-  }
+  const std::vector<std::string> families = db::PerturbedFamilies(db, run);
+  const std::vector<double> rhos = db::PerturbedRhos(db, run);
   out << "\n## Run " << run << " (rerun protocol): paired differences across rho\n\n"
       << "delta AUC = AUC(cell at rho_b) - AUC(cell at rho_a), both cells against the same "
       << "nominal rows; " << F(100 * o.level, "%.0f") << " % cluster-bootstrap interval over test "

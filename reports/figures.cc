@@ -5,6 +5,7 @@
 #include <map>
 #include <sstream>
 
+#include "db/queries.h"
 #include "stats/metrics.h"
 
 namespace pcid::reports {
@@ -234,15 +235,8 @@ Figure RolloutBars(db::Database& db, std::int64_t run) {
   };
   std::vector<Bar> bars;
   for (const char* p : {"ensemble", "history", "direct"}) {
-    db::Statement st = db.Prepare(
-        "SELECT AVG(rmse), COUNT(*), SUM(rmse * rmse) FROM rollouts WHERE run_id = ? AND "
-        "predictor = ?");
-    st.Bind(1, run).Bind(2, p);
-    st.Step();
-    const double m = st.ColumnDouble(0), n = double(st.ColumnInt(1));
-    const double sd =
-        n > 1 ? std::sqrt(std::max(0.0, (st.ColumnDouble(2) - n * m * m) / (n - 1))) : 0;
-    bars.push_back({p, m, sd});
+    const db::RolloutSummary r = db::RolloutStats(db, run, p);
+    bars.push_back({p, r.mean, std::isnan(r.std) ? 0.0 : r.std});
   }
   double lo = 1e300, hi = 0;
   for (const Bar& b : bars) {

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "db/queries.h"
 #include "reports/figures.h"
 
 namespace pcid::reports {
@@ -219,35 +220,16 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
                                                                     {"history", {0.0022, 0.0010}},
                                                                     {"direct", {0.0226, 0.0093}}};
     for (const char* p : {"ensemble", "history", "direct"}) {
-      db::Statement st = db.Prepare(
-          "SELECT AVG(rmse), COUNT(*), SUM(rmse * rmse) FROM rollouts WHERE run_id = ? AND "
-          "predictor = ?");
-      st.Bind(1, run).Bind(2, p);
-      st.Step();
-      const double mean = st.ColumnDouble(0), n = double(st.ColumnInt(1));
-      const double sd =
-          n > 1 ? std::sqrt(std::max(0.0, (st.ColumnDouble(2) - n * mean * mean) / (n - 1)))
-                : std::nan("");
-      Cell m = Cell::Number(mean, -1), s = Cell::Number(sd, -1);
-      t.rows.push_back({Cell::Text(p), m, s, Cell::Number(n, 0), Cell::Number(paper.at(p).first, 4),
+      const db::RolloutSummary r = db::RolloutStats(db, run, p);
+      t.rows.push_back({Cell::Text(p), Cell::Number(r.mean, -1), Cell::Number(r.std, -1),
+                        Cell::Number(double(r.count), 0), Cell::Number(paper.at(p).first, 4),
                         Cell::Number(paper.at(p).second, 4)});
     }
     rep.tables.push_back(std::move(t));
   }
   // Families.
-  std::vector<std::string> families;
-  std::vector<double> rhos;
-  {
-    db::Statement st = db.Prepare(
-        "SELECT family FROM windows WHERE run_id = ? AND role = 'perturbed' GROUP BY family "
-        "ORDER BY MIN(window_id)");
-    st.Bind(1, run);
-    while (st.Step()) families.push_back(st.ColumnText(0));
-    db::Statement sr = db.Prepare(
-        "SELECT DISTINCT rho FROM windows WHERE run_id = ? AND role = 'perturbed' ORDER BY rho");
-    sr.Bind(1, run);
-    while (sr.Step()) rhos.push_back(sr.ColumnDouble(0));
-  }
+  const std::vector<std::string> families = db::PerturbedFamilies(db, run);
+  const std::vector<double> rhos = db::PerturbedRhos(db, run);
   {
     Table t{"family_auc",
             "ROC AUC by perturbation family",

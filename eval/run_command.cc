@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iomanip>
@@ -176,21 +177,35 @@ void PrintPooledTable(const std::string& db_path, std::int64_t run_id, std::ostr
       "SELECT channel, "
       "  MAX(CASE metric WHEN 'auc' THEN value END), MAX(CASE metric WHEN 'ap' THEN value END), "
       "  MAX(CASE metric WHEN 'prevalence' THEN value END) "
-      "FROM metrics WHERE run_id = ? AND subset = 'pooled' GROUP BY channel ORDER BY channel");
+      "FROM metrics WHERE run_id = ? AND subset = 'pooled' GROUP BY channel");
   st.Bind(1, run_id);
-  out << "run " << run_id << ": pooled detection (nominal test rows vs perturbed rows)\n";
-  out << "  channel      ROC AUC      AP\n";
+  struct Row {
+    std::size_t order;
+    std::string channel;
+    double auc, ap;
+  };
+  std::vector<Row> rows;
   double prevalence = 0.0;
+  const std::vector<std::string>& names = ChannelNames();
   while (st.Step()) {
-    char line[96];
-    std::snprintf(line, sizeof line, "  %-10s  %7.4f  %7.4f\n", st.ColumnText(0).c_str(),
-                  st.ColumnDouble(1), st.ColumnDouble(2));
-    out << line;
+    const std::string ch = st.ColumnText(0);
+    const auto pos =
+        static_cast<std::size_t>(std::find(names.begin(), names.end(), ch) - names.begin());
+    rows.push_back({pos, ch, st.ColumnDouble(1), st.ColumnDouble(2)});
     prevalence = st.ColumnDouble(3);
   }
+  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.order < b.order; });
+  out << "run " << run_id << ": pooled detection (nominal test rows vs perturbed rows)\n";
+  out << "  channel      ROC AUC      AP\n";
   char line[96];
+  for (const Row& r : rows) {
+    std::snprintf(line, sizeof line, "  %-10s  %7.4f  %7.4f\n", r.channel.c_str(), r.auc, r.ap);
+    out << line;
+  }
   std::snprintf(line, sizeof line, "  AP prevalence reference: %.4f\n", prevalence);
   out << line;
+  out << "  intervals, tables and figures: pcid report --db " << db_path << " --run " << run_id
+      << " --format html\n";
 }
 
 }  // namespace pcid::eval

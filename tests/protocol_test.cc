@@ -11,6 +11,7 @@
 #include "eval/monitor.h"
 #include "eval/perturb.h"
 #include "eval/run_command.h"
+#include "eval/simulator.h"
 #include "stats/metrics.h"
 #include "tests/test_util.h"
 
@@ -320,6 +321,59 @@ TEST(Cli, RunPrintsPooledTableAndErrorsAreClear) {
   EXPECT_EQ(RunCli("frobnicate", &out), 2);
   EXPECT_EQ(RunCli("run --help", &out), 0);
   EXPECT_NE(out.find("--protocol"), std::string::npos);
+
+  // Online scoring from the saved model: a good proposal, a malformed one, another good one.
+  SimulatorOptions so;
+  so.episodes = 1;
+  const Episode e = SimulateEpisodes(so, 11).front();
+  std::string good;
+  for (int i = 0; i <= kHorizon; ++i) {
+    good += (i ? "," : "") + FormatDouble(e.z(i, 0)) + "," + FormatDouble(e.z(i, 1));
+  }
+  for (int i = 0; i < kHorizon; ++i)
+    good += "," + FormatDouble(e.a(i, 0)) + "," + FormatDouble(e.a(i, 1));
+  testing::WriteText(dir + "/proposals.csv",
+                     "# header comment\n" + good + "\n1,2,3\n" + good + "\n");
+  EXPECT_EQ(
+      RunCli("score --model " + dir + "/r.run1.model.json --input " + dir + "/proposals.csv", &out),
+      1);  // one malformed line: reported, the stream goes on, exit code 1
+  EXPECT_NE(out.find("line,trigger,u,d_rms"), std::string::npos) << out;
+  EXPECT_NE(out.find("line 3: expected 130 numbers"), std::string::npos) << out;
+  EXPECT_NE(out.find("\n2,"), std::string::npos) << out;
+  EXPECT_NE(out.find("\n4,"), std::string::npos) << out;
+  EXPECT_EQ(
+      RunCli("score --model " + dir + "/missing.json --input " + dir + "/proposals.csv", &out), 1);
+  EXPECT_NE(out.find("cannot open model file"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace pcid::eval
+
+namespace pcid::eval {
+namespace {
+
+// On the real replay buffer even light fits identify the pusher's law: the plant channel
+// separates every perturbed row and the gains are PushT's.
+TEST(RealData, PlantIdentifiesPushTGainsAndSeparatesPerturbations) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const std::string db = testing::MakeTempDir("pcid-real") + "/r.sqlite";
+  Config c = FastConfig(db);
+  c.data = dir + "/pusht_cchi_v7_replay.zarr";
+  c.intervals.replicates = 50;
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(c, log);
+  db::ResultsStore store(db);
+  EXPECT_NEAR(*store.Param(run, "plant_kp"), 100.0, 0.1);
+  EXPECT_NEAR(*store.Param(run, "plant_kv"), 20.0, 0.02);
+  EXPECT_LT(*store.Param(run, "plant_rms"), 1e-4);
+  db::Statement st = store.db().Prepare(
+      "SELECT value FROM metrics WHERE run_id = ? AND channel = 'd_plant' AND subset = 'pooled' "
+      "AND metric = 'auc'");
+  st.Bind(1, run);
+  ASSERT_TRUE(st.Step());
+  EXPECT_GE(st.ColumnDouble(0), 0.999);
+  EXPECT_EQ(*store.Param(run, "episodes_read"), 206);
+  EXPECT_EQ(*store.Param(run, "frames_read"), 25650);
 }
 
 }  // namespace

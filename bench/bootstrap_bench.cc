@@ -1,12 +1,16 @@
 // Cluster-bootstrap speed: R replicates x 14 channels over the default protocol's 5,950 test rows
 // (700 nominal + 5,250 perturbed) spread over 31 test episodes, on `threads` threads.
-// Usage: bootstrap_bench [replicates=10000] [threads=2]. Scores are synthetic (the cost does not
-// depend on their values, only on rows, ties and clusters); one channel is 0/1 like `trigger`.
+// Usage: bootstrap_bench [replicates=10000] [threads=2] [DB RUN]. Without DB the scores are
+// synthetic (the cost depends on rows, ties and clusters, not on values; one channel is 0/1 like
+// `trigger`); with DB and RUN it bootstraps that run's own nominal and perturbed rows, every
+// channel, clustered by test episode.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <vector>
 
+#include "db/queries.h"
+#include "db/results_store.h"
 #include "stats/bootstrap.h"
 #include "stats/random.h"
 
@@ -23,7 +27,27 @@ int main(int argc, char** argv) {
     cluster[i] = static_cast<std::int32_t>(rng.UniformInt(0, kClusters - 1));
   }
   std::vector<RankedScores> channels;
-  for (int k = 0; k < kChannels; ++k) {
+  int rows = kRows, clusters = kClusters;
+  if (argc > 4) {
+    pcid::db::ResultsStore store(argv[3]);
+    const std::int64_t run = std::atoll(argv[4]);
+    const auto index = pcid::db::TestEpisodeIndex(store.db(), run);
+    clusters = static_cast<int>(index.size());
+    for (const std::string& ch : store.Channels(run)) {
+      const auto rs = store.Scores(run, ch, {"nominal", "perturbed"});
+      std::vector<double> s;
+      std::vector<std::uint8_t> pos;
+      std::vector<std::int32_t> cl;
+      for (const auto& r : rs) {
+        s.push_back(r.value);
+        pos.push_back(r.role == "perturbed");
+        cl.push_back(index.at(r.episode));
+      }
+      rows = static_cast<int>(s.size());
+      channels.emplace_back(s, pos, cl, clusters);
+    }
+  }
+  for (int k = 0; k < kChannels && argc <= 4; ++k) {
     std::vector<double> s(kRows);
     for (int i = 0; i < kRows; ++i) {
       s[i] = k == kChannels - 1 ? double(rng.Uniform() < (positive[i] ? 0.9 : 0.05))
@@ -43,7 +67,8 @@ int main(int argc, char** argv) {
   std::printf(
       "cluster bootstrap: %lld replicates x %d channels x %d rows (%d clusters), %d threads: "
       "%.3f s (AUC and AP per replicate; target <= 5 s)\n",
-      static_cast<long long>(replicates), kChannels, kRows, kClusters, threads, secs);
+      static_cast<long long>(replicates), static_cast<int>(channels.size()), rows, clusters,
+      threads, secs);
   std::printf("check: channel 0 replicate 0 AUC %.6f AP %.6f\n", auc[0][0], ap[0][0]);
   return secs <= 5.0 ? 0 : 1;
 }

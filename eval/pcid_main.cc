@@ -38,6 +38,19 @@ Commands:
 Run 'pcid <command> --help' for a command's options.
 )";
 
+// Parses a subcommand's options into vm; prints the help and returns false for --help.
+bool ParseOptions(const std::vector<std::string>& args, const po::options_description& opts,
+                  po::variables_map& vm,
+                  const po::positional_options_description& positional = {}) {
+  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
+  po::notify(vm);
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return false;
+  }
+  return true;
+}
+
 int RunMain(const std::vector<std::string>& args) {
   po::options_description opts(
       "pcid run [options]\n\n"
@@ -56,12 +69,7 @@ int RunMain(const std::vector<std::string>& args) {
       "A..B: one run per seed A, A+1, ..., B into the same database, two at a time")(
       "protocol", po::value(&protocol), "fixed | rerun (overrides the config)");
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!ParseOptions(args, opts, vm)) return 0;
   eval::Config config =
       config_path.empty() ? eval::DefaultConfig() : eval::LoadConfigFile(config_path);
   if (vm.count("data")) config.data = data;
@@ -110,12 +118,7 @@ int ReportMain(const std::vector<std::string>& args) {
       "format", po::value(&format), "md | latex | csv | html (default md)")(
       "out", po::value(&out), "output directory (default ./report)");
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!ParseOptions(args, opts, vm)) return 0;
   for (const std::string& path : reports::WriteReport(db, run, format, out)) {
     std::cout << path << "\n";
   }
@@ -139,12 +142,7 @@ int CompareMain(const std::vector<std::string>& args) {
   po::positional_options_description positional;
   positional.add("run", -1);
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!ParseOptions(args, opts, vm, positional)) return 0;
   if (!std::filesystem::exists(db)) throw std::runtime_error(db + ": no such database");
   db::Database database(db);
   std::cout << reports::CompareRuns(database, runs, co);
@@ -165,12 +163,7 @@ int ScoreMain(const std::vector<std::string>& args) {
                                                  "model file written by pcid run")(
       "input", po::value(&input), "proposal file, or - for standard input (default)");
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!ParseOptions(args, opts, vm)) return 0;
   if (model.empty()) throw po::error("--model is required");
   eval::Monitor monitor(eval::LoadModelSet(model));
   std::ifstream file;

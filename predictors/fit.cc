@@ -32,6 +32,16 @@ ceres::LinearSolverType LinearSolver(const std::string& name) {
   throw std::invalid_argument("unknown linear solver '" + name + "'");
 }
 
+// Copies what both of Ceres' summaries report into ours.
+template <typename CeresSummary>
+void CopySummary(const CeresSummary& s, FitSummary& out) {
+  out.iterations = static_cast<int>(s.iterations.size()) - 1;
+  out.initial_cost = s.initial_cost;
+  out.final_cost = s.final_cost;
+  out.termination = ceres::TerminationTypeToString(s.termination_type);
+  out.message = s.message;
+}
+
 }  // namespace
 
 void LinearLeastSquares(const Eigen::MatrixXd& x, const Eigen::MatrixXd& t, double ridge,
@@ -119,11 +129,7 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
     so.callbacks.push_back(&callback);
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
-    summary.iterations = static_cast<int>(s.iterations.size()) - 1;
-    summary.initial_cost = s.initial_cost;
-    summary.final_cost = s.final_cost;
-    summary.termination = ceres::TerminationTypeToString(s.termination_type);
-    summary.message = s.message;
+    CopySummary(s, summary);
   } else if (options.minimizer == "lbfgs") {
     ceres::GradientProblem problem(new MlpLeastSquaresFunction(
         &mlp, &x, &t, weights.size() ? &weights : nullptr, options.l2, options.batch_size));
@@ -139,11 +145,7 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
     so.callbacks.push_back(&callback);
     ceres::GradientProblemSolver::Summary s;
     ceres::Solve(so, problem, theta.data(), &s);
-    summary.iterations = static_cast<int>(s.iterations.size()) - 1;
-    summary.initial_cost = s.initial_cost;
-    summary.final_cost = s.final_cost;
-    summary.termination = ceres::TerminationTypeToString(s.termination_type);
-    summary.message = s.message;
+    CopySummary(s, summary);
   } else {
     throw std::invalid_argument("unknown minimizer '" + options.minimizer + "'");
   }

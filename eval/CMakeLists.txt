@@ -5,7 +5,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 configure_file(pcid_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/pcid_version.h @ONLY)
 
 add_library(pcid_eval
-  channels.cc config.cc dataset.cc empirical.cc models.cc monitor.cc perturb.cc protocol.cc rollout.cc
+  channels.cc config.cc dataset.cc empirical.cc interrupt.cc models.cc monitor.cc perturb.cc protocol.cc rollout.cc
   uncertainty.cc
   run_command.cc sha256.cc simulator.cc standardize.cc training.cc window.cc zarr.cc)
 target_include_directories(pcid_eval PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})

@@ -10,6 +10,7 @@
 #include "db/database.h"
 #include "eval/config.h"
 #include "eval/dataset.h"
+#include "eval/interrupt.h"
 #include "eval/monitor.h"
 #include "eval/run_command.h"
 #include "pcid_version.h"
@@ -90,6 +91,7 @@ int RunMain(const std::vector<std::string>& args) {
     if (first > last || last - first > 10000) {
       throw po::error("--seeds takes A..B with A <= B (at most 10,001 seeds)");
     }
+    eval::InstallInterruptHandler();
     const std::vector<std::int64_t> ids = eval::ExecuteSeedRuns(config, first, last, std::clog);
     std::cout << "runs";
     for (std::int64_t id : ids) std::cout << " " << id;
@@ -97,6 +99,7 @@ int RunMain(const std::vector<std::string>& args) {
               << config.db << ")\n";
     return 0;
   }
+  eval::InstallInterruptHandler();
   const std::int64_t run_id = eval::ExecuteRun(config, std::clog);
   eval::PrintPooledTable(config.db, run_id, std::cout);
   std::cout << "run_id " << run_id << " complete in " << config.db << "\n";
@@ -239,6 +242,9 @@ int main(int argc, char** argv) {
   } catch (const eval::ConfigError& e) {
     std::cerr << "pcid: config error: " << e.what() << "\n";
     return 2;
+  } catch (const eval::Interruption& e) {
+    std::cerr << "pcid: " << e.what() << "; the run is marked failed\n";
+    return 130;
   } catch (const eval::DataError& e) {
     std::cerr << "pcid: data error: " << e.what() << "\n";
     return 1;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "db/queries.h"
+#include "eval/interrupt.h"
 #include "eval/parallel.h"
 #include "eval/perturb.h"
 #include "eval/random.h"
@@ -233,6 +234,7 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
   progress("prepare", 1, 1);
 
   // Fit every predictor.
+  ThrowIfInterrupted();
   TrainingResult trained = TrainModels(config, p, fit_progress);
   ModelSet& models = trained.models;
   {
@@ -295,6 +297,7 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
   std::atomic<std::int64_t> scored{0};
   std::mutex progress_mutex;  // progress lines come from worker threads
   ParallelFor(chunks, threads, [&](std::int64_t c) {
+    ThrowIfInterrupted();
     ChannelScorer scorer(models);
     const std::int64_t end = std::min(total, (c + 1) * kChunk);
     for (std::int64_t i = c * kChunk; i < end; ++i) {
@@ -402,6 +405,7 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
   }
   summary.windows = total + static_cast<std::int64_t>(rollout_windows.size());
 
+  ThrowIfInterrupted();
   progress("metrics", 0, 1);
   {
     db::Transaction tx(store.db());
@@ -409,6 +413,7 @@ RunSummary WriteRun(const Config& config, const Dataset& data, db::ResultsStore&
     tx.Commit();
   }
   progress("metrics", 1, 1);
+  ThrowIfInterrupted();
   progress("intervals", 0, 1);
   {
     IntervalOptions io;

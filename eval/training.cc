@@ -3,6 +3,7 @@
 #include <cmath>
 #include <mutex>
 
+#include "eval/interrupt.h"
 #include "eval/parallel.h"
 #include "eval/random.h"
 
@@ -110,7 +111,9 @@ TrainingResult TrainModels(const Config& config, const PreparedData& data, FitPr
                                                        static_cast<std::uint64_t>(member)}),
                                      out.theta, [&](int it, double cost) {
                                        if (progress) progress->Iteration(slot, it, cost);
+                                       return !Interrupted();  // stop the fit on Ctrl-C
                                      });
+    ThrowIfInterrupted();
     result.fits[static_cast<std::size_t>(slot)] = rec;
     if (progress) progress->Finish(slot, rec);
   };

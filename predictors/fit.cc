@@ -17,7 +17,7 @@ class Callback : public ceres::IterationCallback {
  public:
   explicit Callback(const IterationFn& fn) : fn_(fn) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    if (fn_) fn_(s.iteration, s.cost);
+    if (fn_ && !fn_(s.iteration, s.cost)) return ceres::SOLVER_ABORT;
     return ceres::SOLVER_CONTINUE;
   }
 

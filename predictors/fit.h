@@ -49,8 +49,9 @@ struct FitSummary {
   int num_parameters = 0;
 };
 
-// Called after every iteration with (iteration, cost).
-using IterationFn = std::function<void(int, double)>;
+// Called after every iteration with (iteration, cost); returning false stops the fit at once
+// (termination USER_FAILURE), e.g. when the user interrupts a run.
+using IterationFn = std::function<bool(int, double)>;
 
 // Fits theta for x (inputs x n) -> t (outputs x n) with per-output weights (size outputs, or
 // empty for 1). `seed` draws the initial hidden weights. theta is resized and overwritten (or,

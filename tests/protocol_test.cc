@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "eval/interrupt.h"
 #include "eval/monitor.h"
 #include "eval/perturb.h"
 #include "eval/run_command.h"
@@ -293,6 +294,20 @@ TEST(Protocol, BadDataMarksTheRunFailedAndNotComplete) {
             1);
 }
 
+TEST(Protocol, InterruptedRunIsMarkedFailed) {
+  const std::string db = testing::MakeTempDir("pcid-interrupt") + "/r.sqlite";
+  std::ostringstream log;
+  SetInterrupted(true);
+  EXPECT_THROW(ExecuteRun(SmallConfig(db), log), Interruption);
+  SetInterrupted(false);
+  db::Database d(db);
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM runs WHERE status = 'failed' AND error LIKE "
+                  "'%interrupted%'"),
+            1);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM runs WHERE status = 'complete'"), 0);
+}
+
 int RunCli(const std::string& args, std::string* output = nullptr) {
   const std::string out_file = testing::MakeTempDir("pcid-cli") + "/out.txt";
   const int rc =
@@ -344,6 +359,18 @@ TEST(Cli, RunPrintsPooledTableAndErrorsAreClear) {
   EXPECT_EQ(
       RunCli("score --model " + dir + "/missing.json --input " + dir + "/proposals.csv", &out), 1);
   EXPECT_NE(out.find("cannot open model file"), std::string::npos) << out;
+
+  // Ctrl-C during a run: exit code 130 and the run marked failed, not left 'running'.
+  const std::string sig_db = dir + "/sig.sqlite";
+  const int rc = std::system(("(" + std::string(PCID_BINARY) + " run --db " + sig_db +
+                              " > /dev/null 2>&1 & pid=$!; sleep 3; kill -INT $pid; wait $pid)")
+                                 .c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 130);
+  db::Database sig(sig_db);
+  EXPECT_EQ(Count(sig,
+                  "SELECT COUNT(*) FROM runs WHERE status = 'failed' AND error LIKE "
+                  "'%interrupted%'"),
+            1);
 }
 
 }  // namespace

@@ -42,6 +42,18 @@ void CopySummary(const CeresSummary& s, FitSummary& out) {
   out.message = s.message;
 }
 
+// The settings both of Ceres' solvers take from our FitOptions.
+template <typename CeresOptions>
+void ApplyCommonOptions(const FitOptions& options, Callback* callback, CeresOptions& so) {
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = options.function_tolerance;
+  so.gradient_tolerance = options.gradient_tolerance;
+  so.parameter_tolerance = options.parameter_tolerance;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.callbacks.push_back(callback);
+}
+
 }  // namespace
 
 void LinearLeastSquares(const Eigen::MatrixXd& x, const Eigen::MatrixXd& t, double ridge,
@@ -119,14 +131,8 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
     so.linear_solver_type = LinearSolver(options.linear_solver);
-    so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = options.function_tolerance;
-    so.gradient_tolerance = options.gradient_tolerance;
-    so.parameter_tolerance = options.parameter_tolerance;
     so.num_threads = options.num_threads;
-    so.logging_type = ceres::SILENT;
-    so.minimizer_progress_to_stdout = false;
-    so.callbacks.push_back(&callback);
+    ApplyCommonOptions(options, &callback, so);
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     CopySummary(s, summary);
@@ -136,13 +142,7 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
     ceres::GradientProblemSolver::Options so;
     so.line_search_direction_type = ceres::LBFGS;
     so.max_lbfgs_rank = options.lbfgs_rank;
-    so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = options.function_tolerance;
-    so.gradient_tolerance = options.gradient_tolerance;
-    so.parameter_tolerance = options.parameter_tolerance;
-    so.logging_type = ceres::SILENT;
-    so.minimizer_progress_to_stdout = false;
-    so.callbacks.push_back(&callback);
+    ApplyCommonOptions(options, &callback, so);
     ceres::GradientProblemSolver::Summary s;
     ceres::Solve(so, problem, theta.data(), &s);
     CopySummary(s, summary);

@@ -30,10 +30,9 @@ std::pair<double, double> Materialized(const Tiny& t, const std::vector<double>&
   return {RocAuc(p, n), AveragePrecision(p, n)};
 }
 
-TEST(ClusterBootstrap, WeightedMetricsEqualMaterializedRowsForEveryResample) {
-  const Tiny t;
-  const RankedScores ranked(t.score, t.pos, t.cluster, 3);
-  int n = 0;
+// Calls f(counts) for each of the 27 equally likely ordered draws of three episodes.
+template <typename F>
+void ForEachDrawOfThree(F&& f) {
   for (int a = 0; a < 3; ++a) {
     for (int b = 0; b < 3; ++b) {
       for (int c = 0; c < 3; ++c) {
@@ -41,14 +40,23 @@ TEST(ClusterBootstrap, WeightedMetricsEqualMaterializedRowsForEveryResample) {
         counts[a] += 1;
         counts[b] += 1;
         counts[c] += 1;
-        const auto m = ranked.Evaluate(counts);
-        const auto [auc, ap] = Materialized(t, counts);
-        EXPECT_NEAR(m.auc, auc, 1e-12);
-        EXPECT_NEAR(m.ap, ap, 1e-12);
-        ++n;
+        f(counts);
       }
     }
   }
+}
+
+TEST(ClusterBootstrap, WeightedMetricsEqualMaterializedRowsForEveryResample) {
+  const Tiny t;
+  const RankedScores ranked(t.score, t.pos, t.cluster, 3);
+  int n = 0;
+  ForEachDrawOfThree([&](const std::vector<double>& counts) {
+    const auto m = ranked.Evaluate(counts);
+    const auto [auc, ap] = Materialized(t, counts);
+    EXPECT_NEAR(m.auc, auc, 1e-12);
+    EXPECT_NEAR(m.ap, ap, 1e-12);
+    ++n;
+  });
   EXPECT_EQ(n, 27);
 }
 
@@ -57,17 +65,9 @@ TEST(ClusterBootstrap, ReplicateDistributionMatchesTheEnumeratedOne) {
   const RankedScores ranked(t.score, t.pos, t.cluster, 3);
   // Exact distribution: the 27 equally likely ordered draws of three episodes.
   std::map<double, double> exact;
-  for (int a = 0; a < 3; ++a) {
-    for (int b = 0; b < 3; ++b) {
-      for (int c = 0; c < 3; ++c) {
-        std::vector<double> counts(3, 0.0);
-        counts[a] += 1;
-        counts[b] += 1;
-        counts[c] += 1;
-        exact[std::round(ranked.Evaluate(counts).auc * 1e9) / 1e9] += 1.0 / 27.0;
-      }
-    }
-  }
+  ForEachDrawOfThree([&](const std::vector<double>& counts) {
+    exact[std::round(ranked.Evaluate(counts).auc * 1e9) / 1e9] += 1.0 / 27.0;
+  });
   BootstrapOptions o;
   o.replicates = 54000;
   o.seed = 17;

@@ -47,6 +47,7 @@ class Statement {
   double ColumnDouble(int col) const;
   std::string ColumnText(int col) const;
   bool ColumnIsNull(int col) const;
+  sqlite3_stmt* handle() { return stmt_; }
 
  private:
   sqlite3* db_;

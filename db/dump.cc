@@ -1,0 +1,145 @@
+#include "db/dump.h"
+
+#include <charconv>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace pcid::db {
+namespace {
+
+struct Section {
+  const char* table;
+  const char* sql;  // one parameter: the run id; ORDER BY gives the fixed row order
+  std::set<int> window_columns =
+      {};  // columns holding a window id, printed as the window's ordinal
+  std::set<int> digest_columns = {};  // long text columns, printed as a 64-bit FNV-1a digest
+};
+
+// Every table a run writes, with the columns two identical runs must agree on.
+const std::vector<Section>& Sections() {
+  static const std::vector<Section> k = {
+      {"runs",
+       "SELECT status, protocol, seed, data_source, data_sha256, error FROM runs "
+       "WHERE run_id = ?1",
+       {}},
+      {"run_params", "SELECT name, value FROM run_params WHERE run_id = ?1 ORDER BY name", {}},
+      {"episodes",
+       "SELECT episode, split, frames FROM episodes WHERE run_id = ?1 "
+       "ORDER BY episode",
+       {}},
+      {"windows",
+       "SELECT window_id, role, episode, start, family, rho, base_window_id, states, "
+       "commands FROM windows WHERE run_id = ?1 ORDER BY window_id",
+       {0, 6},
+       {7, 8}},
+      {"scores",
+       "SELECT s.window_id, s.channel, s.value FROM scores s JOIN windows w "
+       "USING (window_id) WHERE w.run_id = ?1 ORDER BY s.window_id, s.channel",
+       {0}},
+      {"metrics",
+       "SELECT channel, subset, metric, value FROM metrics WHERE run_id = ?1 "
+       "ORDER BY channel, subset, metric",
+       {}},
+      {"fits",
+       "SELECT predictor, member, minimizer, iterations, initial_cost, final_cost, "
+       "termination, num_residuals, num_parameters FROM fits WHERE run_id = ?1 "
+       "ORDER BY predictor, member",
+       {}},
+      {"rollouts",
+       "SELECT predictor, window_id, rmse FROM rollouts WHERE run_id = ?1 "
+       "ORDER BY predictor, window_id",
+       {1}},
+      {"intervals",
+       "SELECT channel, subset, metric, method, level, estimate, lower, upper, "
+       "replicates, seed FROM intervals WHERE run_id = ?1 "
+       "ORDER BY channel, subset, metric, method, level",
+       {}},
+      {"paired_tests",
+       "SELECT channel_a, channel_b, subset, method, auc_a, auc_b, difference, "
+       "variance, z, p_value FROM paired_tests WHERE run_id = ?1 "
+       "ORDER BY channel_a, channel_b, subset, method",
+       {}},
+  };
+  return k;
+}
+
+std::string Digest(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ULL;
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "#%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string Shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+}  // namespace
+
+std::string DumpRun(Database& db, std::int64_t run_id) {
+  std::map<std::int64_t, std::int64_t> ordinal;  // window_id -> position within the run
+  {
+    Statement st = db.Prepare("SELECT window_id FROM windows WHERE run_id = ? ORDER BY window_id");
+    st.Bind(1, run_id);
+    while (st.Step()) {
+      const auto next = static_cast<std::int64_t>(ordinal.size());
+      ordinal[st.ColumnInt(0)] = next;
+    }
+  }
+  std::ostringstream out;
+  for (const Section& s : Sections()) {
+    out << "## " << s.table << "\n";
+    Statement st = db.Prepare(s.sql);
+    st.Bind(1, run_id);
+    while (st.Step()) {
+      sqlite3_stmt* raw = st.handle();
+      const int n = sqlite3_column_count(raw);
+      for (int c = 0; c < n; ++c) {
+        if (c) out << '|';
+        switch (sqlite3_column_type(raw, c)) {
+          case SQLITE_NULL:
+            out << "NULL";
+            break;
+          case SQLITE_INTEGER: {
+            const std::int64_t v = sqlite3_column_int64(raw, c);
+            if (s.window_columns.count(c)) {
+              const auto it = ordinal.find(v);
+              out << 'w' << (it == ordinal.end() ? -1 : it->second);
+            } else {
+              out << v;
+            }
+            break;
+          }
+          case SQLITE_FLOAT:
+            out << Shortest(sqlite3_column_double(raw, c));
+            break;
+          default:
+            out << (s.digest_columns.count(c) ? Digest(st.ColumnText(c)) : st.ColumnText(c));
+        }
+      }
+      out << '\n';
+    }
+  }
+  return out.str();
+}
+
+std::vector<std::pair<std::string, std::string>> SplitDump(const std::string& dump) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream in(dump);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("## ", 0) == 0) {
+      out.emplace_back(line.substr(3), "");
+    } else if (!out.empty()) {
+      out.back().second += line + "\n";
+    }
+  }
+  return out;
+}
+
+}  // namespace pcid::db

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "stats/random.h"
@@ -43,20 +44,78 @@ RankedScores::RankedScores(std::span<const double> scores, std::span<const std::
   }
 }
 
-RankedScores::Metrics RankedScores::Evaluate(std::span<const double> w) const {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// With w > 0: the smallest x with (x / w >= level) as doubles, so that `tp >= it` decides
+// `tp / w >= level` exactly (rounded division is monotone in x) without dividing per tie group.
+// A few nextafter steps from level * w, which is within an ulp or two of the boundary.
+double SmallestReaching(double level, double w) {
+  if (level <= 0.0) return -kInf;  // every tp >= 0 qualifies
+  double x = level * w;
+  while (x / w >= level) x = std::nextafter(x, -kInf);
+  while (!(x / w >= level)) x = std::nextafter(x, kInf);
+  return x;
+}
+
+// With w > 0: the largest x with (x / w <= level) as doubles, so that `fp <= it` decides
+// `fp / w <= level` exactly. At level 0 only fp = 0 qualifies (exact unless weights are
+// subnormal).
+double LargestWithin(double level, double w) {
+  if (level <= 0.0) return 0.0;
+  double x = level * w;
+  while (!(x / w <= level)) x = std::nextafter(x, -kInf);
+  while (std::nextafter(x, kInf) / w <= level) x = std::nextafter(x, kInf);
+  return x;
+}
+
+void CheckLevels(const OperatingPointLevels& levels, const char* what) {
+  if (!(levels.tpr >= 0.0 && levels.tpr <= 1.0 && levels.fpr >= 0.0 && levels.fpr <= 1.0)) {
+    throw std::invalid_argument(std::string(what) + ": level not in [0,1]");
+  }
+}
+
+}  // namespace
+
+RankedScores::Metrics RankedScores::Evaluate(std::span<const double> w,
+                                             const OperatingPointLevels& levels) const {
+  CheckLevels(levels, "RankedScores::Evaluate");
+  return EvaluateImpl<true>(w, levels);
+}
+
+RankedScores::Metrics RankedScores::EvaluateAucAp(std::span<const double> w) const {
+  return EvaluateImpl<false>(w, OperatingPointLevels{});
+}
+
+template <bool kAll>
+RankedScores::Metrics RankedScores::EvaluateImpl(std::span<const double> w,
+                                                 const OperatingPointLevels& levels) const {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  constexpr double kTiny = std::numeric_limits<double>::min();
   double w_pos = 0.0, w_neg = 0.0;
   for (std::int32_t c = 0; c < num_clusters_; ++c) {
     w_pos += w[static_cast<std::size_t>(c)] * pos_per_cluster_[static_cast<std::size_t>(c)];
     w_neg += w[static_cast<std::size_t>(c)] * neg_per_cluster_[static_cast<std::size_t>(c)];
   }
-  Metrics m;
-  if (w_pos <= 0.0) {
-    m.auc = m.ap = std::numeric_limits<double>::quiet_NaN();
-    return m;
-  }
+  // Divisors kept nonzero so the pass needs no branch; a metric whose class has zero weight is
+  // replaced by NaN at the end.
+  const double pos_div = w_pos > 0.0 ? w_pos : 1.0, neg_div = w_neg > 0.0 ? w_neg : 1.0;
+  const double w_all = w_pos + w_neg;
+  // ROC points are compared with the levels through exact thresholds on the weighted counts:
+  // tp >= tp_reach  <=>  tp / P_w >= levels.tpr,  fp <= fp_within  <=>  fp / Q_w <= levels.fpr.
+  const double tp_reach = kAll ? SmallestReaching(levels.tpr, pos_div) : 0.0;
+  const double fp_within = kAll ? LargestWithin(levels.fpr, neg_div) : 0.0;
   // Descending pass over tie groups: positives in a group beat every negative below it and tie
-  // with the negatives inside it; the group enters the precision-recall curve as one threshold.
-  double neg_above = 0.0, tp = 0.0, auc_num = 0.0, ap = 0.0;
+  // with the negatives inside it; the group enters the precision-recall curve as one threshold and
+  // the ROC curve as one point. For AUPR-In (ascending order, negatives retrieved) the group's
+  // threshold calls nominal everything at or below it: w_neg - neg_above_before negatives out of
+  // w_all - weight_above_before rows.
+  double neg_above = 0.0, tp = 0.0, auc_num = 0.0, ap = 0.0, in_num = 0.0;
+  // Operating points, in weighted counts; the point (0, 0) is their start. fp_at: fp of the first
+  // point reaching the TPR level (the minimum, fp being nondecreasing); tp_at: largest tp within
+  // the FPR level; det: min of fp P_w - tp Q_w, which orders the points as FPR - TPR does.
+  double fp_at = tp_reach <= 0.0 ? 0.0 : kInf, tp_at = 0.0, det = 0.0;
   std::uint32_t i = 0;
   for (const std::uint32_t end : group_end_) {
     double gp = 0.0, g = 0.0;  // positive weight, all weight of the group (branch-free)
@@ -66,14 +125,35 @@ RankedScores::Metrics RankedScores::Evaluate(std::span<const double> w) const {
       gp += wi * positive_[i];
     }
     const double gn = g - gp;
+    if constexpr (kAll) {
+      // A group without negative weight adds 0 (its denominator is kept nonzero).
+      in_num += gn * ((w_neg - neg_above) / std::max(w_all - tp - neg_above, kTiny));
+    }
     auc_num += gp * (w_neg - neg_above - gn) + 0.5 * gp * gn;
     neg_above += gn;
     tp += gp;
     // Branch-free: a group without positive weight adds 0 (its denominator is kept nonzero).
-    ap += (gp / w_pos) * (tp / std::max(tp + neg_above, std::numeric_limits<double>::min()));
+    ap += (gp / pos_div) * (tp / std::max(tp + neg_above, kTiny));
+    if constexpr (kAll) {
+      // The ROC point after this group; a zero-weight group repeats the previous point.
+      fp_at = std::min(fp_at, tp >= tp_reach ? neg_above : kInf);
+      tp_at = std::max(tp_at, neg_above <= fp_within ? tp : 0.0);
+      det = std::min(det, neg_above * w_pos - tp * w_neg);
+    }
   }
-  m.auc = w_neg > 0.0 ? auc_num / (w_pos * w_neg) : std::numeric_limits<double>::quiet_NaN();
-  m.ap = ap;
+  Metrics m;
+  const bool both = w_pos > 0.0 && w_neg > 0.0;
+  m.auc = both ? auc_num / (w_pos * w_neg) : kNaN;
+  m.ap = w_pos > 0.0 ? ap : kNaN;
+  if constexpr (kAll) {
+    // The curve ends at (1, 1); only rounding of non-integer weights can leave fp_at unset.
+    m.fpr_at_95tpr = both ? std::min(fp_at / w_neg, 1.0) : kNaN;
+    m.tpr_at_5fpr = both ? tp_at / w_pos : kNaN;
+    m.aupr_in = w_neg > 0.0 ? in_num / w_neg : kNaN;
+    m.detection_error = both ? 0.5 * (1.0 + det / (w_pos * w_neg)) : kNaN;
+  } else {
+    m.fpr_at_95tpr = m.tpr_at_5fpr = m.aupr_in = m.detection_error = kNaN;
+  }
   return m;
 }
 
@@ -86,16 +166,21 @@ void ReplicateCounts(std::uint64_t seed, std::int64_t replicate, std::int32_t nu
   }
 }
 
-void ClusterBootstrap(std::span<const RankedScores* const> channels, const BootstrapOptions& o,
-                      std::vector<std::vector<double>>& auc, std::vector<std::vector<double>>& ap) {
+namespace {
+
+// Runs every replicate of every channel and hands each result to store(k, r, metrics): all
+// metrics when kAll, else AUC and AP only (RankedScores::EvaluateAucAp).
+template <bool kAll, typename Store>
+void RunBootstrap(std::span<const RankedScores* const> channels, const BootstrapOptions& o,
+                  Store&& store) {
   const std::size_t K = channels.size();
-  auc.assign(K, std::vector<double>(static_cast<std::size_t>(o.replicates)));
-  ap.assign(K, std::vector<double>(static_cast<std::size_t>(o.replicates)));
   if (K == 0) return;
   const std::int32_t C = channels[0]->num_clusters();
   for (const RankedScores* ch : channels) {
     if (ch->num_clusters() != C) throw std::invalid_argument("ClusterBootstrap: cluster mismatch");
   }
+  // Validate the levels once, here, rather than as an exception inside a worker thread.
+  if constexpr (kAll) CheckLevels(o.levels, "ClusterBootstrap");
   std::atomic<std::int64_t> next{0};
   auto worker = [&] {
     std::vector<double> counts;
@@ -105,9 +190,11 @@ void ClusterBootstrap(std::span<const RankedScores* const> channels, const Boots
       for (std::int64_t r = begin; r < std::min(o.replicates, begin + kBlock); ++r) {
         ReplicateCounts(o.seed, r, C, counts);
         for (std::size_t k = 0; k < K; ++k) {
-          const RankedScores::Metrics m = channels[k]->Evaluate(counts);
-          auc[k][static_cast<std::size_t>(r)] = m.auc;
-          ap[k][static_cast<std::size_t>(r)] = m.ap;
+          if constexpr (kAll) {
+            store(k, static_cast<std::size_t>(r), channels[k]->Evaluate(counts, o.levels));
+          } else {
+            store(k, static_cast<std::size_t>(r), channels[k]->EvaluateAucAp(counts));
+          }
         }
       }
     }
@@ -119,6 +206,41 @@ void ClusterBootstrap(std::span<const RankedScores* const> channels, const Boots
   for (std::thread& t : pool) t.join();
 }
 
+}  // namespace
+
+void ClusterBootstrap(std::span<const RankedScores* const> channels, const BootstrapOptions& o,
+                      std::vector<std::vector<RankedScores::Metrics>>& metrics) {
+  metrics.assign(channels.size(),
+                 std::vector<RankedScores::Metrics>(static_cast<std::size_t>(o.replicates)));
+  RunBootstrap<true>(
+      channels, o,
+      [&](std::size_t k, std::size_t r, const RankedScores::Metrics& m) { metrics[k][r] = m; });
+}
+
+void ClusterBootstrap(std::span<const RankedScores* const> channels, const BootstrapOptions& o,
+                      std::vector<std::vector<double>>& auc, std::vector<std::vector<double>>& ap) {
+  const std::size_t K = channels.size();
+  auc.assign(K, std::vector<double>(static_cast<std::size_t>(o.replicates)));
+  ap.assign(K, std::vector<double>(static_cast<std::size_t>(o.replicates)));
+  RunBootstrap<false>(channels, o,
+                      [&](std::size_t k, std::size_t r, const RankedScores::Metrics& m) {
+                        auc[k][r] = m.auc;
+                        ap[k][r] = m.ap;
+                      });
+}
+
+void ClusterJackknife(const RankedScores& channel, std::vector<RankedScores::Metrics>& jack,
+                      const OperatingPointLevels& levels) {
+  const std::int32_t C = channel.num_clusters();
+  std::vector<double> w(static_cast<std::size_t>(C), 1.0);
+  jack.resize(static_cast<std::size_t>(C));
+  for (std::int32_t c = 0; c < C; ++c) {
+    w[static_cast<std::size_t>(c)] = 0.0;
+    jack[static_cast<std::size_t>(c)] = channel.Evaluate(w, levels);
+    w[static_cast<std::size_t>(c)] = 1.0;
+  }
+}
+
 void ClusterJackknife(const RankedScores& channel, std::vector<double>& jack_auc,
                       std::vector<double>& jack_ap) {
   const std::int32_t C = channel.num_clusters();
@@ -127,7 +249,7 @@ void ClusterJackknife(const RankedScores& channel, std::vector<double>& jack_auc
   jack_ap.resize(static_cast<std::size_t>(C));
   for (std::int32_t c = 0; c < C; ++c) {
     w[static_cast<std::size_t>(c)] = 0.0;
-    const RankedScores::Metrics m = channel.Evaluate(w);
+    const RankedScores::Metrics m = channel.EvaluateAucAp(w);
     jack_auc[static_cast<std::size_t>(c)] = m.auc;
     jack_ap[static_cast<std::size_t>(c)] = m.ap;
     w[static_cast<std::size_t>(c)] = 1.0;

@@ -1,11 +1,14 @@
-// The cluster bootstrap of AUC and AP over independent units (for pcid: test episodes).
+// The cluster bootstrap of AUC, AP and the operating-point metrics over independent units (for
+// pcid: test episodes).
 //
 // A replicate draws C clusters with replacement from the C clusters present; every row whose
-// cluster was drawn enters with the cluster's multiplicity as its weight. AUC and AP are then the
+// cluster was drawn enters with the cluster's multiplicity as its weight. The metrics are then the
 // weighted forms of the definitions in metrics.h:
 //   AUC_w = sum_p sum_q w_p w_q c_pq / (sum_p w_p sum_q w_q)   (half credit for ties),
 //   AP_w  = sum_n (R_n - R_{n-1}) P_n with R, P computed from weighted counts, tied scores one
 //           threshold,
+//   FprAtTpr, TprAtFpr, DetectionError from the ROC points (weighted fp / Q_w, weighted tp / P_w)
+//           at each tie group, and AuprIn as AP_w with the classes swapped and the order reversed,
 // which equal the unweighted metrics on the rows duplicated by multiplicity. Each channel is
 // sorted once; a replicate is one linear pass of weighted rank sums (no re-sorting). Replicate r
 // draws its clusters from Rng(DeriveSeed(seed, {r})), so replicate values depend on (seed, r)
@@ -19,6 +22,12 @@
 
 namespace pcid::stats {
 
+// The levels of the operating-point metrics (FprAtTpr, TprAtFpr in metrics.h), each in [0, 1].
+struct OperatingPointLevels {
+  double tpr = 0.95;  // Metrics::fpr_at_95tpr is the FPR at the first point with TPR >= tpr
+  double fpr = 0.05;  // Metrics::tpr_at_5fpr is the largest TPR over points with FPR <= fpr
+};
+
 // One score channel over a fixed set of rows, pre-sorted for weighted evaluation.
 class RankedScores {
  public:
@@ -26,17 +35,33 @@ class RankedScores {
   RankedScores(std::span<const double> scores, std::span<const std::uint8_t> positive,
                std::span<const std::int32_t> cluster, std::int32_t num_clusters);
 
+  // The weighted metrics of one replicate; each is the metrics.h function of the same name on
+  // the rows duplicated by multiplicity (the field names give the default levels).
   struct Metrics {
-    double auc = 0.0;
-    double ap = 0.0;
+    double auc = 0.0;              // RocAuc
+    double ap = 0.0;               // AveragePrecision (AUPR-Out)
+    double fpr_at_95tpr = 0.0;     // FprAtTpr(levels.tpr)
+    double tpr_at_5fpr = 0.0;      // TprAtFpr(levels.fpr)
+    double aupr_in = 0.0;          // AuprIn
+    double detection_error = 0.0;  // DetectionError
   };
-  // AUC and AP with row weight cluster_weight[cluster[row]]. NaN where a class has zero weight.
-  Metrics Evaluate(std::span<const double> cluster_weight) const;
+  // All metrics with row weight cluster_weight[cluster[row]], in one pass over the sorted rows.
+  // NaN where the class a metric needs has zero weight: ap needs positive weight, aupr_in
+  // negative weight, the others both. Levels outside [0, 1] throw std::invalid_argument.
+  Metrics Evaluate(std::span<const double> cluster_weight,
+                   const OperatingPointLevels& levels = {}) const;
+  // AUC and AP only, the same values as Evaluate's (the other fields NaN), at the cost of those
+  // two: what the auc/ap forms of ClusterBootstrap and ClusterJackknife use.
+  Metrics EvaluateAucAp(std::span<const double> cluster_weight) const;
 
   std::int32_t num_clusters() const { return num_clusters_; }
   std::size_t size() const { return cluster_.size(); }
 
  private:
+  template <bool kAll>
+  Metrics EvaluateImpl(std::span<const double> cluster_weight,
+                       const OperatingPointLevels& levels) const;
+
   std::int32_t num_clusters_;
   std::vector<std::int32_t> cluster_;     // rows in descending score order
   std::vector<std::uint8_t> positive_;    // same order
@@ -48,18 +73,30 @@ struct BootstrapOptions {
   std::int64_t replicates = 2000;
   std::uint64_t seed = 0;
   int num_threads = 2;
+  OperatingPointLevels levels;  // for the operating-point metrics
 };
 
 // Cluster multiplicities of replicate r (sum = num_clusters).
 void ReplicateCounts(std::uint64_t seed, std::int64_t replicate, std::int32_t num_clusters,
                      std::vector<double>& counts);
 
-// auc[k][r], ap[k][r] for every channel k and replicate r. All channels must share clusters.
+// metrics[k][r]: every metric of channel k in replicate r. All channels must share clusters.
+void ClusterBootstrap(std::span<const RankedScores* const> channels,
+                      const BootstrapOptions& options,
+                      std::vector<std::vector<RankedScores::Metrics>>& metrics);
+
+// auc[k][r], ap[k][r] only: the same replicates and values as above, without the cost of the
+// other metrics.
 void ClusterBootstrap(std::span<const RankedScores* const> channels,
                       const BootstrapOptions& options, std::vector<std::vector<double>>& auc,
                       std::vector<std::vector<double>>& ap);
 
-// Leave-one-cluster-out values (for BCa's acceleration): jack_auc[c] with cluster c removed.
+// Leave-one-cluster-out values (for BCa's acceleration): jack[c] is every metric with cluster c
+// removed.
+void ClusterJackknife(const RankedScores& channel, std::vector<RankedScores::Metrics>& jack,
+                      const OperatingPointLevels& levels = {});
+
+// jack_auc[c], jack_ap[c] only.
 void ClusterJackknife(const RankedScores& channel, std::vector<double>& jack_auc,
                       std::vector<double>& jack_ap);
 

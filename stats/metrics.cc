@@ -29,6 +29,12 @@ std::vector<Labeled> Pool(std::span<const double> positives, std::span<const dou
   return rows;
 }
 
+void CheckLevel(double level, const char* what) {
+  if (!(level >= 0.0 && level <= 1.0)) {
+    throw std::invalid_argument(std::string(what) + ": level not in [0,1]");
+  }
+}
+
 }  // namespace
 
 double RocAuc(std::span<const double> positives, std::span<const double> negatives) {
@@ -103,6 +109,53 @@ std::vector<std::pair<double, double>> RocCurve(std::span<const double> positive
     i = j;
   }
   return curve;
+}
+
+double FprAtTpr(std::span<const double> positives, std::span<const double> negatives,
+                double tpr_level) {
+  RejectNaN(positives, "FprAtTpr");
+  RejectNaN(negatives, "FprAtTpr");
+  CheckLevel(tpr_level, "FprAtTpr");
+  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
+  // The curve ends at (1, 1), so some point reaches any level in [0, 1].
+  for (const auto& [fpr, tpr] : RocCurve(positives, negatives)) {
+    if (tpr >= tpr_level) return fpr;
+  }
+  return 1.0;
+}
+
+double TprAtFpr(std::span<const double> positives, std::span<const double> negatives,
+                double fpr_level) {
+  RejectNaN(positives, "TprAtFpr");
+  RejectNaN(negatives, "TprAtFpr");
+  CheckLevel(fpr_level, "TprAtFpr");
+  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double best = 0.0;  // (0, 0) is on the curve and fpr_level >= 0
+  for (const auto& [fpr, tpr] : RocCurve(positives, negatives)) {
+    if (fpr <= fpr_level) best = std::max(best, tpr);
+  }
+  return best;
+}
+
+double AuprIn(std::span<const double> positives, std::span<const double> negatives) {
+  RejectNaN(positives, "AuprIn");
+  RejectNaN(negatives, "AuprIn");
+  std::vector<double> neg(negatives.begin(), negatives.end()),
+      pos(positives.begin(), positives.end());
+  for (double& s : neg) s = -s;
+  for (double& s : pos) s = -s;
+  return AveragePrecision(neg, pos);
+}
+
+double DetectionError(std::span<const double> positives, std::span<const double> negatives) {
+  RejectNaN(positives, "DetectionError");
+  RejectNaN(negatives, "DetectionError");
+  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double best = 0.5;  // (0, 0) and (1, 1)
+  for (const auto& [fpr, tpr] : RocCurve(positives, negatives)) {
+    best = std::min(best, 0.5 * (fpr + (1.0 - tpr)));
+  }
+  return best;
 }
 
 double QuantileLinear(std::vector<double> values, double alpha) {

@@ -24,6 +24,11 @@ add_dependencies(protocol_test pcid)
 pcid_test(predictors_test predictors_test.cc)
 pcid_test(channels_test channels_test.cc test_util.cc)
 pcid_test(intervals_test intervals_test.cc)
+# The scikit-learn comparison runs tests/sklearn_roc_reference.py with this interpreter (one with
+# numpy and scikit-learn, e.g. Debian's python3-sklearn); it skips when either is missing.
+set(PCID_TEST_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with scikit-learn for the tests")
+pcid_test(operating_point_test operating_point_test.cc test_util.cc)
+target_compile_definitions(operating_point_test PRIVATE PCID_PYTHON="${PCID_TEST_PYTHON}")
 pcid_test(reports_test reports_test.cc test_util.cc)
 pcid_test(regression_test regression_test.cc test_util.cc)
 add_dependencies(regression_test pcid)

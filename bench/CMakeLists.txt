@@ -3,7 +3,7 @@
 #   pusht_targets.sh       the default run on real PushT, checked against the issue targets
 if(benchmark_FOUND)
   add_executable(online_scoring_bench online_scoring_bench.cc)
-  target_link_libraries(online_scoring_bench PRIVATE pcid_eval benchmark::benchmark pcid_warnings)
+  target_link_libraries(online_scoring_bench PRIVATE pcid_app benchmark::benchmark pcid_warnings)
 else()
   message(STATUS "Google Benchmark not found: bench/online_scoring_bench is not built")
 endif()

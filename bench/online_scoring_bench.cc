@@ -11,8 +11,8 @@
 #include <iostream>
 #include <sstream>
 
-#include "eval/monitor.h"
-#include "eval/run_command.h"
+#include "eval/app/run_command.h"
+#include "eval/monitor/monitor.h"
 #include "stats/random.h"
 
 namespace {
@@ -35,19 +35,19 @@ void BM_MonitorScore(benchmark::State& state) {
   static const ModelSet models = LoadOrFit();
   Monitor monitor(models);
   // A smooth proposal in pixel units around the workspace centre.
-  Proposal p;
+  const int K = models.shape.horizon;
+  Proposal p(models.shape);
   pcid::stats::Rng rng(1);
   Eigen::RowVector2d x(256, 256);
-  for (int i = 0; i <= kHorizon; ++i) {
+  for (int i = 0; i <= K; ++i) {
     p.states.row(i) = x;
-    if (i < kHorizon)
-      p.commands.row(i) = x + Eigen::RowVector2d(8 * rng.Normal(), 8 * rng.Normal());
+    if (i < K) p.commands.row(i) = x + Eigen::RowVector2d(8 * rng.Normal(), 8 * rng.Normal());
     x += Eigen::RowVector2d(3.0, -2.0);
   }
   double sink = 0;
   for (auto _ : state) {
     const MonitorResult r = monitor.Score(p);
-    sink += r.scores.d_max;
+    sink += r.scores[ChannelId::kDMax];
     benchmark::DoNotOptimize(sink);
   }
   state.counters["members"] = static_cast<double>(models.ensemble.size());

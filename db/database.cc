@@ -39,6 +39,12 @@ Statement& Statement::Bind(int index, std::string_view value) {
   }
   return *this;
 }
+Statement& Statement::BindBlob(int index, const void* data, std::size_t size) {
+  if (sqlite3_bind_blob64(stmt_, index, data, size, SQLITE_TRANSIENT) != SQLITE_OK) {
+    Fail(db_, "bind", sql_);
+  }
+  return *this;
+}
 Statement& Statement::BindNull(int index) {
   if (sqlite3_bind_null(stmt_, index) != SQLITE_OK) Fail(db_, "bind", sql_);
   return *this;
@@ -66,6 +72,12 @@ double Statement::ColumnDouble(int col) const { return sqlite3_column_double(stm
 std::string Statement::ColumnText(int col) const {
   const unsigned char* text = sqlite3_column_text(stmt_, col);
   return text ? std::string(reinterpret_cast<const char*>(text)) : std::string();
+}
+std::string_view Statement::ColumnBlob(int col) const {
+  const void* p = sqlite3_column_blob(stmt_, col);
+  const int n = sqlite3_column_bytes(stmt_, col);
+  return p ? std::string_view(static_cast<const char*>(p), static_cast<std::size_t>(n))
+           : std::string_view();
 }
 bool Statement::ColumnIsNull(int col) const {
   return sqlite3_column_type(stmt_, col) == SQLITE_NULL;

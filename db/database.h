@@ -32,6 +32,7 @@ class Statement {
   Statement& Bind(int index, std::string_view value);
   Statement& Bind(int index, const char* value) { return Bind(index, std::string_view(value)); }
   Statement& BindNull(int index);
+  Statement& BindBlob(int index, const void* data, std::size_t size);
   template <typename T>
   Statement& Bind(int index, const std::optional<T>& value) {
     return value ? Bind(index, *value) : BindNull(index);
@@ -47,6 +48,8 @@ class Statement {
   double ColumnDouble(int col) const;
   std::string ColumnText(int col) const;
   bool ColumnIsNull(int col) const;
+  // The column's bytes (valid until the next Step or Reset).
+  std::string_view ColumnBlob(int col) const;
   sqlite3_stmt* handle() { return stmt_; }
 
  private:

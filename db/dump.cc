@@ -15,6 +15,7 @@ struct Section {
   std::set<int> window_columns =
       {};  // columns holding a window id, printed as the window's ordinal
   std::set<int> digest_columns = {};  // long text columns, printed as a 64-bit FNV-1a digest
+  bool omit_null_last = false;        // leave out the last column where it is NULL
 };
 
 // Every table a run writes, with the columns two identical runs must agree on.
@@ -24,7 +25,11 @@ const std::vector<Section>& Sections() {
        "SELECT status, protocol, seed, data_source, data_sha256, error FROM runs "
        "WHERE run_id = ?1",
        {}},
-      {"run_params", "SELECT name, value FROM run_params WHERE run_id = ?1 ORDER BY name", {}},
+      {"run_params",
+       "SELECT name, value, text FROM run_params WHERE run_id = ?1 ORDER BY name",
+       {},
+       {},
+       true},
       {"episodes",
        "SELECT episode, split, frames FROM episodes WHERE run_id = ?1 "
        "ORDER BY episode",
@@ -98,7 +103,8 @@ std::string DumpRun(Database& db, std::int64_t run_id) {
     st.Bind(1, run_id);
     while (st.Step()) {
       sqlite3_stmt* raw = st.handle();
-      const int n = sqlite3_column_count(raw);
+      int n = sqlite3_column_count(raw);
+      if (s.omit_null_last && sqlite3_column_type(raw, n - 1) == SQLITE_NULL) --n;
       for (int c = 0; c < n; ++c) {
         if (c) out << '|';
         switch (sqlite3_column_type(raw, c)) {

@@ -3,11 +3,14 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "db/database.h"
+#include "db/results_store.h"
 
 namespace pcid::db {
 
@@ -27,5 +30,68 @@ std::map<std::int64_t, std::int32_t> TestEpisodeIndex(Database& db, std::int64_t
 // in increasing order.
 std::vector<std::string> PerturbedFamilies(Database& db, std::int64_t run_id);
 std::vector<double> PerturbedRhos(Database& db, std::int64_t run_id);
+
+// Every run, or one, as the runs table has it.
+std::vector<RunRow> ListRuns(Database& db);
+std::optional<RunRow> ReadRun(Database& db, std::int64_t run_id);
+// The latest complete run, or nullopt.
+std::optional<std::int64_t> LatestCompleteRun(Database& db);
+
+// The run's channel catalogue (table `channels`) in report order.
+std::vector<ChannelRow> RunChannels(Database& db, std::int64_t run_id);
+
+// One stored metric or parameter, or nullopt.
+std::optional<double> Metric(Database& db, std::int64_t run_id, const std::string& channel,
+                             const std::string& subset, const std::string& metric);
+std::optional<double> Param(Database& db, std::int64_t run_id, const std::string& name);
+std::optional<std::string> TextParam(Database& db, std::int64_t run_id, const std::string& name);
+
+// One interval row (the one at the level nearest 0.95 when several are stored); NaN where
+// absent or NULL.
+struct IntervalValue {
+  double estimate = std::numeric_limits<double>::quiet_NaN();
+  double lower = std::numeric_limits<double>::quiet_NaN();
+  double upper = std::numeric_limits<double>::quiet_NaN();
+  double level = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t replicates = 0;
+};
+IntervalValue Interval(Database& db, std::int64_t run_id, const std::string& channel,
+                       const std::string& subset, const std::string& metric,
+                       const std::string& method);
+
+// (family, or "nominal" for a nominal row, and value) of every labeled row of a channel.
+std::vector<std::pair<std::string, double>> LabeledValues(Database& db, std::int64_t run_id,
+                                                          const std::string& channel);
+
+// One metric of a channel on every subset: subset -> value.
+std::map<std::string, double> MetricBySubset(Database& db, std::int64_t run_id,
+                                             const std::string& channel, const std::string& metric);
+
+// The paired DeLong tests of a subset, by channel pair.
+struct PairedTestSummary {
+  std::string channel_a, channel_b;
+  double p_value = 1.0;
+};
+std::vector<PairedTestSummary> PairedTests(Database& db, std::int64_t run_id,
+                                           const std::string& subset);
+
+// The ids of every complete run, in id order.
+std::vector<std::int64_t> CompleteRuns(Database& db);
+
+// Every labeled row of a channel with what a rerun comparison needs.
+struct LabeledScore {
+  std::string role;
+  std::string family;
+  double rho = 0.0;
+  std::int64_t base_window_id = 0;
+  std::int64_t episode = 0;
+  double value = 0.0;
+};
+std::vector<LabeledScore> LabeledScores(Database& db, std::int64_t run_id,
+                                        const std::string& channel);
+
+// Records where a run's data came from, once they are read.
+void SetRunData(Database& db, std::int64_t run_id, const std::string& source,
+                const std::string& sha256);
 
 }  // namespace pcid::db

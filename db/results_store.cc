@@ -1,133 +1,15 @@
 #include "db/results_store.h"
 
+#include <unistd.h>
+
+#include <bit>
 #include <chrono>
+#include <cstring>
 #include <ctime>
 
+#include "db/queries.h"
+
 namespace pcid::db {
-namespace {
-
-constexpr const char* kSchema = R"sql(
-CREATE TABLE IF NOT EXISTS schema_info(
-  key TEXT PRIMARY KEY,
-  value TEXT NOT NULL);
-
-CREATE TABLE IF NOT EXISTS runs(
-  run_id INTEGER PRIMARY KEY,
-  status TEXT NOT NULL CHECK (status IN ('running', 'complete', 'failed')),
-  protocol TEXT NOT NULL CHECK (protocol IN ('fixed', 'rerun')),
-  seed INTEGER NOT NULL,
-  config TEXT NOT NULL,
-  data_source TEXT,
-  data_sha256 TEXT,
-  code_version TEXT,
-  started_at TEXT,
-  finished_at TEXT,
-  error TEXT,
-  model_path TEXT);
-
-CREATE TABLE IF NOT EXISTS run_params(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  name TEXT NOT NULL,
-  value REAL,
-  PRIMARY KEY (run_id, name));
-
-CREATE TABLE IF NOT EXISTS episodes(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  episode INTEGER NOT NULL,
-  split TEXT NOT NULL CHECK (split IN ('train', 'calibration', 'test')),
-  frames INTEGER NOT NULL,
-  PRIMARY KEY (run_id, episode));
-
-CREATE TABLE IF NOT EXISTS windows(
-  window_id INTEGER PRIMARY KEY,
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  role TEXT NOT NULL CHECK (role IN ('calibration', 'spread_calibration', 'nominal', 'perturbed',
-                                     'base', 'rollout')),
-  episode INTEGER NOT NULL,
-  start INTEGER NOT NULL,
-  family TEXT,
-  rho REAL,
-  base_window_id INTEGER REFERENCES windows(window_id),
-  states TEXT NOT NULL,
-  commands TEXT NOT NULL,
-  FOREIGN KEY (run_id, episode) REFERENCES episodes(run_id, episode));
-CREATE INDEX IF NOT EXISTS windows_by_run_role ON windows(run_id, role);
-
-CREATE TABLE IF NOT EXISTS scores(
-  window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE CASCADE,
-  channel TEXT NOT NULL,
-  value REAL,
-  PRIMARY KEY (window_id, channel)) WITHOUT ROWID;
-CREATE INDEX IF NOT EXISTS scores_by_channel ON scores(channel);
-
-CREATE TABLE IF NOT EXISTS metrics(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  channel TEXT NOT NULL,
-  subset TEXT NOT NULL,
-  metric TEXT NOT NULL,
-  value REAL,
-  PRIMARY KEY (run_id, channel, subset, metric));
-
-CREATE TABLE IF NOT EXISTS fits(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  predictor TEXT NOT NULL,
-  member INTEGER NOT NULL,
-  minimizer TEXT,
-  iterations INTEGER,
-  initial_cost REAL,
-  final_cost REAL,
-  termination TEXT,
-  seconds REAL,
-  num_residuals INTEGER,
-  num_parameters INTEGER,
-  message TEXT,
-  PRIMARY KEY (run_id, predictor, member));
-
-CREATE TABLE IF NOT EXISTS rollouts(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  predictor TEXT NOT NULL CHECK (predictor IN ('ensemble', 'history', 'direct')),
-  window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE CASCADE,
-  rmse REAL,
-  PRIMARY KEY (run_id, predictor, window_id));
-
-CREATE TABLE IF NOT EXISTS intervals(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  channel TEXT NOT NULL,
-  subset TEXT NOT NULL,
-  metric TEXT NOT NULL,
-  method TEXT NOT NULL CHECK (method IN ('cluster_bootstrap', 'bca', 'delong', 'wilson')),
-  level REAL NOT NULL,
-  estimate REAL,
-  lower REAL,
-  upper REAL,
-  replicates INTEGER,
-  seed INTEGER,
-  PRIMARY KEY (run_id, channel, subset, metric, method, level));
-
-CREATE TABLE IF NOT EXISTS paired_tests(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  channel_a TEXT NOT NULL,
-  channel_b TEXT NOT NULL,
-  subset TEXT NOT NULL,
-  method TEXT NOT NULL,
-  auc_a REAL,
-  auc_b REAL,
-  difference REAL,
-  variance REAL,
-  z REAL,
-  p_value REAL,
-  PRIMARY KEY (run_id, channel_a, channel_b, subset, method));
-
--- Every score row beside what its window is; label is 1 for perturbed rows, 0 for nominal test
--- rows and NULL for calibration and base rows.
-CREATE VIEW IF NOT EXISTS labeled_scores AS
-  SELECT w.run_id, w.window_id, w.role, w.episode, w.start, w.family, w.rho, w.base_window_id,
-         s.channel, s.value,
-         CASE w.role WHEN 'perturbed' THEN 1 WHEN 'nominal' THEN 0 END AS label
-  FROM scores s JOIN windows w USING (window_id);
-)sql";
-
-}  // namespace
 
 struct ResultsStore::Prepared {
   explicit Prepared(Database& db)
@@ -146,14 +28,20 @@ struct ResultsStore::Prepared {
         param(db.Prepare("INSERT OR REPLACE INTO run_params(run_id, name, value) VALUES (?,?,?)")),
         episode(
             db.Prepare("INSERT INTO episodes(run_id, episode, split, frames) VALUES (?,?,?,?)")),
-        window(db.Prepare("INSERT INTO windows(run_id, role, episode, start, family, rho, "
-                          "base_window_id, states, "
-                          "commands) VALUES (?,?,?,?,?,?,?,?,?)")),
+        window(
+            db.Prepare("INSERT INTO windows(run_id, role, episode, start, family, rho, "
+                       "base_window_id, states, commands, source) VALUES (?,?,?,?,?,?,?,?,?,?)")),
         score(
             db.Prepare("INSERT OR REPLACE INTO scores(window_id, channel, value) VALUES (?,?,?)")),
         metric(db.Prepare("INSERT OR REPLACE INTO metrics(run_id, channel, subset, metric, value) "
-                          "VALUES (?,?,?,?,?)")) {}
-  Statement fit, rollout, interval, paired, param, episode, window, score, metric;
+                          "VALUES (?,?,?,?,?)")),
+        fitted(db.Prepare("INSERT OR REPLACE INTO fitted_models(run_id, predictor, member, "
+                          "architecture, theta) VALUES (?,?,?,?,?)")),
+        channel(db.Prepare(
+            "INSERT OR REPLACE INTO channels(run_id, channel, position, kind, label, definition, "
+            "equation, table1_row, supports, does_not_establish, diagnostic_vector, is_binary, "
+            "paper_auc, paper_ap) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)")) {}
+  Statement fit, rollout, interval, paired, param, episode, window, score, metric, fitted, channel;
 };
 
 std::string UtcNow() {
@@ -166,46 +54,63 @@ std::string UtcNow() {
 }
 
 ResultsStore::ResultsStore(const std::string& path) : db_(path) {
-  db_.Exec(kSchema);
-  {
-    Statement get = db_.Prepare("SELECT value FROM schema_info WHERE key = 'schema_version'");
-    if (get.Step()) {
-      const int found = std::stoi(get.ColumnText(0));
-      if (found > kSchemaVersion) {
-        throw DbError("database '" + path + "' has schema version " + std::to_string(found) +
-                      ", newer than this pcid understands (" + std::to_string(kSchemaVersion) +
-                      ")");
-      }
-    } else {
-      db_.Prepare("INSERT INTO schema_info(key, value) VALUES ('schema_version', ?)")
-          .Bind(1, std::to_string(kSchemaVersion))
-          .Run();
-    }
-  }
+  CreateOrUpgradeSchema(db_);
   prepared_ = std::make_unique<Prepared>(db_);
 }
 
 ResultsStore::~ResultsStore() = default;
 
+std::string HostName() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
 std::int64_t ResultsStore::BeginRun(const RunInfo& info) {
   Statement st = db_.Prepare(
       "INSERT INTO runs(status, protocol, seed, config, data_source, data_sha256, code_version, "
-      "started_at) VALUES ('running',?,?,?,?,?,?,?)");
-  st.Bind(1, info.protocol)
-      .Bind(2, info.seed)
-      .Bind(3, info.config)
-      .Bind(4, info.data_source)
-      .Bind(5, info.data_sha256)
-      .Bind(6, info.code_version)
-      .Bind(7, UtcNow());
+      "started_at, uuid, label, host, pid, heartbeat_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)");
+  const std::string now = UtcNow();
+  st.Bind(1, status::kRunning)
+      .Bind(2, info.protocol)
+      .Bind(3, info.seed)
+      .Bind(4, info.config)
+      .Bind(5, info.data_source)
+      .Bind(6, info.data_sha256)
+      .Bind(7, info.code_version)
+      .Bind(8, now)
+      .Bind(9, info.uuid.empty() ? NewUuid() : info.uuid)
+      .Bind(10, info.label)
+      .Bind(11, HostName())
+      .Bind(12, static_cast<std::int64_t>(getpid()))
+      .Bind(13, now);
   st.Run();
   return db_.LastInsertRowId();
+}
+
+void ResultsStore::ReopenRun(std::int64_t run_id) {
+  db_.Prepare(
+         "UPDATE runs SET status = ?, error = NULL, finished_at = NULL, host = ?, pid = ?, "
+         "heartbeat_at = ? WHERE run_id = ?")
+      .Bind(1, status::kRunning)
+      .Bind(2, HostName())
+      .Bind(3, static_cast<std::int64_t>(getpid()))
+      .Bind(4, UtcNow())
+      .Bind(5, run_id)
+      .Run();
+}
+
+void ResultsStore::Heartbeat(std::int64_t run_id) {
+  db_.Prepare("UPDATE runs SET heartbeat_at = ? WHERE run_id = ?")
+      .Bind(1, UtcNow())
+      .Bind(2, run_id)
+      .Run();
 }
 
 void ResultsStore::FinishRun(std::int64_t run_id, bool complete, const std::string& error) {
   Statement st =
       db_.Prepare("UPDATE runs SET status = ?, finished_at = ?, error = ? WHERE run_id = ?");
-  st.Bind(1, complete ? "complete" : "failed").Bind(2, UtcNow());
+  st.Bind(1, complete ? status::kComplete : status::kFailed).Bind(2, UtcNow());
   if (error.empty()) {
     st.BindNull(3);
   } else {
@@ -216,6 +121,15 @@ void ResultsStore::FinishRun(std::int64_t run_id, bool complete, const std::stri
 
 void ResultsStore::SetParam(std::int64_t run_id, const std::string& name, double value) {
   prepared_->param.Bind(1, run_id).Bind(2, name).Bind(3, value).Run();
+}
+
+void ResultsStore::SetTextParam(std::int64_t run_id, const std::string& name,
+                                const std::string& text) {
+  db_.Prepare("INSERT OR REPLACE INTO run_params(run_id, name, value, text) VALUES (?,?,NULL,?)")
+      .Bind(1, run_id)
+      .Bind(2, name)
+      .Bind(3, text)
+      .Run();
 }
 
 void ResultsStore::InsertEpisode(std::int64_t run_id, std::int64_t episode,
@@ -233,7 +147,8 @@ std::int64_t ResultsStore::InsertWindow(const WindowRow& row) {
       .Bind(6, row.rho)
       .Bind(7, row.base_window_id)
       .Bind(8, row.states_json)
-      .Bind(9, row.commands_json);
+      .Bind(9, row.commands_json)
+      .Bind(10, row.source);
   st.Run();
   return db_.LastInsertRowId();
 }
@@ -302,6 +217,83 @@ void ResultsStore::InsertPairedTest(const PairedTestRow& r) {
   st.Run();
 }
 
+void ResultsStore::InsertFittedModel(std::int64_t run_id, const FittedModelRow& row) {
+  static_assert(std::endian::native == std::endian::little, "theta is stored little-endian");
+  prepared_->fitted.Bind(1, run_id)
+      .Bind(2, row.predictor)
+      .Bind(3, row.member)
+      .Bind(4, row.architecture)
+      .BindBlob(5, row.theta.data(), row.theta.size() * sizeof(double));
+  prepared_->fitted.Run();
+}
+
+void ResultsStore::InsertChannel(std::int64_t run_id, const ChannelRow& c) {
+  prepared_->channel.Bind(1, run_id)
+      .Bind(2, c.channel)
+      .Bind(3, c.position)
+      .Bind(4, c.kind)
+      .Bind(5, c.label)
+      .Bind(6, c.definition)
+      .Bind(7, c.equation)
+      .Bind(8, c.table1_row)
+      .Bind(9, c.supports)
+      .Bind(10, c.does_not_establish)
+      .Bind(11, c.diagnostic_vector ? 1 : 0)
+      .Bind(12, c.binary ? 1 : 0)
+      .Bind(13, c.paper_auc)
+      .Bind(14, c.paper_ap);
+  prepared_->channel.Run();
+}
+
+void ResultsStore::MarkStage(std::int64_t run_id, const std::string& stage) {
+  db_.Prepare("INSERT OR REPLACE INTO stages(run_id, stage, finished_at) VALUES (?,?,?)")
+      .Bind(1, run_id)
+      .Bind(2, stage)
+      .Bind(3, UtcNow())
+      .Run();
+}
+
+std::set<std::string> ResultsStore::Stages(std::int64_t run_id) {
+  Statement st = db_.Prepare("SELECT stage FROM stages WHERE run_id = ?");
+  st.Bind(1, run_id);
+  std::set<std::string> out;
+  while (st.Step()) out.insert(st.ColumnText(0));
+  return out;
+}
+
+std::vector<FittedModelRow> ResultsStore::FittedModels(std::int64_t run_id) {
+  Statement st = db_.Prepare(
+      "SELECT predictor, member, architecture, theta FROM fitted_models WHERE run_id = ? "
+      "ORDER BY predictor, member");
+  st.Bind(1, run_id);
+  std::vector<FittedModelRow> out;
+  while (st.Step()) {
+    FittedModelRow r{st.ColumnText(0), st.ColumnInt(1), st.ColumnText(2), {}};
+    const std::string_view blob = st.ColumnBlob(3);
+    r.theta.resize(blob.size() / sizeof(double));
+    if (!blob.empty()) std::memcpy(r.theta.data(), blob.data(), r.theta.size() * sizeof(double));
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<FitRow> ResultsStore::Fits(std::int64_t run_id) {
+  Statement st = db_.Prepare(
+      "SELECT predictor, member, minimizer, iterations, initial_cost, final_cost, termination, "
+      "seconds, num_residuals, num_parameters, message FROM fits WHERE run_id = ? "
+      "ORDER BY predictor, member");
+  st.Bind(1, run_id);
+  std::vector<FitRow> out;
+  while (st.Step()) {
+    out.push_back({run_id, st.ColumnText(0), st.ColumnInt(1), st.ColumnText(2), st.ColumnInt(3),
+                   st.ColumnDouble(4), st.ColumnDouble(5), st.ColumnText(6), st.ColumnDouble(7),
+                   st.ColumnInt(8), st.ColumnInt(9), st.ColumnText(10)});
+  }
+  return out;
+}
+
+std::optional<RunRow> ResultsStore::Run(std::int64_t run_id) { return ReadRun(db_, run_id); }
+
 void ResultsStore::SetModelPath(std::int64_t run_id, const std::string& path) {
   db_.Prepare("UPDATE runs SET model_path = ? WHERE run_id = ?")
       .Bind(1, path)
@@ -314,6 +306,13 @@ std::optional<double> ResultsStore::Param(std::int64_t run_id, const std::string
   st.Bind(1, run_id).Bind(2, name);
   if (!st.Step()) return std::nullopt;
   return st.ColumnDouble(0);
+}
+
+std::optional<std::string> ResultsStore::TextParam(std::int64_t run_id, const std::string& name) {
+  Statement st = db_.Prepare("SELECT text FROM run_params WHERE run_id = ? AND name = ?");
+  st.Bind(1, run_id).Bind(2, name);
+  if (!st.Step() || st.ColumnIsNull(0)) return std::nullopt;
+  return st.ColumnText(0);
 }
 
 std::vector<std::string> ResultsStore::Channels(std::int64_t run_id) {

@@ -1,34 +1,42 @@
 // The results database: a documented SQLite contract that users query directly (see README,
-// "The results database"). This layer knows runs, windows, score channels and metrics as generic
-// rows; it knows nothing of PushT or of how a score is computed.
+// "The results database"; vocabulary in db/schema.h). This layer knows runs, windows, score
+// channels and metrics as generic rows; it knows nothing of PushT or of how a score is computed.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "db/database.h"
+#include "db/schema.h"
 
 namespace pcid::db {
 
-// Bumped whenever a table or column changes meaning; stored in schema_info.
-inline constexpr int kSchemaVersion = 1;
-
 struct RunInfo {
-  std::string protocol;  // 'fixed' | 'rerun'
+  std::string protocol;  // schema.h protocol::
   std::int64_t seed = 0;
   std::string config;  // the effective configuration, as TOML text
   std::string data_source;
   std::string data_sha256;
   std::string code_version;
+  std::string uuid;   // empty: a new one is generated
+  std::string label;  // e.g. the replication hypothesis; may be empty
+};
+
+// What the runs table says of one run.
+struct RunRow {
+  std::int64_t run_id = 0;
+  std::string uuid, label, status, protocol, config, data_source, data_sha256, code_version;
+  std::string started_at, finished_at, error, model_path, host, heartbeat_at;
+  std::int64_t seed = 0, pid = 0;
 };
 
 struct WindowRow {
   std::int64_t run_id = 0;
-  // 'calibration' | 'spread_calibration' | 'nominal' | 'perturbed' | 'base' | 'rollout'
-  std::string role;
+  std::string role;  // schema.h role::
   std::int64_t episode = 0;
   std::int64_t start = 0;
   std::optional<std::string> family;
@@ -36,6 +44,7 @@ struct WindowRow {
   std::optional<std::int64_t> base_window_id;
   std::string states_json;
   std::string commands_json;
+  std::optional<std::string> source;  // the predictor of a 'predicted' window
 };
 
 // The Ceres summary of one fit.
@@ -50,6 +59,15 @@ struct FitRow {
   double seconds = 0.0;
   std::int64_t num_residuals = 0, num_parameters = 0;
   std::string message;
+};
+
+// A fitted network's parameters, stored as soon as its fit ends so that a resumed run does not
+// refit it: the architecture as JSON text and theta as little-endian doubles.
+struct FittedModelRow {
+  std::string predictor;
+  std::int64_t member = 0;
+  std::string architecture;
+  std::vector<double> theta;
 };
 
 // One interval of one metric (see the README's schema for methods and subsets).
@@ -67,6 +85,16 @@ struct PairedTestRow {
   double auc_a = 0, auc_b = 0, difference = 0, variance = 0, z = 0, p_value = 1;
 };
 
+// One entry of the run's channel catalogue (eval/monitor/channel_catalogue.h).
+struct ChannelRow {
+  std::string channel;
+  std::int64_t position = 0;
+  std::string kind;  // "score", "component" or "decision"
+  std::string label, definition, equation, table1_row, supports, does_not_establish;
+  bool diagnostic_vector = false, binary = false;
+  std::optional<double> paper_auc, paper_ap;
+};
+
 // One score of one window, joined with what the window is.
 struct ScoreRow {
   std::int64_t window_id = 0;
@@ -79,19 +107,27 @@ struct ScoreRow {
 
 class ResultsStore {
  public:
-  // Opens or creates the database file and its schema. Refuses a file written by a newer schema.
+  // Opens or creates the database file and its schema (upgrading an older one). Refuses a file
+  // written by a newer schema.
   explicit ResultsStore(const std::string& path);
   ~ResultsStore();
 
   Database& db() { return db_; }
 
-  // Inserts a run with status 'running' and started_at = now (UTC, ISO 8601); returns run_id.
+  // Inserts a run with status 'running', started_at = now (UTC, ISO 8601), this host and process
+  // id and a first heartbeat; returns run_id.
   std::int64_t BeginRun(const RunInfo& info);
   // Marks the run 'complete' or 'failed' (with the error message) and stamps finished_at.
   void FinishRun(std::int64_t run_id, bool complete, const std::string& error = "");
+  // A failed or stale run taken up again by this process: 'running', no error, new host and pid.
+  void ReopenRun(std::int64_t run_id);
+  // Stamps heartbeat_at = now.
+  void Heartbeat(std::int64_t run_id);
 
   // Row writers. Callers group them in a Transaction; statements are prepared once and reused.
   void SetParam(std::int64_t run_id, const std::string& name, double value);
+  // A parameter that is text (value NULL), e.g. why a channel is off.
+  void SetTextParam(std::int64_t run_id, const std::string& name, const std::string& text);
   void InsertEpisode(std::int64_t run_id, std::int64_t episode, const std::string& split,
                      std::int64_t frames);
   std::int64_t InsertWindow(const WindowRow& row);
@@ -99,20 +135,28 @@ class ResultsStore {
   void InsertMetric(std::int64_t run_id, const std::string& channel, const std::string& subset,
                     const std::string& metric, double value);
   void InsertFit(const FitRow& fit);
+  void InsertFittedModel(std::int64_t run_id, const FittedModelRow& row);
   void InsertRollout(std::int64_t run_id, const std::string& predictor, std::int64_t window_id,
                      double rmse);
   void SetModelPath(std::int64_t run_id, const std::string& path);
   void InsertInterval(const IntervalRow& row);
   void InsertPairedTest(const PairedTestRow& row);
+  void InsertChannel(std::int64_t run_id, const ChannelRow& row);
+  void MarkStage(std::int64_t run_id, const std::string& stage);
 
   // Readers.
+  std::optional<RunRow> Run(std::int64_t run_id);
   std::optional<double> Param(std::int64_t run_id, const std::string& name);
+  std::optional<std::string> TextParam(std::int64_t run_id, const std::string& name);
   std::vector<std::string> Channels(std::int64_t run_id);
   // Every score of `channel` in the run, for windows whose role is one of `roles`, ordered by
   // window_id.
   std::vector<ScoreRow> Scores(std::int64_t run_id, const std::string& channel,
                                const std::vector<std::string>& roles);
   std::string RunStatus(std::int64_t run_id);
+  std::set<std::string> Stages(std::int64_t run_id);
+  std::vector<FittedModelRow> FittedModels(std::int64_t run_id);
+  std::vector<FitRow> Fits(std::int64_t run_id);
 
  private:
   struct Prepared;
@@ -122,5 +166,7 @@ class ResultsStore {
 
 // The current time in UTC as "YYYY-MM-DDTHH:MM:SSZ".
 std::string UtcNow();
+// This machine's host name.
+std::string HostName();
 
 }  // namespace pcid::db

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Cholesky>
+#include <cctype>
 #include <chrono>
 #include <memory>
 #include <stdexcept>
@@ -25,13 +26,6 @@ class Callback : public ceres::IterationCallback {
   const IterationFn& fn_;
 };
 
-ceres::LinearSolverType LinearSolver(const std::string& name) {
-  if (name == "dense_normal_cholesky") return ceres::DENSE_NORMAL_CHOLESKY;
-  if (name == "dense_qr") return ceres::DENSE_QR;
-  if (name == "cgnr") return ceres::CGNR;
-  throw std::invalid_argument("unknown linear solver '" + name + "'");
-}
-
 // Copies what both of Ceres' summaries report into ours.
 template <typename CeresSummary>
 void CopySummary(const CeresSummary& s, FitSummary& out) {
@@ -51,10 +45,66 @@ void ApplyCommonOptions(const FitOptions& options, Callback* callback, CeresOpti
   so.parameter_tolerance = options.parameter_tolerance;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
-  so.callbacks.push_back(callback);
+  if (callback) so.callbacks.push_back(callback);
+}
+
+ceres::Solver::Options TrustRegionOptions(const FitOptions& o, Callback* callback) {
+  ceres::Solver::Options so;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = o.trust_region_strategy_type;
+  so.linear_solver_type = o.linear_solver_type;
+  so.num_threads = o.num_threads;
+  ApplyCommonOptions(o, callback, so);
+  return so;
+}
+
+ceres::GradientProblemSolver::Options LineSearchOptions(const FitOptions& o, Callback* callback) {
+  ceres::GradientProblemSolver::Options so;
+  so.line_search_direction_type = o.line_search_direction_type;
+  so.max_lbfgs_rank = o.lbfgs_rank;
+  ApplyCommonOptions(o, callback, so);
+  return so;
+}
+
+std::string Lower(const char* s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
 }
 
 }  // namespace
+
+std::string MinimizerLabel(const FitOptions& o) {
+  if (o.minimizer_type == ceres::TRUST_REGION) {
+    return Lower(ceres::TrustRegionStrategyTypeToString(o.trust_region_strategy_type));
+  }
+  return Lower(ceres::LineSearchDirectionTypeToString(o.line_search_direction_type));
+}
+
+bool FitOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (batch_size < 1) return fail("batch_size must be >= 1");
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (!(l2 >= 0) || !(ridge >= 0)) return fail("l2 and ridge must be >= 0");
+  if (lbfgs_rank < 1) return fail("lbfgs_rank must be >= 1");
+  if (!(output_init_scale >= 0)) return fail("output_init_scale must be >= 0");
+  std::string ceres_error;
+  if (minimizer_type == ceres::TRUST_REGION) {
+    if (linear_solver_type != ceres::DENSE_NORMAL_CHOLESKY &&
+        linear_solver_type != ceres::DENSE_QR && linear_solver_type != ceres::CGNR) {
+      return fail("linear_solver must be dense_normal_cholesky, dense_qr or cgnr, not " +
+                  Lower(ceres::LinearSolverTypeToString(linear_solver_type)));
+    }
+    if (!TrustRegionOptions(*this, nullptr).IsValid(&ceres_error)) return fail(ceres_error);
+  } else if (!LineSearchOptions(*this, nullptr).IsValid(&ceres_error)) {
+    return fail(ceres_error);
+  }
+  return true;
+}
 
 void LinearLeastSquares(const Eigen::MatrixXd& x, const Eigen::MatrixXd& t, double ridge,
                         Eigen::MatrixXd& S, Eigen::VectorXd& b) {
@@ -76,6 +126,8 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
                   const Eigen::VectorXd& weights, const FitOptions& options, std::uint64_t seed,
                   std::vector<double>& theta, const IterationFn& on_iteration) {
   const auto t0 = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("FitMlp: " + error);
   const int P = mlp.num_parameters();
   const MlpArchitecture& arch = mlp.architecture();
   if (x.rows() != arch.inputs || t.rows() != arch.outputs || x.cols() != t.cols()) {
@@ -107,14 +159,14 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
   }
 
   FitSummary summary;
-  summary.minimizer = options.minimizer;
+  summary.minimizer = MinimizerLabel(options);
   summary.num_parameters = P;
   summary.num_residuals = t.size();
   Callback callback(on_iteration);
   const Eigen::VectorXd sqrt_w =
       weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
 
-  if (options.minimizer == "levenberg_marquardt") {
+  if (options.minimizer_type == ceres::TRUST_REGION) {
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(po);
@@ -127,27 +179,17 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
           nullptr, theta.data());
     }
     if (options.l2 > 0) problem.AddResidualBlock(new L2Cost(P, options.l2), nullptr, theta.data());
-    ceres::Solver::Options so;
-    so.minimizer_type = ceres::TRUST_REGION;
-    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    so.linear_solver_type = LinearSolver(options.linear_solver);
-    so.num_threads = options.num_threads;
-    ApplyCommonOptions(options, &callback, so);
+    const ceres::Solver::Options so = TrustRegionOptions(options, &callback);
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     CopySummary(s, summary);
-  } else if (options.minimizer == "lbfgs") {
+  } else {
     ceres::GradientProblem problem(new MlpLeastSquaresFunction(
         &mlp, &x, &t, weights.size() ? &weights : nullptr, options.l2, options.batch_size));
-    ceres::GradientProblemSolver::Options so;
-    so.line_search_direction_type = ceres::LBFGS;
-    so.max_lbfgs_rank = options.lbfgs_rank;
-    ApplyCommonOptions(options, &callback, so);
+    const ceres::GradientProblemSolver::Options so = LineSearchOptions(options, &callback);
     ceres::GradientProblemSolver::Summary s;
     ceres::Solve(so, problem, theta.data(), &s);
     CopySummary(s, summary);
-  } else {
-    throw std::invalid_argument("unknown minimizer '" + options.minimizer + "'");
   }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;

@@ -1,6 +1,8 @@
 // Fitting an Mlp to (x, t) pairs as a nonlinear least-squares problem in Ceres.
 #pragma once
 
+#include <ceres/types.h>
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -12,13 +14,17 @@
 namespace pcid::predictors {
 
 struct FitOptions {
-  // "levenberg_marquardt": Ceres' trust-region LM on residual blocks of batch_size samples with
-  //   the analytic Jacobian (memory: samples x outputs x parameters doubles).
-  // "lbfgs": Ceres' line-search L-BFGS on the same objective with a backpropagated gradient
-  //   (memory: the data and the parameters), for networks whose Jacobian would not fit.
-  std::string minimizer = "levenberg_marquardt";
-  // LM only: "dense_normal_cholesky" | "dense_qr" | "cgnr" (iterative, conjugate gradients).
-  std::string linear_solver = "dense_normal_cholesky";
+  // ceres::TRUST_REGION: Ceres' trust-region solver (trust_region_strategy_type, by default
+  //   Levenberg-Marquardt) on residual blocks of batch_size samples with the analytic Jacobian
+  //   (memory: samples x outputs x parameters doubles).
+  // ceres::LINE_SEARCH: Ceres' gradient-problem solver (line_search_direction_type, by default
+  //   L-BFGS) on the same objective with a backpropagated gradient (memory: the data and the
+  //   parameters), for networks whose Jacobian would not fit.
+  ceres::MinimizerType minimizer_type = ceres::TRUST_REGION;
+  ceres::TrustRegionStrategyType trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  ceres::LineSearchDirectionType line_search_direction_type = ceres::LBFGS;
+  // Trust region only: DENSE_NORMAL_CHOLESKY, DENSE_QR or CGNR (iterative, conjugate gradients).
+  ceres::LinearSolverType linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   int max_iterations = 50;
   int batch_size = 256;  // samples per residual block (LM) or per gradient batch (L-BFGS)
   int num_threads = 1;   // Ceres threads inside one fit; 1 keeps the fit bit-reproducible
@@ -35,7 +41,18 @@ struct FitOptions {
   // Start from the theta passed in (it must have num_parameters() entries) instead of a random
   // initialization; linear_init is then ignored.
   bool warm_start = false;
+
+  // True when Ceres would accept the options (Ceres' own Solver::Options::IsValid or
+  // GradientProblemSolver::Options::IsValid) and pcid's ranges hold: batch_size >= 1,
+  // max_iterations >= 0, tolerances, l2, ridge >= 0, lbfgs_rank >= 1, num_threads >= 1, a dense or
+  // CGNR linear solver. Otherwise false with the reason (naming the option) in *error.
+  bool IsValid(std::string* error) const;
+  bool operator==(const FitOptions&) const = default;
 };
+
+// The name a fit's minimizer is stored under: "levenberg_marquardt" or "dogleg" for the trust
+// region, the lower-case line-search direction ("lbfgs", "bfgs", ...) for line search.
+std::string MinimizerLabel(const FitOptions& options);
 
 struct FitSummary {
   std::string minimizer;
@@ -55,7 +72,8 @@ using IterationFn = std::function<bool(int, double)>;
 
 // Fits theta for x (inputs x n) -> t (outputs x n) with per-output weights (size outputs, or
 // empty for 1). `seed` draws the initial hidden weights. theta is resized and overwritten (or,
-// with warm_start, read as the starting point).
+// with warm_start, read as the starting point). Throws std::invalid_argument for options that
+// are not IsValid or data that do not match the architecture.
 FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixXd& t,
                   const Eigen::VectorXd& weights, const FitOptions& options, std::uint64_t seed,
                   std::vector<double>& theta, const IterationFn& on_iteration = {});

@@ -1,5 +1,7 @@
 #include "predictors/mlp_cost.h"
 
+#include <stdexcept>
+
 namespace pcid::predictors {
 
 MlpBatchCost::MlpBatchCost(const Mlp* mlp, Eigen::Ref<const Eigen::MatrixXd> x,
@@ -47,7 +49,9 @@ MlpLeastSquaresFunction::MlpLeastSquaresFunction(const Mlp* mlp, const Eigen::Ma
                                                  const Eigen::MatrixXd* t,
                                                  const Eigen::VectorXd* weights, double l2,
                                                  int batch_size)
-    : mlp_(mlp), x_(x), t_(t), weights_(weights), l2_(l2), batch_size_(batch_size) {}
+    : mlp_(mlp), x_(x), t_(t), weights_(weights), l2_(l2), batch_size_(batch_size) {
+  if (batch_size_ < 1) throw std::invalid_argument("MlpLeastSquaresFunction: batch_size < 1");
+}
 
 bool MlpLeastSquaresFunction::Evaluate(const double* parameters, double* cost,
                                        double* gradient) const {

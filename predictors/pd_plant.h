@@ -14,6 +14,7 @@ namespace pcid::predictors {
 struct PdPlantOptions {
   double control_hz = 10.0;  // commands per second
   int substeps = 10;         // integration substeps per command (100 Hz by default)
+  bool operator==(const PdPlantOptions&) const = default;
 };
 
 // Advances position x and velocity v through one control period under goal a.

@@ -50,10 +50,11 @@ V PredictNextPosition(const PeriodMap<T>& m, const V& x_prev, const V& a_prev, c
   return m.a11 * x + m.a12 * v + m.b1 * a;
 }
 
-// One recorded transition triple for the plant fit: positions x_{t-1}, x_t, x_{t+1} and goals
-// a_{t-1}, a_t (two coordinates each), in the data's own units.
+// One recorded transition triple for the plant fit: states x_{t-1}, x_t, x_{t+1} and goals
+// a_{t-1}, a_t (d coordinates each, the goals position goals of the same coordinates), in the
+// data's own units.
 struct PlantSample {
-  Eigen::Vector2d x_prev, x, x_next, a_prev, a;
+  Eigen::VectorXd x_prev, x, x_next, a_prev, a;
 };
 
 struct PlantFitOptions {
@@ -62,20 +63,29 @@ struct PlantFitOptions {
   double kv_init = 10.0;
   int max_iterations = 100;
   int num_threads = 1;
+  bool per_coordinate = false;  // one (k_p, k_v) per coordinate instead of one shared pair
+
+  // True when usable (control_hz > 0, substeps >= 1, kp_init > 0, kv_init >= 0,
+  // max_iterations >= 1, num_threads >= 1); otherwise false with the reason in *error.
+  bool IsValid(std::string* error) const;
+  bool operator==(const PlantFitOptions&) const = default;
 };
 
 struct PlantFitResult {
-  double kp = 0.0, kv = 0.0;
-  double kp_se = 0.0, kv_se = 0.0;  // sqrt(diag((J^T J)^-1) s^2), s^2 = 2 cost / (n - 2)
-  double rms = 0.0;                 // residual RMS in the data's units over every coordinate
+  // One entry when the gains are shared, one per coordinate otherwise.
+  std::vector<double> kp, kv;
+  std::vector<double> kp_se, kv_se;  // sqrt(diag((J^T J)^-1) s^2), s^2 = 2 cost / (n - p)
+  double rms = 0.0;                  // residual RMS in the data's units over every coordinate
   int iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0, seconds = 0.0;
   std::string termination;
   std::int64_t num_residuals = 0;
 };
 
-// Fits (k_p, k_v) by Levenberg-Marquardt on the residuals x_{t+1} - x^_{t+1} (automatic
+// Fits the gains by Levenberg-Marquardt on the residuals x_{t+1} - x^_{t+1} (automatic
 // differentiation through the substep recurrence), with standard errors from Ceres' covariance.
+// Throws std::invalid_argument on invalid options, fewer than two samples or samples of unequal
+// dimension.
 PlantFitResult FitPlant(const std::vector<PlantSample>& samples, const PlantFitOptions& options);
 
 }  // namespace pcid::predictors

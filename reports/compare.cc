@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "db/queries.h"
+#include "db/schema.h"
 #include "reports/report.h"
 #include "stats/bootstrap.h"
 #include "stats/intervals.h"
@@ -25,11 +26,15 @@ std::string F(double v, const char* fmt = "%.4f") {
 
 double PooledMetric(db::Database& db, std::int64_t run, const std::string& ch,
                     const std::string& metric) {
-  db::Statement st = db.Prepare(
-      "SELECT value FROM metrics WHERE run_id = ? AND channel = ? AND subset = 'pooled' AND "
-      "metric = ?");
-  st.Bind(1, run).Bind(2, ch).Bind(3, metric);
-  return st.Step() ? st.ColumnDouble(0) : std::nan("");
+  return db::Metric(db, run, ch, std::string(db::subset::kPooled), metric).value_or(std::nan(""));
+}
+
+std::vector<std::string> ScoreChannels(db::Database& db, std::int64_t run) {
+  std::vector<std::string> out;
+  for (const db::ChannelRow& c : db::RunChannels(db, run)) {
+    if (c.kind == "score") out.push_back(c.channel);
+  }
+  return out;
 }
 
 void Spread(const std::vector<double>& v, double& mean, double& sd, double& lo, double& hi) {
@@ -50,8 +55,8 @@ void Spread(const std::vector<double>& v, double& mean, double& sd, double& lo, 
   hi = *std::max_element(f.begin(), f.end());
 }
 
-void RerunDifferences(db::Database& db, std::int64_t run, const CompareOptions& o,
-                      std::ostringstream& out) {
+void RerunDifferences(db::Database& db, std::int64_t run, const std::vector<std::string>& channels,
+                      const CompareOptions& o, std::ostringstream& out) {
   const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(db, run);
   const auto C = static_cast<std::int32_t>(cluster_of.size());
   const std::vector<std::string> families = db::PerturbedFamilies(db, run);
@@ -63,32 +68,25 @@ void RerunDifferences(db::Database& db, std::int64_t run, const CompareOptions& 
       << "windows of score(rho_b) - score(rho_a).\n\n"
       << "| family | rho_a -> rho_b | channel | delta AUC | interval | paired mean |\n"
       << "|---|---|---|---|---|---|\n";
-  for (const std::string& ch : o.channels) {
+  for (const std::string& ch : channels) {
     // Negatives, and each cell's rows keyed by base window.
     std::vector<double> neg;
     std::vector<std::int32_t> neg_cluster;
     std::map<std::pair<std::string, double>,
              std::map<std::int64_t, std::pair<double, std::int32_t>>>
         cells;
-    db::Statement st = db.Prepare(
-        "SELECT w.role, w.family, w.rho, w.base_window_id, w.episode, s.value FROM windows w JOIN "
-        "scores s USING (window_id) WHERE w.run_id = ? AND s.channel = ? AND w.role IN "
-        "('nominal', 'perturbed')");
-    st.Bind(1, run).Bind(2, ch);
-    bool any = false;
-    while (st.Step()) {
-      any = true;
-      const auto it = cluster_of.find(st.ColumnInt(4));
+    const std::vector<db::LabeledScore> rows = db::LabeledScores(db, run, ch);
+    for (const db::LabeledScore& r : rows) {
+      const auto it = cluster_of.find(r.episode);
       if (it == cluster_of.end()) continue;
-      if (st.ColumnText(0) == "nominal") {
-        neg.push_back(st.ColumnDouble(5));
+      if (r.role == db::role::kNominal) {
+        neg.push_back(r.value);
         neg_cluster.push_back(it->second);
       } else {
-        cells[{st.ColumnText(1), st.ColumnDouble(2)}][st.ColumnInt(3)] = {st.ColumnDouble(5),
-                                                                          it->second};
+        cells[{r.family, r.rho}][r.base_window_id] = {r.value, it->second};
       }
     }
-    if (!any) continue;
+    if (rows.empty()) continue;
     for (const std::string& fam : families) {
       for (std::size_t k = 0; k + 1 < rhos.size(); ++k) {
         const auto& a = cells[{fam, rhos[k]}];
@@ -139,25 +137,20 @@ void RerunDifferences(db::Database& db, std::int64_t run, const CompareOptions& 
 std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs_in,
                         const CompareOptions& o) {
   std::vector<std::int64_t> runs = runs_in;
-  if (runs.empty()) {
-    db::Statement st =
-        db.Prepare("SELECT run_id FROM runs WHERE status = 'complete' ORDER BY run_id");
-    while (st.Step()) runs.push_back(st.ColumnInt(0));
-  }
+  if (runs.empty()) runs = db::CompleteRuns(db);
   if (runs.empty()) throw std::runtime_error(db.path() + ": no complete runs to compare");
+  const std::vector<std::string> channels =
+      o.channels.empty() ? ScoreChannels(db, ResolveRun(db, runs.front())) : o.channels;
   std::ostringstream out;
   out << "# pcid compare: " << runs.size() << " run" << (runs.size() == 1 ? "" : "s") << "\n\n";
   out << "| run | protocol | seed | data | finished |\n|---|---|---|---|---|\n";
   std::vector<std::int64_t> rerun;
   for (std::int64_t r : runs) {
     ResolveRun(db, r);
-    db::Statement st =
-        db.Prepare("SELECT protocol, seed, data_source, finished_at FROM runs WHERE run_id = ?");
-    st.Bind(1, r);
-    st.Step();
-    out << "| " << r << " | " << st.ColumnText(0) << " | " << st.ColumnInt(1) << " | "
-        << st.ColumnText(2) << " | " << st.ColumnText(3) << " |\n";
-    if (st.ColumnText(0) == "rerun") rerun.push_back(r);
+    const db::RunRow run = *db::ReadRun(db, r);
+    out << "| " << r << " | " << run.protocol << " | " << run.seed << " | " << run.data_source
+        << " | " << run.finished_at << " |\n";
+    if (run.protocol == db::protocol::kRerun) rerun.push_back(r);
   }
   for (const char* metric : {"auc", "ap"}) {
     out << "\n## Pooled " << (std::string(metric) == "auc" ? "ROC AUC" : "AP")
@@ -166,7 +159,7 @@ std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs_
     out << " mean | std (n-1) | min | max |\n|---|";
     for (std::size_t i = 0; i < runs.size() + 4; ++i) out << "---|";
     out << "\n";
-    for (const std::string& ch : o.channels) {
+    for (const std::string& ch : channels) {
       std::vector<double> v;
       out << "| " << ch << " |";
       for (std::int64_t r : runs) {
@@ -178,7 +171,7 @@ std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs_
       out << " " << F(mean) << " | " << F(sd) << " | " << F(lo) << " | " << F(hi) << " |\n";
     }
   }
-  for (std::int64_t r : rerun) RerunDifferences(db, r, o, out);
+  for (std::int64_t r : rerun) RerunDifferences(db, r, channels, o, out);
   return out.str();
 }
 

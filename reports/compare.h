@@ -12,9 +12,8 @@
 namespace pcid::reports {
 
 struct CompareOptions {
-  std::vector<std::string> channels = {"u",     "d_rms", "r_spread", "r_state",
-                                       "d_max", "r_cmd", "d_plant"};
-  std::int64_t replicates = 2000;  // for the paired rerun differences
+  std::vector<std::string> channels;  // empty: the score channels of the first run's catalogue
+  std::int64_t replicates = 2000;     // for the paired rerun differences
   std::uint64_t seed = 0;
   double level = 0.95;
   int num_threads = 2;

@@ -87,20 +87,10 @@ std::string Svg(double width, double height, const std::string& body) {
   return o.str();
 }
 
-std::vector<std::pair<std::string, double>> LabeledValues(db::Database& db, std::int64_t run,
-                                                          const std::string& channel) {
-  db::Statement st = db.Prepare(
-      "SELECT COALESCE(family, 'nominal'), value FROM labeled_scores WHERE run_id = ? AND "
-      "channel = ? AND label IS NOT NULL");
-  st.Bind(1, run).Bind(2, channel);
-  std::vector<std::pair<std::string, double>> out;
-  while (st.Step()) out.emplace_back(st.ColumnText(0), st.ColumnDouble(1));
-  return out;
-}
-
-Figure Distributions(db::Database& db, std::int64_t run, const std::string& score,
-                     const std::vector<std::string>& families, double tau) {
-  const auto rows = LabeledValues(db, run, score);
+Figure Distributions(db::Database& db, const RunFacts& facts, double tau) {
+  const std::string& score = facts.trigger_score;
+  const std::vector<std::string>& families = facts.families;
+  const auto rows = db::LabeledValues(db, facts.run_id, score);
   std::map<std::string, std::vector<double>> by;
   double lo = 1e300, hi = 0;
   for (const auto& [f, v] : rows) {
@@ -155,34 +145,26 @@ Figure Distributions(db::Database& db, std::int64_t run, const std::string& scor
   const double rows_n = double((families.size() + cols - 1) / cols);
   return {"distributions", "Score distributions by family with the threshold",
           Svg(60 + cols * (pw + 70), 30 + rows_n * (ph + 70), o.str()),
-          "Histograms of " + score + " for the 700 nominal test rows (grey) and each family's " +
-              "perturbed rows, log-scale bins; the dashed line is tau (paper figure 4)."};
+          "Histograms of " + score + " for the " + std::to_string(facts.negatives) +
+              " nominal test rows (grey) and each family's perturbed rows, log-scale bins; the "
+              "dashed line is tau (as the paper's Figure 4, which uses S = 1 instead)."};
 }
 
-Figure Detection(db::Database& db, std::int64_t run, const std::vector<std::string>& families,
-                 const std::vector<double>& rhos) {
+Figure Detection(db::Database& db, const RunFacts& facts) {
+  const std::vector<std::string>& families = facts.families;
+  const std::vector<double>& rhos = facts.rhos;
   std::ostringstream o;
   if (rhos.empty()) return {"detection", "Detection by family and rho", Svg(10, 10, ""), ""};
   const double xmin = rhos.front(), xmax = rhos.size() > 1 ? rhos.back() : rhos.front() + 1;
   Frame f{70, 20, 480, 260, xmin, xmax, 0.0, 1.0};
   Axes(o, f, "rho", "detection fraction", int(rhos.size()) - 1 > 0 ? int(rhos.size()) - 1 : 1, 5);
   // Detection rates per cell from the metrics table: subsets "cell:<family>:<rho>".
-  std::map<std::pair<std::string, double>, double> rate;
-  {
-    db::Statement st = db.Prepare(
-        "SELECT subset, value FROM metrics WHERE run_id = ? AND channel = 'trigger' AND "
-        "metric = 'rate' AND subset LIKE 'cell:%'");
-    st.Bind(1, run);
-    while (st.Step()) {
-      const std::string subset = st.ColumnText(0);
-      const std::size_t colon = subset.rfind(':');
-      rate[{subset.substr(5, colon - 5), std::stod(subset.substr(colon + 1))}] = st.ColumnDouble(1);
-    }
-  }
+  const std::map<std::string, double> rate =
+      db::MetricBySubset(db, facts.run_id, "trigger", "rate");
   for (std::size_t k = 0; k < families.size(); ++k) {
     std::string pts;
     for (double r : rhos) {
-      const auto it = rate.find({families[k], r});
+      const auto it = rate.find(db::CellSubset(families[k], r));
       if (it == rate.end()) continue;
       const double v = it->second;
       pts += Num(f.X(r)) + "," + Num(f.Y(v)) + " ";
@@ -195,19 +177,22 @@ Figure Detection(db::Database& db, std::int64_t run, const std::vector<std::stri
       << "'>" << families[k] << "</text>";
   }
   return {"detection", "Detection fraction by family and rho", Svg(660, 330, o.str()),
-          "Fraction of each cell's rows with trigger = 1 (paper figure 5)."};
+          "Fraction of each cell's rows with trigger = 1 (as the paper's Figure 5, which uses "
+          "S > 1 instead of tau)."};
 }
 
-Figure Roc(db::Database& db, std::int64_t run) {
+Figure Roc(db::Database& db, const RunFacts& facts) {
   std::ostringstream o;
   Frame f{60, 20, 320, 320, 0.0, 1.0, 0.0, 1.0};
   Axes(o, f, "false-positive rate", "true-positive rate", 5, 5);
   o << "<line x1='" << f.X(0) << "' y1='" << f.Y(0) << "' x2='" << f.X(1) << "' y2='" << f.Y(1)
     << "' stroke='#bbb' stroke-dasharray='3,3'/>";
   int k = 0;
-  for (const char* ch : {"d_rms", "r_spread", "d_max", "r_state", "u", "d_plant"}) {
+  for (const db::ChannelRow& c : facts.channels) {
+    if (c.kind != "score") continue;
+    const std::string& ch = c.channel;
     std::vector<double> pos, neg;
-    for (const auto& [fam, v] : LabeledValues(db, run, ch))
+    for (const auto& [fam, v] : db::LabeledValues(db, facts.run_id, ch))
       (fam == "nominal" ? neg : pos).push_back(v);
     if (pos.empty() || neg.empty()) continue;
     const auto curve = stats::RocCurve(pos, neg);
@@ -223,11 +208,11 @@ Figure Roc(db::Database& db, std::int64_t run) {
       << ch << "</text>";
     ++k;
   }
-  return {"roc", "ROC curves of the main channels", Svg(480, 380, o.str()),
+  return {"roc", "ROC curves of the score channels", Svg(480, 420, o.str()),
           "Empirical ROC curves, nominal test rows against all perturbed rows."};
 }
 
-Figure RolloutBars(db::Database& db, std::int64_t run) {
+Figure RolloutBars(db::Database& db, const RunFacts& facts) {
   std::ostringstream o;
   struct Bar {
     std::string name;
@@ -235,7 +220,7 @@ Figure RolloutBars(db::Database& db, std::int64_t run) {
   };
   std::vector<Bar> bars;
   for (const char* p : {"ensemble", "history", "direct"}) {
-    const db::RolloutSummary r = db::RolloutStats(db, run, p);
+    const db::RolloutSummary r = db::RolloutStats(db, facts.run_id, p);
     bars.push_back({p, r.mean, std::isnan(r.std) ? 0.0 : r.std});
   }
   double lo = 1e300, hi = 0;
@@ -246,7 +231,7 @@ Figure RolloutBars(db::Database& db, std::int64_t run) {
   lo = std::pow(10.0, std::floor(std::log10(lo)) - 1);
   hi = std::pow(10.0, std::ceil(std::log10(hi)));
   Frame f{90, 20, 360, 260, 0, 3, lo, hi, false, true};
-  Axes(o, f, "", "RMSE_32 (standardized, log scale)", 0, 4);
+  Axes(o, f, "", "RMSE_" + std::to_string(facts.horizon) + " (standardized, log scale)", 0, 4);
   for (std::size_t i = 0; i < bars.size(); ++i) {
     const double cx = f.X(double(i) + 0.5);
     const double m = std::max(bars[i].mean, lo);
@@ -260,23 +245,16 @@ Figure RolloutBars(db::Database& db, std::int64_t run) {
       << "text-anchor='middle'>" << bars[i].name << " " << Num(bars[i].mean) << "</text>";
   }
   return {"rollouts", "Rollout RMSE by predictor", Svg(480, 330, o.str()),
-          "Mean 32-step rollout RMSE with one standard deviation (paper figure 3)."};
+          "Mean " + std::to_string(facts.horizon) +
+              "-step rollout RMSE with one standard deviation (as the paper's Figure 3)."};
 }
 
 }  // namespace
 
-std::vector<Figure> BuildFigures(db::Database& db, std::int64_t run,
-                                 const std::string& trigger_score,
-                                 const std::vector<std::string>& families,
-                                 const std::vector<double>& rhos) {
-  double tau = 1.0;
-  {
-    db::Statement st = db.Prepare("SELECT value FROM run_params WHERE run_id = ? AND name = 'tau'");
-    st.Bind(1, run);
-    if (st.Step()) tau = st.ColumnDouble(0);
-  }
-  return {Distributions(db, run, trigger_score, families, tau), Detection(db, run, families, rhos),
-          Roc(db, run), RolloutBars(db, run)};
+std::vector<Figure> BuildFigures(db::Database& db, const RunFacts& facts) {
+  const double tau = db::Param(db, facts.run_id, "tau").value_or(1.0);
+  return {Distributions(db, facts, tau), Detection(db, facts), Roc(db, facts),
+          RolloutBars(db, facts)};
 }
 
 }  // namespace pcid::reports

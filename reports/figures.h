@@ -9,11 +9,9 @@
 
 namespace pcid::reports {
 
-// Score distributions per family with the threshold (paper figure 4), detection fraction by
-// family and rho (figure 5), ROC curves of the main channels, rollout-RMSE bars.
-std::vector<Figure> BuildFigures(db::Database& db, std::int64_t run,
-                                 const std::string& trigger_score,
-                                 const std::vector<std::string>& families,
-                                 const std::vector<double>& rhos);
+// Score distributions per family with the threshold (as the paper's Figure 4), detection
+// fraction by family and rho (Figure 5), ROC curves of the run's score channels, rollout-RMSE
+// bars (Figure 3).
+std::vector<Figure> BuildFigures(db::Database& db, const RunFacts& facts);
 
 }  // namespace pcid::reports

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "db/database.h"
+#include "db/results_store.h"
 
 namespace pcid::reports {
 
@@ -53,9 +54,28 @@ struct Report {
 // incomplete run.
 std::int64_t ResolveRun(db::Database& db, std::int64_t run_id);
 
-// Builds the report of one run: the paper's Table 2 with 95 % episode-bootstrap intervals, paired
-// differences, rollout RMSE, per-family AUC, detection by family and rho, the trigger's operating
-// point, the plant fit, and each channel's meaning; with `figures`, the SVG figures too.
+// What every table of a run's report needs, read once from the database: the run row, its
+// channel catalogue, the trigger's score, the row counts and the interval method's level and
+// replicates (so captions print the run's numbers), its families and rho values.
+struct RunFacts {
+  std::int64_t run_id = 0;
+  db::RunRow run;
+  std::vector<db::ChannelRow> channels;
+  std::string trigger_score;
+  int horizon = 32, state_dim = 2;
+  double prevalence = 0.0;
+  std::int64_t positives = 0, negatives = 0;
+  double level = 0.95;
+  std::int64_t replicates = 0;
+  std::string interval_phrase;  // e.g. "95 % cluster-bootstrap interval over test episodes (...)"
+  std::vector<std::string> families;
+  std::vector<double> rhos;
+};
+RunFacts ReadRunFacts(db::Database& db, std::int64_t run_id);
+
+// Builds the report of one run: the paper's Table 3 with episode-bootstrap intervals, each
+// channel's meaning (Table 1), paired differences, rollout RMSE, per-family AUC, detection by
+// family and rho, the trigger's operating point, the plant fit; with `figures`, the SVG figures.
 Report BuildReport(db::Database& db, std::int64_t run_id, bool figures);
 
 std::string RenderMarkdown(const Report& report);

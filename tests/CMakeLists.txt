@@ -6,7 +6,7 @@ set(PCID_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/pusht")
 
 function(pcid_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE pcid_eval pcid_reports PkgConfig::BLOSC GTest::gtest_main
+  target_link_libraries(${name} PRIVATE pcid_app pcid_reports PkgConfig::BLOSC GTest::gtest_main
                                         pcid_warnings)
   target_compile_definitions(${name} PRIVATE PCID_TEST_DATA_DIR="${PCID_TEST_DATA_DIR}"
                                              PCID_BINARY="$<TARGET_FILE:pcid>"
@@ -22,7 +22,7 @@ pcid_test(config_test config_test.cc)
 pcid_test(protocol_test protocol_test.cc test_util.cc)
 add_dependencies(protocol_test pcid)
 pcid_test(predictors_test predictors_test.cc)
-pcid_test(channels_test channels_test.cc test_util.cc)
+pcid_test(monitor_test monitor_test.cc test_util.cc)
 pcid_test(intervals_test intervals_test.cc)
 # The scikit-learn comparison runs tests/sklearn_roc_reference.py with this interpreter (one with
 # numpy and scikit-learn, e.g. Debian's python3-sklearn); it skips when either is missing.

@@ -4,8 +4,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "eval/dataset.h"
-#include "eval/simulator.h"
+#include "eval/data/dataset.h"
+#include "eval/data/simulator.h"
+#include "eval/data/zarr.h"
+#include "predictors/pd_plant.h"
 #include "tests/test_util.h"
 
 namespace pcid::eval {
@@ -84,9 +86,16 @@ TEST(Zarr, RejectsBadInputWithFileAndReason) {
   }
   {
     const std::string r = fresh("shape");
-    std::vector<double> three(120, 1.0);
-    WriteZarrArray(r, "data/action", three, {40, 3}, {7, 3}, "<f4");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("shape [frames, 2]"), std::string::npos);
+    std::vector<double> flat(40, 1.0);
+    WriteZarrArray(r, "data/action", flat, {40}, {7}, "<f4");
+    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("data/action: action must be 2-D"),
+              std::string::npos);
+    LoadOptions cols = o;
+    cols.zarr_action_columns = {0, 2};
+    WriteZarrArray(r, "data/action", Ramp(40, 0), {40, 2}, {7, 2}, "<f4");
+    EXPECT_NE(
+        ErrorOf([&] { LoadDataset(r, cols); }).find("action column 2 out of range (2 columns)"),
+        std::string::npos);
     WriteZarrArray(r, "data/action", Ramp(39, 0), {39, 2}, {7, 2}, "<f4");
     EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("episode_ends ends at 40"),
               std::string::npos);
@@ -213,7 +222,8 @@ TEST(Simulator, DeterministicPdPusherInsideWorkspace) {
     EXPECT_LE(a[e].a.maxCoeff(), o.workspace - o.margin);
   }
   EXPECT_NE(a[0].z, c[0].z);
-  // Frames obey the PD law from zero initial velocity: replaying the goals reproduces positions.
+  // Frames obey the PD law from zero initial velocity: the plant model of predictors/, replaying
+  // the goals, reproduces the simulator's positions bit for bit.
   const Episode& e = a[3];
   Eigen::Vector2d x = e.z.row(0).transpose(), v = Eigen::Vector2d::Zero();
   for (Eigen::Index t = 0; t + 1 < e.frames(); ++t) {
@@ -221,6 +231,68 @@ TEST(Simulator, DeterministicPdPusherInsideWorkspace) {
     predictors::PdPlantStep<double>(100.0, 20.0, {}, goal, x, v);
     ASSERT_EQ(x.transpose(), e.z.row(t + 1));
   }
+}
+
+TEST(Simulator, ThreeDimensionalVariantWithPerCoordinateGains) {
+  SimulatorOptions o;
+  o.episodes = 4;
+  o.dims = 3;
+  o.kp_per_coordinate = {80, 100, 120};
+  o.kv_per_coordinate = {15, 20, 25};
+  std::string error;
+  ASSERT_TRUE(o.IsValid(&error)) << error;
+  const auto eps = SimulateEpisodes(o, 2);
+  for (const Episode& e : eps) {
+    ASSERT_EQ(e.z.cols(), 3);
+    ASSERT_EQ(e.a.cols(), 3);
+    EXPECT_GE(e.a.minCoeff(), o.margin);
+    EXPECT_LE(e.a.maxCoeff(), o.workspace - o.margin);
+  }
+  // Each coordinate follows its own gains: coordinate c replayed alone with (kp_c, kv_c).
+  const Episode& e = eps[1];
+  for (int c = 0; c < 3; ++c) {
+    Eigen::Vector2d x(e.z(0, c), 0.0), v = Eigen::Vector2d::Zero();
+    for (Eigen::Index t = 0; t + 1 < e.frames(); ++t) {
+      const Eigen::Vector2d goal(e.a(t, c), 0.0);
+      predictors::PdPlantStep<double>(o.kp_per_coordinate[std::size_t(c)],
+                                      o.kv_per_coordinate[std::size_t(c)], {}, goal, x, v);
+      ASSERT_EQ(x[0], e.z(t + 1, c)) << "coordinate " << c << " frame " << t;
+    }
+  }
+  // The 2-D simulator's data do not depend on the variant's existence: d = 2 draws as before.
+  SimulatorOptions two;
+  two.episodes = 4;
+  EXPECT_EQ(SimulateDataset(two, 2, {}).source, "simulator:seed=2");
+  EXPECT_EQ(SimulateDataset(o, 2, {}).source, "simulator:seed=2:dims=3");
+  o.kp_per_coordinate = {1, 2};
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("simulator.kp_per_coordinate"), std::string::npos);
+}
+
+TEST(Zarr, SelectedColumnsGiveAnyStateAndCommandDimension) {
+  const std::string root = MakeTempDir("pcid-zarr-cols") + "/r.zarr";
+  std::vector<double> state, action;
+  for (int t = 0; t < 40; ++t) {
+    for (int c = 0; c < 5; ++c) state.push_back(100 * c + t);
+    for (int c = 0; c < 3; ++c) action.push_back(-10 * c - t);
+  }
+  WriteText(root + "/.zgroup", "{\"zarr_format\": 2}");
+  WriteZarrArray(root, "data/state", state, {40, 5}, {16, 5}, "<f8");
+  WriteZarrArray(root, "data/action", action, {40, 3}, {16, 3}, "<f4");
+  WriteZarrArray(root, "meta/episode_ends", {40}, {1}, {1}, "<i8");
+  LoadOptions o;
+  o.zarr_state_columns = {4, 0, 2};
+  o.zarr_action_columns = {1};
+  const Dataset d = LoadDataset(root, o);
+  ASSERT_EQ(d.episodes.size(), 1u);
+  EXPECT_EQ(d.state_dim, 3);
+  EXPECT_EQ(d.command_dim, 1);
+  EXPECT_EQ(d.episodes[0].z(7, 0), 407);
+  EXPECT_EQ(d.episodes[0].z(7, 1), 7);
+  EXPECT_EQ(d.episodes[0].z(7, 2), 207);
+  EXPECT_EQ(d.episodes[0].a(7, 0), -17);
+  o.zarr_action_columns = {};  // every column
+  EXPECT_EQ(LoadDataset(root, o).command_dim, 3);
 }
 
 }  // namespace

@@ -1,15 +1,21 @@
-#include "eval/empirical.h"
+#include "eval/monitor/empirical.h"
 
 #include <gtest/gtest.h>
 
-#include "eval/random.h"
-#include "eval/standardize.h"
+#include "eval/monitor/standardize.h"
+#include "eval/protocol/prepare.h"
+#include "stats/random.h"
 
 namespace pcid::eval {
 namespace {
 
+using stats::Rng;
+constexpr int kHorizon = 32;
+
+Window PushTWindow() { return Window(ProposalShape{}); }
+
 TEST(Empirical, ScoresOfAHandWindow) {
-  Window w;
+  Window w = PushTWindow();
   w.z.setZero();
   w.a.setZero();
   w.z(10, 0) = 3.0;  // one spike: Delta^1 max 3, Delta^2 max 6, Delta^3 max 9 (norms)
@@ -47,7 +53,7 @@ TEST(Empirical, ReferenceScalesAreMarginTimesQuantilePlusEpsilon) {
   e.a.resize(4, 2);
   e.a << 0, 0, 0, 1, 0, 3, 0, 3;  // first-difference norms {1, 2, 0}
   const Episode* train[] = {&e};
-  ReferenceScaleOptions o;
+  ScaleOptions o;
   const ReferenceScales s = FitReferenceScales(train, o);
   EXPECT_DOUBLE_EQ(s.cz[0], 1.25 * (0 + 0.99 * 5) + 1e-6);  // h = 0.995 * 2 = 1.99
   EXPECT_DOUBLE_EQ(s.ca[0], 1.25 * (1 + 0.99 * 1) + 1e-6);
@@ -58,7 +64,7 @@ TEST(Empirical, ReferenceScalesAreMarginTimesQuantilePlusEpsilon) {
 TEST(Empirical, PairRatioNeverExceedsOneStepScore) {
   Rng rng(3);
   for (int trial = 0; trial < 5000; ++trial) {
-    Window w;
+    Window w = PushTWindow();
     const double step = 0.01 + rng.Uniform();
     w.z.row(0) << rng.Normal(), rng.Normal();
     for (int i = 1; i <= kHorizon; ++i) {
@@ -88,13 +94,39 @@ TEST(Standardizer, PopulationStdOfTrainFrames) {
   e2.z << 4, 10, 6, 10;
   e2.a = e2.z;
   const Episode* train[] = {&e1, &e2};
-  const Standardizer s = Standardizer::Fit(train, 1e-6);
+  const Standardizer s = FitStandardizer(train, 1e-6);
   EXPECT_DOUBLE_EQ(s.z_mean[0], 3.0);
   EXPECT_DOUBLE_EQ(s.z_std[0], std::sqrt(5.0));  // population: (9 + 1 + 1 + 9) / 4
   EXPECT_DOUBLE_EQ(s.z_std[1], 0.0);
-  const Trajectory t = s.StandardizeStates(e2.z);
+  const Eigen::MatrixXd t = s.StandardizeStates(e2.z);
   EXPECT_DOUBLE_EQ(t(0, 0), 1.0 / (std::sqrt(5.0) + 1e-6));
   EXPECT_DOUBLE_EQ(t(0, 1), 0.0);  // constant coordinate: divided by eps, centred at 0
+}
+
+// Any dimension: a 3-D window's differences are 3-vector norms, and a d = 2 window embedded in
+// d = 3 with a zero third coordinate scores exactly as the 2-D window does.
+TEST(Empirical, ThreeDimensionalWindowsScoreTheirNorms) {
+  Rng rng(11);
+  const ProposalShape s3{3, 3, 32, 4};
+  Window w2 = PushTWindow(), w3(s3);
+  for (int i = 0; i <= kHorizon; ++i) {
+    w2.z.row(i) << rng.Normal(), rng.Normal();
+    w3.z.row(i) << w2.z(i, 0), w2.z(i, 1), 0.0;
+  }
+  for (int i = 0; i < kHorizon; ++i) {
+    w2.a.row(i) << rng.Normal(), rng.Normal();
+    w3.a.row(i) << w2.a(i, 0), w2.a(i, 1), 0.0;
+  }
+  ReferenceScales sc;
+  sc.cz = {0.5, 0.7, 0.9};
+  sc.ca = {0.4, 0.6};
+  const EmpiricalScores e2 = ComputeEmpiricalScores(w2, sc), e3 = ComputeEmpiricalScores(w3, sc);
+  EXPECT_EQ(e2.rz, e3.rz);
+  EXPECT_EQ(e2.ra, e3.ra);
+  EXPECT_EQ(e2.r_pair, e3.r_pair);
+  w3.z(10, 2) = 4.0;  // a spike in the third coordinate only
+  EXPECT_DOUBLE_EQ(ComputeEmpiricalScores(w3, sc).rz[0] * sc.cz[0],
+                   std::max(4.0, (w3.z.row(10) - w3.z.row(9)).norm()));
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "eval/perturb.h"
+#include "eval/protocol/perturb.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,12 @@
 namespace pcid::eval {
 namespace {
 
+using stats::Rng;
+constexpr int kHorizon = 32;
+const ProposalShape kPushT;
+
 Window HandWindow() {
-  Window w;
+  Window w(kPushT);
   for (int i = 0; i <= kHorizon; ++i) w.z.row(i) << 0.1 * i, 0.01 * i * i - 0.3;
   for (int i = 0; i < kHorizon; ++i) w.a.row(i) << 1.0 + 0.05 * i, -0.2 * i;
   return w;
@@ -56,7 +60,7 @@ TEST(Perturb, DelayCopiesEarlierSuffix) {
   ExpectUnchangedOutside(w0.z, w.z, 8, 32);
   for (int k = 8; k <= 32; ++k) EXPECT_EQ(w.z.row(k), w0.z.row(k - 2)) << k;
   EXPECT_EQ(w.a, w0.a);
-  EXPECT_EQ(StartRange(Family::kDelay, 1.0), std::make_pair(6, 29));
+  EXPECT_EQ(StartRange(Family::kDelay, 1.0, kHorizon), std::make_pair(6, 29));
 }
 
 TEST(Perturb, CompressInterpolatesWithEndpointClamping) {
@@ -133,11 +137,11 @@ TEST(Perturb, DrawsStayInRangeAndDirectionsAreUnit) {
   Rng rng(11);
   for (Family f : kAllFamilies) {
     for (double rho : {0.5, 2.5, 24.0}) {
-      const auto [lo, hi] = StartRange(f, rho);
+      const auto [lo, hi] = StartRange(f, rho, kHorizon);
       ASSERT_LE(lo, hi);
       int seen_lo = 0, seen_hi = 0;
       for (int n = 0; n < 2000; ++n) {
-        const OperatorDraw d = DrawOperator(f, rho, rng);
+        const OperatorDraw d = DrawOperator(f, rho, kPushT, rng);
         ASSERT_GE(d.j, lo);
         ASSERT_LE(d.j, hi);
         seen_lo += d.j == lo;
@@ -164,6 +168,52 @@ TEST(Perturb, FamilyNamesRoundTrip) {
   EXPECT_FALSE(ParseFamily("jitter").has_value());
   EXPECT_TRUE(EditsCommands(Family::kShift));
   EXPECT_FALSE(EditsCommands(Family::kRotate));
+}
+
+// Another horizon keeps the paper's ranges' distance from the window's end; K = 32 is the paper's.
+TEST(Perturb, StartRangesFollowTheHorizon) {
+  EXPECT_EQ(StartRange(Family::kPulse, 1.0, 32), std::make_pair(4, 25));
+  EXPECT_EQ(StartRange(Family::kCompress, 1.0, 32), std::make_pair(3, 21));
+  EXPECT_EQ(StartRange(Family::kRotate, 1.0, 32), std::make_pair(4, 23));
+  EXPECT_EQ(StartRange(Family::kReorder, 1.0, 32), std::make_pair(2, 24));
+  EXPECT_EQ(StartRange(Family::kPulse, 1.0, 16), std::make_pair(4, 9));
+  EXPECT_EQ(StartRange(Family::kCompress, 1.0, 16), std::make_pair(3, 5));
+  EXPECT_EQ(StartRange(Family::kDelay, 1.0, 16), std::make_pair(6, 13));
+  EXPECT_DOUBLE_EQ(MaxRho(32), 24.0);
+  EXPECT_EQ(StartRange(Family::kDelay, MaxRho(16), 16).first,
+            StartRange(Family::kDelay, MaxRho(16), 16).second);
+}
+
+TEST(Perturb, ThreeDimensionalStatesAndCommands) {
+  const ProposalShape s3{3, 4, 16, 4};
+  Window w0(s3);
+  for (int i = 0; i <= 16; ++i) w0.z.row(i) << 0.1 * i, 0.02 * i * i, -0.3 * i;
+  for (int i = 0; i < 16; ++i) w0.a.row(i) << 1.0, 0.5 * i, -0.1 * i, 2.0;
+  Rng rng(5);
+  const OperatorDraw pulse = DrawOperator(Family::kPulse, 1.0, s3, rng);
+  EXPECT_EQ(pulse.v.size(), 3);
+  const OperatorDraw shift = DrawOperator(Family::kShift, 1.0, s3, rng);
+  EXPECT_EQ(shift.v.size(), 4);
+  // Rotation turns the first two coordinates of each increment; the third is kept.
+  Window w = w0;
+  ApplyOperator(Family::kRotate, 2.0, HandScales(), {5, {}}, w);
+  for (int k = 5; k <= 16; ++k) {
+    EXPECT_DOUBLE_EQ(w.z(k, 2) - w.z(k - 1, 2), w0.z(k, 2) - w0.z(k - 1, 2)) << k;
+  }
+  const double turned = (w.z.row(6) - w.z.row(5)).head(2).norm();
+  EXPECT_NEAR(turned, (w0.z.row(6) - w0.z.row(5)).head(2).norm(), 1e-12);
+  EXPECT_GT((w.z.row(6) - w0.z.row(6)).norm(), 1e-3);
+  // Shift moves all four command coordinates along v; states stay bit-identical.
+  w = w0;
+  ApplyOperator(Family::kShift, 1.0, HandScales(), shift, w);
+  EXPECT_EQ(w.z, w0.z);
+  EXPECT_DOUBLE_EQ(w.a(shift.j, 3) - w0.a(shift.j, 3), 2.5 * 0.4 * shift.v[3]);
+  // A one-dimensional state has no plane to rotate in.
+  Window w1(ProposalShape{1, 1, 16, 4});
+  w1.z.setZero();
+  w1.a.setZero();
+  EXPECT_THROW(ApplyOperator(Family::kRotate, 1.0, HandScales(), {5, {}}, w1),
+               std::invalid_argument);
 }
 
 }  // namespace

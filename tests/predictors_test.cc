@@ -2,7 +2,7 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
-#include "eval/simulator.h"
+#include "eval/data/simulator.h"
 #include "predictors/fit.h"
 #include "predictors/mlp.h"
 #include "predictors/mlp_cost.h"
@@ -114,7 +114,7 @@ TEST(FitMlp, RecoversKnownWeightsFromAPerturbedStart) {
   FitOptions o;
   o.warm_start = true;
   o.max_iterations = 100;
-  o.linear_solver = "dense_qr";  // normal equations square the conditioning: QR for exactness
+  o.linear_solver_type = ceres::DENSE_QR;  // normal equations square the conditioning: QR
   const FitSummary s = FitMlp(mlp, x, t, Eigen::VectorXd(), o, 0, theta);
   EXPECT_GT(s.initial_cost, 1e-3);
   EXPECT_LT(s.final_cost, 1e-18) << s.message;
@@ -140,13 +140,14 @@ TEST(FitMlp, LinearPathIsExactAfterLinearInitAndLbfgsMatches) {
   Eigen::MatrixXd S(2, 3);
   S << 1, -2, 0.5, 0.25, 3, -1;
   const Eigen::MatrixXd t = (S * x).colwise() + Eigen::Vector2d(0.3, -0.7);
-  for (const char* minimizer : {"levenberg_marquardt", "lbfgs"}) {
+  for (const ceres::MinimizerType minimizer : {ceres::TRUST_REGION, ceres::LINE_SEARCH}) {
     std::vector<double> theta;
     FitOptions o;
-    o.minimizer = minimizer;
+    o.minimizer_type = minimizer;
     o.max_iterations = 30;
     const FitSummary s = FitMlp(mlp, x, t, Eigen::VectorXd(), o, 1, theta);
-    EXPECT_LT(s.final_cost, 1e-12) << minimizer << ": " << s.message;
+    EXPECT_EQ(s.minimizer, minimizer == ceres::TRUST_REGION ? "levenberg_marquardt" : "lbfgs");
+    EXPECT_LT(s.final_cost, 1e-12) << s.minimizer << ": " << s.message;
     EXPECT_EQ(s.num_parameters, mlp.num_parameters());
     EXPECT_EQ(s.num_residuals, 600);
   }
@@ -169,11 +170,72 @@ TEST(FitPlant, RecoversSimulatorGainsFromAFarStart) {
     }
     PlantFitOptions o;
     const PlantFitResult r = FitPlant(samples, o);
-    EXPECT_NEAR(r.kp, kp, 1e-6 * kp) << r.termination;
-    EXPECT_NEAR(r.kv, kv, 1e-6 * kv);
+    ASSERT_EQ(r.kp.size(), 1u);
+    EXPECT_NEAR(r.kp[0], kp, 1e-6 * kp) << r.termination;
+    EXPECT_NEAR(r.kv[0], kv, 1e-6 * kv);
     EXPECT_LT(r.rms, 1e-8);
     EXPECT_GT(r.iterations, 1);
   }
+}
+
+TEST(FitPlant, RecoversPerCoordinateGainsOfAThreeDimensionalPlant) {
+  eval::SimulatorOptions so;
+  so.episodes = 12;
+  so.dims = 3;
+  so.kp_per_coordinate = {70.0, 100.0, 130.0};
+  so.kv_per_coordinate = {10.0, 20.0, 30.0};
+  std::vector<PlantSample> samples;
+  for (const auto& e : eval::SimulateEpisodes(so, 9)) {
+    for (Eigen::Index i = 1; i + 1 < e.frames(); ++i) {
+      samples.push_back({e.z.row(i - 1).transpose(), e.z.row(i).transpose(),
+                         e.z.row(i + 1).transpose(), e.a.row(i - 1).transpose(),
+                         e.a.row(i).transpose()});
+    }
+  }
+  PlantFitOptions o;
+  o.per_coordinate = true;
+  const PlantFitResult r = FitPlant(samples, o);
+  ASSERT_EQ(r.kp.size(), 3u);
+  for (std::size_t c = 0; c < 3; ++c) {
+    EXPECT_NEAR(r.kp[c], so.kp_per_coordinate[c], 1e-6 * so.kp_per_coordinate[c]) << c;
+    EXPECT_NEAR(r.kv[c], so.kv_per_coordinate[c], 1e-6 * so.kv_per_coordinate[c]) << c;
+    EXPECT_GT(r.kp_se[c], 0.0);
+  }
+  // One shared pair cannot fit three coordinates with different gains.
+  o.per_coordinate = false;
+  EXPECT_GT(FitPlant(samples, o).rms, 1e-3);
+}
+
+// Options check themselves, as Ceres' Solver::Options does: a batch size of 0 used to make the
+// gradient loop spin forever; now it is an error before any work.
+TEST(FitOptions, IsValidRejectsWhatWouldHangOrFailInCeres) {
+  FitOptions o;
+  std::string error;
+  EXPECT_TRUE(o.IsValid(&error)) << error;
+  o.batch_size = 0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("batch_size"), std::string::npos);
+  const Mlp mlp(MlpArchitecture{2, {3}, 1, Activation::kTanh, true});
+  const Eigen::MatrixXd x = RandomMatrix(2, 50, 3), t = RandomMatrix(1, 50, 4);
+  std::vector<double> theta;
+  for (const ceres::MinimizerType m : {ceres::TRUST_REGION, ceres::LINE_SEARCH}) {
+    o.minimizer_type = m;
+    EXPECT_THROW(FitMlp(mlp, x, t, Eigen::VectorXd(), o, 0, theta), std::invalid_argument);
+  }
+  EXPECT_THROW(MlpLeastSquaresFunction(&mlp, &x, &t, nullptr, 0.0, 0), std::invalid_argument);
+  o = FitOptions{};
+  o.linear_solver_type = ceres::SPARSE_SCHUR;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("linear_solver"), std::string::npos);
+  o = FitOptions{};
+  o.function_tolerance = -1.0;  // Ceres' own check
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_FALSE(error.empty());
+  PlantFitOptions p;
+  EXPECT_TRUE(p.IsValid(&error));
+  p.plant.substeps = 0;
+  EXPECT_FALSE(p.IsValid(&error));
+  EXPECT_NE(error.find("substeps"), std::string::npos);
 }
 
 TEST(PlantModel, TwoSampleFormPredictsThePlantExactly) {

@@ -1,5 +1,3 @@
-#include "eval/protocol.h"
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -8,11 +6,15 @@
 #include <map>
 #include <sstream>
 
-#include "eval/interrupt.h"
-#include "eval/monitor.h"
-#include "eval/perturb.h"
-#include "eval/run_command.h"
-#include "eval/simulator.h"
+#include "db/dump.h"
+#include "db/results_store.h"
+#include "db/schema.h"
+#include "eval/app/run_command.h"
+#include "eval/data/simulator.h"
+#include "eval/monitor/monitor.h"
+#include "eval/protocol/interrupt.h"
+#include "eval/protocol/perturb.h"
+#include "eval/protocol/run.h"
 #include "stats/metrics.h"
 #include "tests/test_util.h"
 
@@ -23,7 +25,7 @@ namespace {
 Config FastConfig(const std::string& db) {
   Config c = DefaultConfig();
   c.db = db;
-  for (PredictorConfig* p : {&c.ensemble, &c.history, &c.direct}) {
+  for (PredictorOptions* p : {&c.ensemble, &c.history, &c.direct}) {
     p->samples = 512;
     p->hidden = {8};
     p->fit.max_iterations = 5;
@@ -44,20 +46,10 @@ std::int64_t Count(db::Database& d, const std::string& sql) {
   return st.ColumnInt(0);
 }
 
-// All score rows of a run in window order, as text that keeps every bit.
-std::string ScoreDump(db::Database& d, std::int64_t run) {
-  db::Statement st = d.Prepare(
-      "SELECT w.role, w.episode, w.start, w.family, w.rho, w.states, w.commands, s.channel, "
-      "printf('%!.17g', s.value) FROM windows w JOIN scores s USING (window_id) "
-      "WHERE w.run_id = ? ORDER BY w.window_id, s.channel");
-  st.Bind(1, run);
-  std::ostringstream out;
-  while (st.Step()) {
-    for (int c = 0; c < 9; ++c) out << st.ColumnText(c) << '|';
-    out << '\n';
-  }
-  return out.str();
-}
+constexpr int kHorizon = 32;
+
+Eigen::MatrixXd States(const std::string& json) { return ParseMatrixJson(json, kHorizon + 1, 2); }
+Eigen::MatrixXd Commands(const std::string& json) { return ParseMatrixJson(json, kHorizon, 2); }
 
 TEST(Protocol, FixedRunWritesThePapersRowCounts) {
   const std::string db = testing::MakeTempDir("pcid-proto") + "/r.sqlite";
@@ -113,10 +105,10 @@ TEST(Protocol, SameSeedGivesBitIdenticalRowsAndOtherSeedsDiffer) {
   c.seed = 1;
   const std::int64_t other = ExecuteRun(c, log);
   db::Database d(db);
-  const std::string da = ScoreDump(d, a);
+  const std::string da = db::DumpRun(d, a);
   EXPECT_GT(da.size(), 100000u);
-  EXPECT_EQ(da, ScoreDump(d, b));
-  EXPECT_NE(da, ScoreDump(d, other));
+  EXPECT_EQ(da, db::DumpRun(d, b));
+  EXPECT_NE(da, db::DumpRun(d, other));
 }
 
 TEST(Protocol, StoredWindowsReproduceTheirScores) {
@@ -137,8 +129,8 @@ TEST(Protocol, StoredWindowsReproduceTheirScores) {
   int n = 0;
   while (st.Step()) {
     Window w;
-    w.z = ParseStatesJson(st.ColumnText(0));
-    w.a = ParseCommandsJson(st.ColumnText(1));
+    w.z = States(st.ColumnText(0));
+    w.a = Commands(st.ColumnText(1));
     const EmpiricalScores e = ComputeEmpiricalScores(w, s);
     EXPECT_EQ(e.r_state, st.ColumnDouble(2));
     EXPECT_EQ(e.ra[1], st.ColumnDouble(3));
@@ -155,10 +147,10 @@ TEST(Protocol, SavedModelsReproduceStoredScoresExactly) {
   db::Statement path = store.db().Prepare("SELECT model_path FROM runs WHERE run_id = ?");
   path.Bind(1, run);
   ASSERT_TRUE(path.Step());
-  const ModelSet models = LoadModelSet(path.ColumnText(0));
-  EXPECT_EQ(models.ensemble.size(), 5u);
-  EXPECT_EQ(models.c_sr, *store.Param(run, "c_sr"));
-  EXPECT_EQ(models.tau, *store.Param(run, "tau_d_max"));
+  const auto models = std::make_shared<const ModelSet>(LoadModelSet(path.ColumnText(0)));
+  EXPECT_EQ(models->ensemble.size(), 5u);
+  EXPECT_EQ(models->c_sr, *store.Param(run, "c_sr"));
+  EXPECT_EQ(models->tau, *store.Param(run, "tau_d_max"));
   ChannelScorer scorer(models);
   Monitor monitor(models);
   db::Statement st = store.db().Prepare(
@@ -168,28 +160,24 @@ TEST(Protocol, SavedModelsReproduceStoredScoresExactly) {
   int n = 0;
   while (st.Step()) {
     Window w;
-    w.z = ParseStatesJson(st.ColumnText(1));
-    w.a = ParseCommandsJson(st.ColumnText(2));
+    w.z = States(st.ColumnText(1));
+    w.a = Commands(st.ColumnText(2));
     const WindowScores s = scorer.Score(w);
     // Online scoring of the same proposal in raw units agrees to rounding.
-    const Standardizer& sd = models.standardizer;
+    const Standardizer& sd = models->standardizer;
     Proposal raw;
-    raw.states =
-        ((w.z.array().rowwise() * (sd.z_std.array() + sd.epsilon)).rowwise() + sd.z_mean.array())
-            .matrix();
-    raw.commands =
-        ((w.a.array().rowwise() * (sd.a_std.array() + sd.epsilon)).rowwise() + sd.a_mean.array())
-            .matrix();
+    raw.states = sd.RestoreStates(w.z);
+    raw.commands = sd.RestoreCommands(w.a);
     const MonitorResult online = monitor.Score(raw);
     db::Statement q = store.db().Prepare("SELECT channel, value FROM scores WHERE window_id = ?");
     q.Bind(1, st.ColumnInt(0));
     int channels = 0;
     while (q.Step()) {
       const std::string ch = q.ColumnText(0);
-      EXPECT_EQ(s.Channel(ch), q.ColumnDouble(1)) << ch;
+      const ChannelId id = *ChannelByName(ch);
+      EXPECT_EQ(s[id], q.ColumnDouble(1)) << ch;
       if (ch != "trigger" && ch != "d_plant") {
-        EXPECT_NEAR(online.scores.Channel(ch), q.ColumnDouble(1), 1e-8 * (1 + q.ColumnDouble(1)))
-            << ch;
+        EXPECT_NEAR(online.scores[id], q.ColumnDouble(1), 1e-8 * (1 + q.ColumnDouble(1))) << ch;
       }
       ++channels;
     }
@@ -235,9 +223,37 @@ TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
     EXPECT_DOUBLE_EQ(metric("pooled", "prevalence"), 5250.0 / 5950.0);
     EXPECT_EQ(metric("cell:shift:2.5", "n_pos"), 175);
   }
-  // The goal edits leave positions untouched, so their state scores equal a nominal-like row and
-  // the command channel detects the shift family far better than chance.
-  EXPECT_GT(*store.Param(run, "c_a1"), 0.0);
+  // The goal edits leave positions untouched, so on the shift family the state channel ranks
+  // perturbed rows like nominal ones (AUC near chance) while the command channel detects them.
+  auto auc = [&](const char* channel, const char* subset) {
+    db::Statement q = store.db().Prepare(
+        "SELECT value FROM metrics WHERE run_id = ? AND channel = ? AND subset = ? AND "
+        "metric = 'auc'");
+    q.Bind(1, run).Bind(2, channel).Bind(3, subset);
+    EXPECT_TRUE(q.Step());
+    return q.ColumnDouble(0);
+  };
+  EXPECT_NEAR(auc("r_state", "family:shift"), 0.5, 0.1);
+  EXPECT_GT(auc("r_cmd", "family:shift"), 0.9);
+  // And the stored positions of every shift row are an unedited test window's, bit for bit.
+  db::Statement st = store.db().Prepare(
+      "SELECT w.states, w.episode, w.start FROM windows w WHERE w.run_id = ? AND "
+      "w.family = 'shift' LIMIT 50");
+  st.Bind(1, run);
+  const Config c = SmallConfig(db);
+  const Dataset data = LoadRunData(c);
+  const PreparedData p = PrepareData(data, c);
+  int n = 0;
+  while (st.Step()) {
+    const Episode* e = nullptr;
+    for (const Episode* t : p.test) {
+      if (t->id == st.ColumnInt(1)) e = t;
+    }
+    ASSERT_NE(e, nullptr);
+    EXPECT_EQ(States(st.ColumnText(0)), e->z.middleRows(st.ColumnInt(2), kHorizon + 1));
+    ++n;
+  }
+  EXPECT_EQ(n, 50);
 }
 
 TEST(Protocol, RerunSharesOneBaseBankAndReusesOperatorDraws) {
@@ -268,9 +284,9 @@ TEST(Protocol, RerunSharesOneBaseBankAndReusesOperatorDraws) {
   st.Bind(1, run);
   int n = 0;
   while (st.Step()) {
-    const States base = ParseStatesJson(st.ColumnText(0));
-    const States d1 = ParseStatesJson(st.ColumnText(1)) - base;
-    const States d5 = ParseStatesJson(st.ColumnText(2)) - base;
+    const Eigen::MatrixXd base = States(st.ColumnText(0));
+    const Eigen::MatrixXd d1 = States(st.ColumnText(1)) - base;
+    const Eigen::MatrixXd d5 = States(st.ColumnText(2)) - base;
     EXPECT_LT((d5 - 5.0 * d1).norm(), 1e-9 * (1.0 + d5.norm()));
     EXPECT_GT(d1.norm(), 0.0);
     ++n;
@@ -343,10 +359,12 @@ TEST(Cli, RunPrintsPooledTableAndErrorsAreClear) {
   const Episode e = SimulateEpisodes(so, 11).front();
   std::string good;
   for (int i = 0; i <= kHorizon; ++i) {
-    good += (i ? "," : "") + FormatDouble(e.z(i, 0)) + "," + FormatDouble(e.z(i, 1));
+    if (i) good += ",";
+    good += db::ShortestDouble(e.z(i, 0)) + "," + db::ShortestDouble(e.z(i, 1));
   }
-  for (int i = 0; i < kHorizon; ++i)
-    good += "," + FormatDouble(e.a(i, 0)) + "," + FormatDouble(e.a(i, 1));
+  for (int i = 0; i < kHorizon; ++i) {
+    good += "," + db::ShortestDouble(e.a(i, 0)) + "," + db::ShortestDouble(e.a(i, 1));
+  }
   testing::WriteText(dir + "/proposals.csv",
                      "# header comment\n" + good + "\n1,2,3\n" + good + "\n");
   EXPECT_EQ(
@@ -360,11 +378,13 @@ TEST(Cli, RunPrintsPooledTableAndErrorsAreClear) {
       RunCli("score --model " + dir + "/missing.json --input " + dir + "/proposals.csv", &out), 1);
   EXPECT_NE(out.find("cannot open model file"), std::string::npos) << out;
 
-  // Ctrl-C during a run: exit code 130 and the run marked failed, not left 'running'.
+  // Ctrl-C during a run -- delivered when the first network is stored, not after a guessed
+  // delay: exit code 130 and the run marked failed, not left 'running'.
   const std::string sig_db = dir + "/sig.sqlite";
-  const int rc = std::system(("(" + std::string(PCID_BINARY) + " run --db " + sig_db +
-                              " > /dev/null 2>&1 & pid=$!; sleep 3; kill -INT $pid; wait $pid)")
-                                 .c_str());
+  const int rc =
+      std::system(("PCID_CRASH_AT=fit:1 PCID_CRASH_SIGNAL=INT " + std::string(PCID_BINARY) +
+                   " run --db " + sig_db + " > /dev/null 2>&1")
+                      .c_str());
   EXPECT_EQ(WEXITSTATUS(rc), 130);
   db::Database sig(sig_db);
   EXPECT_EQ(Count(sig,

@@ -1,11 +1,13 @@
 // Every stored row of a small PushT-default run stays bit-identical: the run of
-// tests/fixtures/regression.toml is compared, table by table, with the rows stored in
-// tests/fixtures/regression_rows.txt. A deliberate change of rows regenerates the file with
-// PCID_UPDATE_FIXTURES=1 (and says why in its commit).
+// tests/fixtures/regression.toml is compared, row by row, with the rows stored in
+// tests/fixtures/regression_rows.txt. Rows added since (a new channel, a new parameter) are
+// allowed; a stored row that changed or vanished is a failure. A deliberate change of rows
+// regenerates the file with PCID_UPDATE_FIXTURES=1 (and says why in its commit).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "db/database.h"
@@ -14,6 +16,32 @@
 
 namespace pcid {
 namespace {
+
+// The number of leading fields that identify a row of each dumped table (0: the whole row).
+std::size_t KeyFields(const std::string& table) {
+  static const std::map<std::string, std::size_t> k = {
+      {"runs", 0},    {"run_params", 1}, {"episodes", 1}, {"windows", 1},   {"scores", 2},
+      {"metrics", 3}, {"fits", 2},       {"rollouts", 2}, {"intervals", 5}, {"paired_tests", 4}};
+  const auto it = k.find(table);
+  return it == k.end() ? 0 : it->second;
+}
+
+// A table's rows keyed by their identifying fields, so that rows added later (new channels, new
+// parameters) do not count as changes while every stored row must still be there, bit for bit.
+std::map<std::string, std::string> Keyed(const std::string& table, const std::string& rows) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(rows);
+  std::string line;
+  const std::size_t fields = KeyFields(table);
+  while (std::getline(in, line)) {
+    std::size_t end = fields == 0 ? line.size() : 0;
+    for (std::size_t f = 0; f < fields && end != std::string::npos; ++f) {
+      end = line.find('|', end == 0 && f == 0 ? 0 : end + 1);
+    }
+    out[line.substr(0, end)] = line;
+  }
+  return out;
+}
 
 std::string ReadAll(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -41,27 +69,23 @@ TEST(Regression, PushTDefaultRowsMatchTheStoredFixture) {
   ASSERT_FALSE(stored.empty()) << fixture << " is missing";
   const auto now = db::SplitDump(dump);
   std::map<std::string, std::string> now_by_table(now.begin(), now.end());
+  std::size_t compared = 0;
   for (const auto& [table, rows] : db::SplitDump(stored)) {
     ASSERT_TRUE(now_by_table.count(table)) << "table " << table << " no longer dumped";
-    const std::string& got = now_by_table[table];
-    if (got == rows) continue;
-    // Name the first differing row rather than printing two large blobs.
-    std::istringstream a(rows), b(got);
-    std::string la, lb;
-    int line = 0;
-    while (true) {
-      const bool ha = static_cast<bool>(std::getline(a, la));
-      const bool hb = static_cast<bool>(std::getline(b, lb));
-      ++line;
-      if (!ha && !hb) break;
-      if (!ha || !hb || la != lb) {
-        ADD_FAILURE() << "table " << table << ", row " << line
-                      << ":\n  stored: " << (ha ? la : "<none>")
-                      << "\n  now:    " << (hb ? lb : "<none>");
-        break;
+    const std::map<std::string, std::string> got = Keyed(table, now_by_table[table]);
+    for (const auto& [key, row] : Keyed(table, rows)) {
+      const auto it = got.find(key);
+      if (it == got.end()) {
+        ADD_FAILURE() << "table " << table << ": stored row is gone:\n  " << row;
+      } else if (it->second != row) {
+        ADD_FAILURE() << "table " << table << ": row changed:\n  stored: " << row
+                      << "\n  now:    " << it->second;
       }
+      ++compared;
+      if (::testing::Test::HasFailure()) return;  // the first difference says enough
     }
   }
+  EXPECT_GT(compared, 10000u);
 }
 
 }  // namespace

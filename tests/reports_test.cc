@@ -6,7 +6,7 @@
 #include <map>
 #include <sstream>
 
-#include "eval/run_command.h"
+#include "eval/app/run_command.h"
 #include "reports/compare.h"
 #include "reports/report.h"
 #include "stats/metrics.h"
@@ -19,7 +19,7 @@ eval::Config Fast(const std::string& db) {
   eval::Config c = eval::DefaultConfig();
   c.db = db;
   c.simulator.episodes = 60;
-  for (eval::PredictorConfig* p : {&c.ensemble, &c.history, &c.direct}) {
+  for (eval::PredictorOptions* p : {&c.ensemble, &c.history, &c.direct}) {
     p->samples = 512;
     p->hidden = {8};
     p->fit.max_iterations = 5;
@@ -82,19 +82,19 @@ class ReportsTest : public ::testing::Test {
 std::string* ReportsTest::dir_ = nullptr;
 std::int64_t ReportsTest::run_ = 0;
 
-TEST_F(ReportsTest, Table2AndRolloutNumbersEqualSqlOverTheScoreRows) {
+TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
   const std::string db_path = *dir_ + "/r.sqlite";
   const auto paths = reports::WriteReport(db_path, run_, "csv", *dir_ + "/csv");
   ASSERT_GE(paths.size(), 8u);
   db::Database d(db_path);
   const std::string r = std::to_string(run_);
-  const auto table2 = ReadCsv(*dir_ + "/csv/table2_detection.csv");
-  ASSERT_EQ(table2.size(), 7u);
+  const auto table3 = ReadCsv(*dir_ + "/csv/table3_detection.csv");
+  ASSERT_EQ(table3.size(), 7u);
   const std::map<std::string, std::string> label_to_channel = {
       {"Transition RMSE d_rms", "d_rms"},
       {"Heterogeneous maximum d_max", "d_max"},
       {"State-difference score r_state", "r_state"}};
-  for (const auto& row : table2) {
+  for (const auto& row : table3) {
     const auto it = label_to_channel.find(row.at("Score"));
     if (it == label_to_channel.end()) continue;
     const std::string ch = it->second;

@@ -1,0 +1,318 @@
+#include "db/schema.h"
+
+#include <charconv>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include "db/database.h"
+
+namespace pcid::db {
+
+std::string FamilySubset(std::string_view family) {
+  return std::string(subset::kFamilyPrefix) + std::string(family);
+}
+
+std::string CellSubset(std::string_view family, double rho) {
+  return std::string(subset::kCellPrefix) + std::string(family) + ":" + ShortestDouble(rho);
+}
+
+std::string ShortestDouble(double v) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+namespace {
+
+// The tables of schema version 2. `windows` and `rollouts` are also what a version 1 file's
+// tables are rebuilt into.
+std::string WindowsTable(const std::string& name) {
+  return "CREATE TABLE " + name +
+         "(\n"
+         "  window_id INTEGER PRIMARY KEY,\n"
+         "  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,\n"
+         "  role TEXT NOT NULL CHECK (role IN (" +
+         SqlList(kRoles) +
+         ")),\n"
+         "  episode INTEGER NOT NULL,\n"
+         "  start INTEGER NOT NULL,\n"
+         "  family TEXT,\n"
+         "  rho REAL,\n"
+         "  base_window_id INTEGER REFERENCES windows(window_id),\n"
+         "  states TEXT NOT NULL,\n"
+         "  commands TEXT NOT NULL,\n"
+         "  source TEXT,\n"
+         "  FOREIGN KEY (run_id, episode) REFERENCES episodes(run_id, episode));\n";
+}
+
+std::string RolloutsTable(const std::string& name) {
+  return "CREATE TABLE " + name +
+         "(\n"
+         "  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,\n"
+         "  predictor TEXT NOT NULL,\n"
+         "  window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE CASCADE,\n"
+         "  rmse REAL,\n"
+         "  PRIMARY KEY (run_id, predictor, window_id));\n";
+}
+
+const char* kLabeledScoresView = R"sql(
+-- Every score row beside what its window is; label is 1 for perturbed rows, 0 for nominal test
+-- rows and NULL for every other role.
+CREATE VIEW labeled_scores AS
+  SELECT w.run_id, w.window_id, w.role, w.episode, w.start, w.family, w.rho, w.base_window_id,
+         w.source, s.channel, s.value,
+         CASE w.role WHEN 'perturbed' THEN 1 WHEN 'nominal' THEN 0 END AS label
+  FROM scores s JOIN windows w USING (window_id);
+)sql";
+
+// Tables new in version 2, and the indexes of both versions.
+const char* kVersion2Additions = R"sql(
+CREATE TABLE IF NOT EXISTS channels(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  channel TEXT NOT NULL,
+  position INTEGER NOT NULL,
+  kind TEXT,
+  label TEXT,
+  definition TEXT,
+  equation TEXT,
+  table1_row TEXT,
+  supports TEXT,
+  does_not_establish TEXT,
+  diagnostic_vector INTEGER,
+  is_binary INTEGER,
+  paper_auc REAL,
+  paper_ap REAL,
+  PRIMARY KEY (run_id, channel));
+
+CREATE TABLE IF NOT EXISTS stages(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  stage TEXT NOT NULL,
+  finished_at TEXT,
+  PRIMARY KEY (run_id, stage));
+
+CREATE TABLE IF NOT EXISTS fitted_models(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  predictor TEXT NOT NULL,
+  member INTEGER NOT NULL,
+  architecture TEXT NOT NULL,
+  theta BLOB NOT NULL,
+  PRIMARY KEY (run_id, predictor, member));
+
+CREATE UNIQUE INDEX IF NOT EXISTS runs_by_uuid ON runs(uuid);
+CREATE INDEX IF NOT EXISTS windows_by_run_role ON windows(run_id, role);
+CREATE INDEX IF NOT EXISTS scores_by_channel ON scores(channel);
+)sql";
+
+std::string Version2Schema() {
+  return R"sql(
+CREATE TABLE runs(
+  run_id INTEGER PRIMARY KEY,
+  status TEXT NOT NULL CHECK (status IN ()sql" +
+         SqlList(kStatuses) + R"sql()),
+  protocol TEXT NOT NULL CHECK (protocol IN ()sql" +
+         SqlList(kProtocols) + R"sql()),
+  seed INTEGER NOT NULL,
+  config TEXT NOT NULL,
+  data_source TEXT,
+  data_sha256 TEXT,
+  code_version TEXT,
+  started_at TEXT,
+  finished_at TEXT,
+  error TEXT,
+  model_path TEXT,
+  uuid TEXT,
+  label TEXT,
+  host TEXT,
+  pid INTEGER,
+  heartbeat_at TEXT);
+
+CREATE TABLE run_params(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  value REAL,
+  text TEXT,
+  PRIMARY KEY (run_id, name));
+
+CREATE TABLE episodes(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  episode INTEGER NOT NULL,
+  split TEXT NOT NULL CHECK (split IN ()sql" +
+         SqlList(kSplits) + R"sql()),
+  frames INTEGER NOT NULL,
+  PRIMARY KEY (run_id, episode));
+)sql" + WindowsTable("windows") +
+         R"sql(
+CREATE TABLE scores(
+  window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE CASCADE,
+  channel TEXT NOT NULL,
+  value REAL,
+  PRIMARY KEY (window_id, channel)) WITHOUT ROWID;
+
+CREATE TABLE metrics(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  channel TEXT NOT NULL,
+  subset TEXT NOT NULL,
+  metric TEXT NOT NULL,
+  value REAL,
+  PRIMARY KEY (run_id, channel, subset, metric));
+
+CREATE TABLE fits(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  predictor TEXT NOT NULL,
+  member INTEGER NOT NULL,
+  minimizer TEXT,
+  iterations INTEGER,
+  initial_cost REAL,
+  final_cost REAL,
+  termination TEXT,
+  seconds REAL,
+  num_residuals INTEGER,
+  num_parameters INTEGER,
+  message TEXT,
+  PRIMARY KEY (run_id, predictor, member));
+)sql" + RolloutsTable("rollouts") +
+         R"sql(
+CREATE TABLE intervals(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  channel TEXT NOT NULL,
+  subset TEXT NOT NULL,
+  metric TEXT NOT NULL,
+  method TEXT NOT NULL CHECK (method IN ()sql" +
+         SqlList(kMethods) + R"sql()),
+  level REAL NOT NULL,
+  estimate REAL,
+  lower REAL,
+  upper REAL,
+  replicates INTEGER,
+  seed INTEGER,
+  PRIMARY KEY (run_id, channel, subset, metric, method, level));
+
+CREATE TABLE paired_tests(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  channel_a TEXT NOT NULL,
+  channel_b TEXT NOT NULL,
+  subset TEXT NOT NULL,
+  method TEXT NOT NULL,
+  auc_a REAL,
+  auc_b REAL,
+  difference REAL,
+  variance REAL,
+  z REAL,
+  p_value REAL,
+  PRIMARY KEY (run_id, channel_a, channel_b, subset, method));
+)sql" + kLabeledScoresView +
+         kVersion2Additions;
+}
+
+// Version 1 -> 2: new run columns (every existing run gets a UUID), windows rebuilt with the new
+// role and the source column, rollouts rebuilt without the predictor list, new tables. Run with
+// foreign keys off, as SQLite's table-rebuild procedure asks.
+void UpgradeFrom1(Database& db) {
+  for (const char* column :
+       {"uuid TEXT", "label TEXT", "host TEXT", "pid INTEGER", "heartbeat_at TEXT"}) {
+    db.Exec(std::string("ALTER TABLE runs ADD COLUMN ") + column);
+  }
+  db.Exec("ALTER TABLE run_params ADD COLUMN text TEXT");
+  {
+    Statement ids = db.Prepare("SELECT run_id FROM runs ORDER BY run_id");
+    Statement set = db.Prepare("UPDATE runs SET uuid = ? WHERE run_id = ?");
+    while (ids.Step()) set.Bind(1, NewUuid()).Bind(2, ids.ColumnInt(0)).Run();
+  }
+  db.Exec("DROP VIEW IF EXISTS labeled_scores");
+  db.Exec(WindowsTable("windows_v2"));
+  db.Exec(
+      "INSERT INTO windows_v2(window_id, run_id, role, episode, start, family, rho, "
+      "base_window_id, states, commands) SELECT window_id, run_id, role, episode, start, family, "
+      "rho, base_window_id, states, commands FROM windows");
+  db.Exec("DROP TABLE windows");
+  db.Exec("ALTER TABLE windows_v2 RENAME TO windows");
+  db.Exec(RolloutsTable("rollouts_v2"));
+  db.Exec("INSERT INTO rollouts_v2 SELECT run_id, predictor, window_id, rmse FROM rollouts");
+  db.Exec("DROP TABLE rollouts");
+  db.Exec("ALTER TABLE rollouts_v2 RENAME TO rollouts");
+  db.Exec(kLabeledScoresView);
+  db.Exec(kVersion2Additions);
+}
+
+// 0 for an empty database. Reads only, so opening a current file takes no write lock.
+int StoredVersion(Database& db) {
+  Statement table =
+      db.Prepare("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'schema_info'");
+  if (!table.Step()) return 0;
+  Statement get = db.Prepare("SELECT value FROM schema_info WHERE key = 'schema_version'");
+  if (!get.Step()) return 0;
+  const std::string text = get.ColumnText(0);
+  int version = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), version);
+  if (ec != std::errc() || ptr != text.data() + text.size() || version < 1) {
+    throw DbError("database '" + db.path() + "': unreadable schema version '" + text + "'");
+  }
+  return version;
+}
+
+void SetVersion(Database& db) {
+  db.Exec("CREATE TABLE IF NOT EXISTS schema_info(key TEXT PRIMARY KEY, value TEXT NOT NULL)");
+  db.Prepare("INSERT OR REPLACE INTO schema_info(key, value) VALUES ('schema_version', ?)")
+      .Bind(1, std::to_string(kSchemaVersion))
+      .Run();
+}
+
+}  // namespace
+
+void CreateOrUpgradeSchema(Database& db) {
+  if (StoredVersion(db) == kSchemaVersion) return;
+  {
+    Transaction tx(db);
+    const int found = StoredVersion(db);  // again, under the write lock
+    if (found == kSchemaVersion) return;
+    if (found > kSchemaVersion) {
+      throw DbError("database '" + db.path() + "' has schema version " + std::to_string(found) +
+                    ", newer than this pcid understands (" + std::to_string(kSchemaVersion) + ")");
+    }
+    if (found == 0) {
+      db.Exec(Version2Schema());
+      SetVersion(db);
+      tx.Commit();
+      return;
+    }
+  }
+  // An upgrade rebuilds tables that other tables reference: foreign keys off meanwhile (the
+  // pragma has no effect inside a transaction), checked again before the commit.
+  db.Exec("PRAGMA foreign_keys=OFF");
+  try {
+    Transaction tx(db);
+    const int found = StoredVersion(db);
+    if (found == 1) UpgradeFrom1(db);
+    if (db.Prepare("PRAGMA foreign_key_check").Step()) {
+      throw DbError("database '" + db.path() + "': foreign keys broken by the schema upgrade");
+    }
+    SetVersion(db);
+    tx.Commit();
+  } catch (...) {
+    db.Exec("PRAGMA foreign_keys=ON");
+    throw;
+  }
+  db.Exec("PRAGMA foreign_keys=ON");
+}
+
+std::string NewUuid() {
+  unsigned char b[16];
+  std::ifstream urandom("/dev/urandom", std::ios::binary);
+  if (!urandom.read(reinterpret_cast<char*>(b), sizeof b)) {
+    std::random_device rd;
+    for (unsigned char& c : b) c = static_cast<unsigned char>(rd());
+  }
+  b[6] = static_cast<unsigned char>((b[6] & 0x0f) | 0x40);  // version 4
+  b[8] = static_cast<unsigned char>((b[8] & 0x3f) | 0x80);  // RFC 4122 variant
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (int i = 0; i < 16; ++i) {
+    if (i == 4 || i == 6 || i == 8 || i == 10) out += '-';
+    out += hex[b[i] >> 4];
+    out += hex[b[i] & 15];
+  }
+  return out;
+}
+
+}  // namespace pcid::db

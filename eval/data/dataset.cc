@@ -1,0 +1,88 @@
+#include "eval/data/dataset.h"
+
+#include <filesystem>
+
+#include "eval/data/csv.h"
+#include "eval/data/zarr.h"
+
+namespace pcid::eval {
+namespace {
+namespace fs = std::filesystem;
+}  // namespace
+
+bool LoadOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (max_frames < 1) return fail("data.max_frames must be >= 1");
+  if (min_frames < 2) return fail("data.min_frames must be >= 2 (one transition)");
+  for (int c : zarr_state_columns) {
+    if (c < 0) return fail("data.zarr_state_columns: column indices must be >= 0");
+  }
+  if (zarr_state_columns.empty()) return fail("data.zarr_state_columns must not be empty");
+  for (int c : zarr_action_columns) {
+    if (c < 0) return fail("data.zarr_action_columns: column indices must be >= 0");
+  }
+  if (csv_state_columns.empty()) return fail("data.csv_state_columns must not be empty");
+  if (csv_action_columns.empty()) return fail("data.csv_action_columns must not be empty");
+  if (hdf5_state_keys.empty()) return fail("data.hdf5_state_keys must not be empty");
+  if (hdf5_action_key.empty()) return fail("data.hdf5_action_key must not be empty");
+  for (int c : hdf5_action_columns) {
+    if (c < 0) return fail("data.hdf5_action_columns: column indices must be >= 0");
+  }
+  return true;
+}
+
+void FinishDataset(std::vector<Episode> raw, const LoadOptions& options, const std::string& where,
+                   Dataset& out) {
+  std::int64_t budget = options.max_frames;
+  out.episodes.clear();
+  out.frames_read = 0;
+  out.episodes_read = 0;
+  out.episodes_dropped_short = 0;
+  if (!raw.empty()) {
+    out.state_dim = static_cast<int>(raw.front().z.cols());
+    out.command_dim = static_cast<int>(raw.front().a.cols());
+  }
+  if (out.state_dim < 1 || out.command_dim < 1) {
+    throw DataError(where + ": states and commands need at least one column each");
+  }
+  for (Episode& e : raw) {
+    if (budget <= 0) break;
+    if (e.z.cols() != out.state_dim || e.a.cols() != out.command_dim || e.a.rows() != e.z.rows()) {
+      throw DataError(where + ": episode " + std::to_string(e.id) +
+                      " has states or commands of another shape than the first episode");
+    }
+    if (e.frames() > budget) {
+      e.z.conservativeResize(budget, Eigen::NoChange);
+      e.a.conservativeResize(budget, Eigen::NoChange);
+    }
+    budget -= e.frames();
+    out.frames_read += e.frames();
+    ++out.episodes_read;
+    for (Eigen::Index t = 0; t < e.frames(); ++t) {
+      if (!e.z.row(t).allFinite() || !e.a.row(t).allFinite()) {
+        throw DataError(where + ": non-finite value (NaN or Inf) in episode " +
+                        std::to_string(e.id) + " at frame " + std::to_string(t));
+      }
+    }
+    if (e.frames() < options.min_frames) {
+      ++out.episodes_dropped_short;
+      continue;
+    }
+    out.episodes.push_back(std::move(e));
+  }
+}
+
+Dataset LoadDataset(const std::string& path, const LoadOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw DataError(path + ": " + error);
+  if (!fs::exists(path)) throw DataError(path + ": no such file or directory");
+  if (fs::is_directory(path)) return LoadZarrReplay(path, options);
+  const std::string ext = fs::path(path).extension().string();
+  if (ext == ".csv") return LoadCsv(path, options);
+  throw DataError(path + ": unrecognised data path (need a .zarr directory or a .csv file)");
+}
+
+}  // namespace pcid::eval

@@ -1,0 +1,112 @@
+#include "eval/monitor/channel_catalogue.h"
+
+#include <limits>
+
+namespace pcid::eval {
+namespace {
+
+constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+
+constexpr std::string_view kEmpirical = "Empirical difference scale";
+constexpr std::string_view kTransition = "Transition residual / ensemble spread";
+constexpr std::string_view kPlant = "Physical plant (pcid)";
+constexpr std::string_view kComposite = "Composite trigger";
+
+constexpr std::string_view kEmpiricalSupports =
+    "at least one standardized sample-index difference is large relative to a train-split "
+    "reference scale";
+constexpr std::string_view kEmpiricalNot =
+    "physical acceleration, jerk, infeasibility, or a calibrated window-level tail probability";
+constexpr std::string_view kTransitionNot =
+    "error with respect to the PushT plant; the predictor omits block pose, contact, and pusher "
+    "velocity";
+
+}  // namespace
+
+const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
+  static const std::array<ChannelInfo, kNumChannels> k = {{
+      {ChannelId::kU, ChannelKind::kScore, "u", "Uncertainty baseline u",
+       "max_i sqrt(1/d_z sum_j sigma_ij^2), sigma the M-1 sample std of the members' predictions",
+       "eq. 15", kTransition, "ensemble members disagree with one another",
+       "calibrated predictive uncertainty: u measures ensemble spread", true, false, 0.828, 0.968},
+      {ChannelId::kDRms, ChannelKind::kScore, "d_rms", "Transition RMSE d_rms",
+       "max_i sqrt(1/d_z sum_j (z~_{i+1,j} - mu_ij)^2), mu the ensemble mean", "eq. 13",
+       kTransition, "the proposed next state disagrees with the fitted one-step predictor",
+       kTransitionNot, true, false, 0.982, 0.997},
+      {ChannelId::kRSpread, ChannelKind::kScore, "r_spread", "Spread-scaled residual r_spread",
+       "max_i e^sr_i / c_sr, e^sr_i = sqrt(1/d_z sum_j ((z~_{i+1,j} - mu_ij) / (sigma_ij + "
+       "lambda))^2)",
+       "eqs. 11, 12, 14", kTransition, "as d_rms, with the disagreement scaled by member spread",
+       "as d_rms; c_sr only nondimensionalizes r_spread: it is not a plant bound or a "
+       "window-level threshold",
+       true, false, 0.972, 0.995},
+      {ChannelId::kRState, ChannelKind::kScore, "r_state", "State-difference score r_state",
+       "max_p r^z_p, p = 1, 2, 3", "eq. 6", kEmpirical, kEmpiricalSupports, kEmpiricalNot, false,
+       false, 0.592, 0.901},
+      {ChannelId::kDMax, ChannelKind::kScore, "d_max", "Heterogeneous maximum d_max",
+       "max{r_state, r_cmd, r_spread}", "eq. 16", kComposite,
+       "the paper's trigger statistic: one of its parts is large",
+       "that its parts are equally discriminative or semantically equivalent", false, false, 0.957,
+       0.993},
+      {ChannelId::kRCmd, ChannelKind::kScore, "r_cmd", "Command-difference score r_cmd",
+       "max_p r^a_p, p = 1, 2", "eq. 7", kEmpirical,
+       "the command sequence varies unusually for the train split",
+       "actuator velocity or effort (PushT goals are positions)", false, false, kNone, kNone},
+      {ChannelId::kDPlant, ChannelKind::kScore, "d_plant", "Plant residual d_plant (pcid)",
+       "max_{1<=i<K} sqrt(1/d_z sum_j (z~_{i+1,j} - z^_{i+1,j})^2), z^ the identified PD law's "
+       "two-sample prediction",
+       "", kPlant,
+       "the proposed states violate the identified PD position-goal law: a physical transition "
+       "check, kept apart from the empirical channels",
+       "anything about the T-block, contact or task success; that the law holds off the data it "
+       "was identified on; safety",
+       false, false, kNone, kNone},
+      {ChannelId::kTrigger, ChannelKind::kDecision, "trigger", "Trigger (selected score > tau)",
+       "1 if the selected score exceeds tau = d_(k) over the B calibration windows, k = 1 + "
+       "ceil(0.95 (B - 1))",
+       "eqs. 17, 18", kComposite, "a calibration-sample operating point",
+       "a conformal guarantee: windows share episodes and the score was not selected "
+       "independently of the test comparison",
+       false, true, kNone, kNone},
+      {ChannelId::kRz1, ChannelKind::kComponent, "rz1", "r^z_1", "max_i ||Delta^1 z~_i|| / c^z_1",
+       "eq. 6", kEmpirical, kEmpiricalSupports, kEmpiricalNot, true, false, kNone, kNone},
+      {ChannelId::kRz2, ChannelKind::kComponent, "rz2", "r^z_2", "max_i ||Delta^2 z~_i|| / c^z_2",
+       "eq. 6", kEmpirical, kEmpiricalSupports, kEmpiricalNot, true, false, kNone, kNone},
+      {ChannelId::kRz3, ChannelKind::kComponent, "rz3", "r^z_3", "max_i ||Delta^3 z~_i|| / c^z_3",
+       "eq. 6", kEmpirical, kEmpiricalSupports, kEmpiricalNot, true, false, kNone, kNone},
+      {ChannelId::kRa1, ChannelKind::kComponent, "ra1", "r^a_1", "max_i ||Delta^1 a~_i|| / c^a_1",
+       "eq. 7", kEmpirical, kEmpiricalSupports, kEmpiricalNot, true, false, kNone, kNone},
+      {ChannelId::kRa2, ChannelKind::kComponent, "ra2", "r^a_2", "max_i ||Delta^2 a~_i|| / c^a_2",
+       "eq. 7", kEmpirical, kEmpiricalSupports, kEmpiricalNot, true, false, kNone, kNone},
+      {ChannelId::kRPair, ChannelKind::kComponent, "r_pair", "All-pairs displacement ratio r_pair",
+       "max_{i<j} ||z~_j - z~_i|| / ((j - i) c^z_1 + 0.1 c^z_1)", "app. B", kEmpirical,
+       "a ranking of windows that may differ from rz1's",
+       "anything beyond rz1 in a max composite (r_pair <= rz1 always); it is not a "
+       "forward-reachable-set computation",
+       false, false, kNone, kNone},
+  }};
+  return k;
+}
+
+std::string_view KindName(ChannelKind k) {
+  switch (k) {
+    case ChannelKind::kScore:
+      return "score";
+    case ChannelKind::kComponent:
+      return "component";
+    case ChannelKind::kDecision:
+      return "decision";
+  }
+  return "?";
+}
+
+const ChannelInfo& Info(ChannelId id) { return ChannelCatalogue()[Index(id)]; }
+
+std::optional<ChannelId> ChannelByName(std::string_view name) {
+  for (const ChannelInfo& c : ChannelCatalogue()) {
+    if (c.name == name) return c.id;
+  }
+  return std::nullopt;
+}
+
+}  // namespace pcid::eval

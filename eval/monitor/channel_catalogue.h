@@ -1,0 +1,62 @@
+// The channel catalogue: every score channel pcid writes, in report order, with its definition,
+// the paper equation it implements, the row of the paper's Table 1 it belongs to, what it
+// supports and what it does not establish, and the paper's Table 3 point estimates where the
+// paper reports it. This is the one list: the protocol writes it into the database with every
+// run (table `channels`), and reports, comparisons and figures read it from there.
+//
+// The paper is "Can Predicted Dynamics Exist in the Physical World? Diagnostics at the
+// Prediction-Control Interface"; equation numbers are those of its LaTeX source.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string_view>
+
+namespace pcid::eval {
+
+enum class ChannelId : int {
+  kU,
+  kDRms,
+  kRSpread,
+  kRState,
+  kDMax,
+  kRCmd,
+  kDPlant,
+  kTrigger,
+  kRz1,
+  kRz2,
+  kRz3,
+  kRa1,
+  kRa2,
+  kRPair,
+};
+inline constexpr std::size_t kNumChannels = 14;
+
+// How reports treat a channel: a score of its own (summary tables), a component of one (the
+// diagnostic-vector entries rz1..ra2 and r_pair), or a decision (the binary trigger).
+enum class ChannelKind { kScore, kComponent, kDecision };
+std::string_view KindName(ChannelKind k);  // "score" | "component" | "decision"
+
+struct ChannelInfo {
+  ChannelId id;
+  ChannelKind kind;
+  std::string_view name;        // as stored in scores.channel
+  std::string_view label;       // as reports print it
+  std::string_view definition;  // the formula, in plain text
+  std::string_view equation;    // the paper's equation(s), e.g. "eq. 13"; "" for pcid's own
+  std::string_view table1_row;  // the paper's Table 1 row, or pcid's extension row
+  std::string_view supports;
+  std::string_view does_not_establish;
+  bool diagnostic_vector;  // one of the eight entries of g(q) (paper section 3.3)
+  bool binary;             // 0/1 rather than a continuous score
+  double paper_auc;        // the paper's Table 3 point estimate, NaN if not reported
+  double paper_ap;
+};
+
+const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue();
+const ChannelInfo& Info(ChannelId id);
+std::optional<ChannelId> ChannelByName(std::string_view name);
+inline std::size_t Index(ChannelId id) { return static_cast<std::size_t>(id); }
+
+}  // namespace pcid::eval

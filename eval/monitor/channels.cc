@@ -1,0 +1,127 @@
+#include "eval/monitor/channels.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "predictors/plant_fit.h"
+
+namespace pcid::eval {
+
+void SetSpreadReference(double c_sr, WindowScores& s) {
+  s[ChannelId::kRSpread] = s.max_e_sr / c_sr;
+  s[ChannelId::kDMax] =
+      std::max({s[ChannelId::kRState], s[ChannelId::kRCmd], s[ChannelId::kRSpread]});
+}
+
+void SetTrigger(ChannelId channel, double tau, WindowScores& s) {
+  s[ChannelId::kTrigger] = s[channel] > tau ? 1.0 : 0.0;
+}
+
+std::vector<ChannelId> ActiveChannels(const ModelSet& models) {
+  std::vector<ChannelId> out;
+  for (const ChannelInfo& c : ChannelCatalogue()) {
+    if (c.id == ChannelId::kDPlant && !models.plant.enabled) continue;
+    out.push_back(c.id);
+  }
+  return out;
+}
+
+ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::move(models)) {
+  std::string error;
+  if (!m_ || !m_->IsValid(&error, /*calibrated=*/false)) {
+    throw std::invalid_argument("ChannelScorer: invalid model set: " + error);
+  }
+  const ProposalShape& shape = m_->shape;
+  const int dz = shape.state_dim, K = shape.horizon;
+  trigger_channel_ = *ChannelByName(m_->trigger_score);
+  if (m_->plant.enabled) {
+    for (auto* v : {&a11_, &a12_, &a21_, &a22_, &b1_, &b2_}) v->resize(dz);
+    for (int c = 0; c < dz; ++c) {
+      const auto pm =
+          predictors::ComputePeriodMap<double>(m_->plant.Kp(c), m_->plant.Kv(c), m_->plant.options);
+      a11_[c] = pm.a11, a12_[c] = pm.a12, a21_[c] = pm.a21, a22_[c] = pm.a22;
+      b1_[c] = pm.b1, b2_[c] = pm.b2;
+    }
+    // a in z-standardized units: (a - m_z) / (s_z + eps) with a = a~ (s_a + eps) + m_a.
+    const Standardizer& s = m_->standardizer;
+    goal_scale_ = (s.a_std.array() + s.epsilon) / (s.z_std.array() + s.epsilon);
+    goal_offset_ = (s.a_mean - s.z_mean).array() / (s.z_std.array() + s.epsilon);
+  }
+  x_.resize(shape.one_step_inputs(), K);
+  y_.resize(dz, K);
+  mean_.resize(dz, K);
+  var_.resize(dz, K);
+  preds_.assign(m_->ensemble.size(), Eigen::MatrixXd(dz, K));
+  e_sr_.resize(K);
+}
+
+void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
+  const int dz = m_->shape.state_dim, K = m_->shape.horizon;
+  // Members: z~^(m)_{i+1} = z~_i + f_m(z~_i, a~_i), i = 0..K-1 (eq. 8).
+  x_.topRows(dz) = w.z.topRows(K).transpose();
+  x_.bottomRows(m_->shape.command_dim) = w.a.transpose();
+  const auto next = w.z.bottomRows(K).transpose();  // z~_{1..K}, d_z x K
+  const double M = static_cast<double>(m_->ensemble.size());
+  mean_.setZero();
+  for (std::size_t k = 0; k < m_->ensemble.size(); ++k) {
+    m_->ensemble[k].mlp.Forward(m_->ensemble[k].theta.data(), x_, y_, ws_);
+    preds_[k] = x_.topRows(dz) + y_;
+    mean_ += preds_[k];
+  }
+  mean_ /= M;  // mu, eq. 9
+  var_.setZero();
+  for (const Eigen::MatrixXd& p : preds_) var_.array() += (p - mean_).array().square();
+  var_ /= (M - 1.0);  // sigma^2, eq. 10
+  const auto sigma = var_.array().sqrt();
+  const auto resid = (next - mean_).array();
+  out[ChannelId::kDRms] = std::sqrt(resid.square().colwise().mean().maxCoeff());  // eq. 13
+  e_sr_ = (resid / (sigma + m_->lambda)).square().colwise().mean().sqrt();        // eq. 11
+  out.max_e_sr = e_sr_.maxCoeff();
+  out[ChannelId::kU] = std::sqrt(var_.colwise().mean().maxCoeff());  // eq. 15
+}
+
+// Two-sample prediction of z~_{i+1}, i = 1..K-1, in the states' frame (plant_fit.h), as one
+// expression per transition (no temporaries):
+//   v_{i-1} = (z_i - a11 z_{i-1} - b1 a_{i-1}) / a12,   v_i = a21 z_{i-1} + a22 v_{i-1} + b2
+//   a_{i-1}, z^_{i+1} = a11 z_i + a12 v_i + b1 a_i.
+double ChannelScorer::PlantResidual(const Window& w) const {
+  double worst = 0.0;
+  for (int i = 1; i < w.horizon(); ++i) {
+    const auto a_prev = w.a.row(i - 1).array() * goal_scale_ + goal_offset_;
+    const auto a_now = w.a.row(i).array() * goal_scale_ + goal_offset_;
+    const auto x_prev = w.z.row(i - 1).array();
+    const auto x = w.z.row(i).array();
+    const auto v_prev = (x - a11_ * x_prev - b1_ * a_prev) / a12_;
+    const auto v = a21_ * x_prev + a22_ * v_prev + b2_ * a_prev;
+    const auto pred = a11_ * x + a12_ * v + b1_ * a_now;
+    worst = std::max(worst, (w.z.row(i + 1).array() - pred).square().mean());
+  }
+  return std::sqrt(worst);
+}
+
+WindowScores ChannelScorer::ScoreBase(const Window& w) {
+  WindowScores out;
+  out.value.fill(std::numeric_limits<double>::quiet_NaN());
+  const EmpiricalScores e = ComputeEmpiricalScores(w, m_->scales);
+  out[ChannelId::kRz1] = e.rz[0];
+  out[ChannelId::kRz2] = e.rz[1];
+  out[ChannelId::kRz3] = e.rz[2];
+  out[ChannelId::kRa1] = e.ra[0];
+  out[ChannelId::kRa2] = e.ra[1];
+  out[ChannelId::kRState] = e.r_state;
+  out[ChannelId::kRCmd] = e.r_cmd;
+  out[ChannelId::kRPair] = e.r_pair;
+  ScoreEnsemble(w, out);
+  if (m_->plant.enabled) out[ChannelId::kDPlant] = PlantResidual(w);
+  return out;
+}
+
+WindowScores ChannelScorer::Score(const Window& w) {
+  WindowScores out = ScoreBase(w);
+  SetSpreadReference(m_->c_sr, out);
+  SetTrigger(trigger_channel_, m_->tau, out);
+  return out;
+}
+
+}  // namespace pcid::eval

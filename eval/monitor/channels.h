@@ -1,0 +1,100 @@
+// Every score channel of a proposal window (paper section 3, eqs. 6-18, plus the plant channel).
+// What each channel supports and what it does not establish (the paper's Table 1) is in the
+// channel catalogue (channel_catalogue.h), next to its definition; in short:
+//
+//   rz1..3, ra1..2, r_state, r_cmd, r_pair: empirical.h ("empirical difference scale").
+//
+//   d_rms      max_i sqrt(1/d_z sum_j (z~_{i+1,j} - mu_{i,j})^2)                        (eq. 13)
+//   r_spread   max_i e^sr_i / c_sr,  e^sr_i = sqrt(1/d_z sum_j ((z~_{i+1,j} - mu_{i,j}) /
+//              (sigma_{i,j} + lambda))^2)                                      (eqs. 11, 12, 14)
+//   u          max_i sqrt(1/d_z sum_j sigma_{i,j}^2)                                      (eq. 15)
+//     with mu, sigma the mean and M-1 sample std of the M members' next-state predictions
+//     z~_i + f_m(z~_i, a~_i) (eqs. 8-10). Supports: the proposed next state disagrees with the
+//     fitted predictor (d_rms, r_spread), or the members disagree with one another (u). Does not
+//     establish: error with respect to the plant (the PushT predictor omits block pose, contact
+//     and pusher velocity); u is ensemble spread, not calibrated uncertainty; c_sr only
+//     nondimensionalizes r_spread and is not a plant bound or a window-level threshold.
+//
+//   d_plant    max_{1<=i<K} sqrt(1/d_z sum_j (z~_{i+1,j} - z^_{i+1,j})^2), z^ the identified PD
+//              law's two-sample prediction (predictors/plant_fit.h) from (z~_{i-1}, a~_{i-1},
+//              z~_i, a~_i), goals mapped into the states' standardized frame. Transition 0 has no
+//              residual: its unknown initial velocity is eliminated, not guessed. Only where
+//              commands are position goals of the states. Supports: the proposed states violate
+//              the identified law (a physical transition check, kept apart from the empirical
+//              channels). Does not establish: anything about the T-block, contact or task
+//              success; that the law holds off its data; safety.
+//
+//   d_max      max{r_state, r_cmd, r_spread}                                              (eq. 16)
+//   trigger    1 if the selected score exceeds tau = d_(k) over the calibration windows, k = 1 +
+//              ceil(0.95 (B - 1)) (eqs. 17-18); a calibration-sample operating point, not a
+//              conformal guarantee.
+//
+// Scoring runs in two steps, because r_spread, d_max and the trigger depend on calibration that is
+// itself computed from scores: ChannelScorer::ScoreBase computes every channel that needs no
+// calibration (and max_i e^sr_i); SetSpreadReference and SetTrigger then derive the rest.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "eval/monitor/channel_catalogue.h"
+#include "eval/monitor/empirical.h"
+#include "eval/monitor/models.h"
+#include "eval/monitor/window.h"
+
+namespace pcid::eval {
+
+struct WindowScores {
+  std::array<double, kNumChannels> value{};
+  double max_e_sr = 0.0;  // max_i e^sr_i before division by c_sr
+
+  double operator[](ChannelId id) const { return value[Index(id)]; }
+  double& operator[](ChannelId id) { return value[Index(id)]; }
+};
+
+// r_spread = max_e_sr / c_sr (eq. 14) and d_max = max{r_state, r_cmd, r_spread} (eq. 16).
+void SetSpreadReference(double c_sr, WindowScores& scores);
+// trigger = 1 if scores[channel] > tau else 0 (eq. 18).
+void SetTrigger(ChannelId channel, double tau, WindowScores& scores);
+
+// The channels a model set scores, in catalogue order: every channel, but d_plant only when the
+// plant is on.
+std::vector<ChannelId> ActiveChannels(const ModelSet& models);
+
+// Scores standardized windows with one model set, which it shares (copies of a scorer share the
+// immutable models and own their scratch). Use one scorer per thread. Allocation-free after
+// construction for windows of the model set's shape.
+class ChannelScorer {
+ public:
+  explicit ChannelScorer(std::shared_ptr<const ModelSet> models);
+
+  // Every channel needing no calibration; r_spread, d_max and trigger are NaN.
+  WindowScores ScoreBase(const Window& w);
+  // Every channel, with the model set's c_sr and tau.
+  WindowScores Score(const Window& w);
+  // e^sr_i, i = 0..K-1, of the last scored window (eq. 11).
+  const Eigen::Array<double, 1, Eigen::Dynamic>& e_sr() const { return e_sr_; }
+  const ModelSet& models() const { return *m_; }
+
+ private:
+  void ScoreEnsemble(const Window& w, WindowScores& out);
+  double PlantResidual(const Window& w) const;
+
+  std::shared_ptr<const ModelSet> m_;
+  ChannelId trigger_channel_;
+  // The plant's period map per coordinate (predictors/plant_fit.h), and goals in the states'
+  // standardized frame: a = a~ .* goal_scale + goal_offset.
+  Eigen::Array<double, 1, Eigen::Dynamic> a11_, a12_, a21_, a22_, b1_, b2_, goal_scale_,
+      goal_offset_;
+  Eigen::MatrixXd x_, y_;  // member inputs (d_z + d_a) x K and outputs d_z x K
+  Eigen::MatrixXd mean_, var_;
+  std::vector<Eigen::MatrixXd> preds_;
+  Eigen::Array<double, 1, Eigen::Dynamic> e_sr_;
+  predictors::Mlp::Workspace ws_;
+};
+
+}  // namespace pcid::eval

@@ -1,0 +1,325 @@
+#include "eval/monitor/models.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "eval/monitor/channel_catalogue.h"
+
+namespace pcid::eval {
+namespace {
+
+using nlohmann::json;
+
+json ArchitectureToJson(const predictors::MlpArchitecture& a) {
+  return json{{"inputs", a.inputs},
+              {"hidden", a.hidden},
+              {"outputs", a.outputs},
+              {"activation", std::string(predictors::ActivationName(a.activation))},
+              {"linear_skip", a.linear_skip}};
+}
+
+json NetToJson(const NetModel& n) {
+  json j = ArchitectureToJson(n.mlp.architecture());
+  j["theta"] = n.theta;
+  return j;
+}
+
+predictors::MlpArchitecture ArchitectureFromJson(const json& j, const std::string& field) {
+  predictors::MlpArchitecture a;
+  a.inputs = j.at("inputs").get<int>();
+  a.hidden = j.at("hidden").get<std::vector<int>>();
+  a.outputs = j.at("outputs").get<int>();
+  const auto act = predictors::ParseActivation(j.at("activation").get<std::string>());
+  if (!act) throw std::invalid_argument(field + ".activation: unknown activation");
+  a.activation = *act;
+  a.linear_skip = j.at("linear_skip").get<bool>();
+  if (a.inputs < 1 || a.outputs < 1 || a.inputs > 1 << 20 || a.outputs > 1 << 20) {
+    throw std::invalid_argument(field + ": inputs and outputs must lie in [1, 2^20]");
+  }
+  for (int h : a.hidden) {
+    if (h < 1 || h > 1 << 16) throw std::invalid_argument(field + ".hidden: widths in [1, 65536]");
+  }
+  return a;
+}
+
+NetModel NetFromJson(const json& j, const std::string& field) {
+  NetModel n{predictors::Mlp(ArchitectureFromJson(j, field)),
+             j.at("theta").get<std::vector<double>>()};
+  if (static_cast<int>(n.theta.size()) != n.mlp.num_parameters()) {
+    throw std::invalid_argument(field + ".theta: " + std::to_string(n.theta.size()) +
+                                " parameters stored, the architecture needs " +
+                                std::to_string(n.mlp.num_parameters()));
+  }
+  return n;
+}
+
+json Row(const Eigen::RowVectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+Eigen::RowVectorXd FromRow(const json& j) {
+  const std::vector<double> v = j.get<std::vector<double>>();
+  return Eigen::Map<const Eigen::RowVectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+bool Fail(std::string* error, const std::string& what) {
+  if (error) *error = what;
+  return false;
+}
+
+// A network's inputs and outputs against what the shape requires.
+bool NetFits(const NetModel& n, int inputs, int outputs, const std::string& field,
+             std::string* error) {
+  const predictors::MlpArchitecture& a = n.mlp.architecture();
+  if (a.inputs != inputs || a.outputs != outputs) {
+    return Fail(error, field + ": network maps " + std::to_string(a.inputs) + " -> " +
+                           std::to_string(a.outputs) + " numbers, the proposal shape needs " +
+                           std::to_string(inputs) + " -> " + std::to_string(outputs));
+  }
+  if (static_cast<int>(n.theta.size()) != n.mlp.num_parameters()) {
+    return Fail(error, field + ".theta: wrong parameter count");
+  }
+  for (double t : n.theta) {
+    if (!std::isfinite(t)) return Fail(error, field + ".theta: non-finite parameter");
+  }
+  return true;
+}
+
+bool FiniteRow(const Eigen::RowVectorXd& v, int size, bool positive) {
+  if (v.size() != size || !v.allFinite()) return false;
+  return !positive || (v.array() >= 0).all();
+}
+
+json ToJson(const ModelSet& m) {
+  json ensemble = json::array();
+  for (const NetModel& n : m.ensemble) ensemble.push_back(NetToJson(n));
+  const Standardizer& s = m.standardizer;
+  return json{
+      {"format", "pcid-model"},
+      {"version", kModelFormatVersion},
+      {"code_version", m.code_version},
+      {"shape",
+       {{"state_dim", m.shape.state_dim},
+        {"command_dim", m.shape.command_dim},
+        {"horizon", m.shape.horizon},
+        {"history", m.shape.history}}},
+      {"standardizer",
+       {{"z_mean", Row(s.z_mean)},
+        {"z_std", Row(s.z_std)},
+        {"a_mean", Row(s.a_mean)},
+        {"a_std", Row(s.a_std)},
+        {"epsilon", s.epsilon}}},
+      {"reference_scales", {{"c_z", m.scales.cz}, {"c_a", m.scales.ca}, {"eta", m.scales.eta}}},
+      {"ensemble", ensemble},
+      {"history", NetToJson(m.history)},
+      {"direct", NetToJson(m.direct)},
+      {"plant",
+       {{"enabled", m.plant.enabled},
+        {"off_reason", m.plant.off_reason},
+        {"kp", m.plant.kp},
+        {"kv", m.plant.kv},
+        {"control_hz", m.plant.options.control_hz},
+        {"substeps", m.plant.options.substeps}}},
+      {"channels", {{"lambda", m.lambda}, {"c_sr", m.c_sr}}},
+      {"trigger", {{"score", m.trigger_score}, {"tau", m.tau}}}};
+}
+
+// Reads one field group, naming it in any JSON type error.
+template <typename F>
+void Field(const std::string& name, F&& read) {
+  try {
+    read();
+  } catch (const json::exception& e) {
+    throw std::invalid_argument(name + ": " + e.what());
+  }
+}
+
+void ReadPlant(const json& p, int version, PlantModel& plant) {
+  if (version == 1) {  // shared gains, always on
+    plant.kp = {p.at("kp").get<double>()};
+    plant.kv = {p.at("kv").get<double>()};
+  } else {
+    plant.enabled = p.at("enabled").get<bool>();
+    plant.off_reason = p.value("off_reason", "");
+    plant.kp = p.at("kp").get<std::vector<double>>();
+    plant.kv = p.at("kv").get<std::vector<double>>();
+  }
+  plant.options.control_hz = p.at("control_hz").get<double>();
+  plant.options.substeps = p.at("substeps").get<int>();
+}
+
+ModelSet FromJson(const json& j) {
+  if (!j.is_object() || j.value("format", "") != "pcid-model") {
+    throw std::invalid_argument("not a pcid model file (no \"format\": \"pcid-model\")");
+  }
+  int version = 0;
+  Field("version", [&] { version = j.at("version").get<int>(); });
+  if (version != 1 && version != kModelFormatVersion) {
+    throw std::invalid_argument("version: model format version " + std::to_string(version) +
+                                ", this pcid reads versions 1 and " +
+                                std::to_string(kModelFormatVersion));
+  }
+  ModelSet m;
+  m.code_version = j.value("code_version", "");
+  if (version >= 2) {
+    Field("shape", [&] {
+      const json& s = j.at("shape");
+      m.shape = {s.at("state_dim").get<int>(), s.at("command_dim").get<int>(),
+                 s.at("horizon").get<int>(), s.at("history").get<int>()};
+    });
+  }
+  Field("standardizer", [&] {
+    const json& s = j.at("standardizer");
+    m.standardizer.z_mean = FromRow(s.at("z_mean"));
+    m.standardizer.z_std = FromRow(s.at("z_std"));
+    m.standardizer.a_mean = FromRow(s.at("a_mean"));
+    m.standardizer.a_std = FromRow(s.at("a_std"));
+    m.standardizer.epsilon = s.at("epsilon").get<double>();
+  });
+  Field("reference_scales", [&] {
+    const json& r = j.at("reference_scales");
+    m.scales.cz = r.at("c_z").get<std::array<double, 3>>();
+    m.scales.ca = r.at("c_a").get<std::array<double, 2>>();
+    m.scales.eta = r.at("eta").get<double>();
+  });
+  Field("ensemble", [&] {
+    const json& e = j.at("ensemble");
+    if (!e.is_array()) throw std::invalid_argument("ensemble: expected an array of networks");
+    for (std::size_t k = 0; k < e.size(); ++k) {
+      m.ensemble.push_back(NetFromJson(e[k], "ensemble[" + std::to_string(k) + "]"));
+    }
+  });
+  Field("history", [&] { m.history = NetFromJson(j.at("history"), "history"); });
+  Field("direct", [&] { m.direct = NetFromJson(j.at("direct"), "direct"); });
+  Field("plant", [&] { ReadPlant(j.at("plant"), version, m.plant); });
+  Field("channels", [&] {
+    m.lambda = j.at("channels").at("lambda").get<double>();
+    m.c_sr = j.at("channels").at("c_sr").get<double>();
+  });
+  Field("trigger", [&] {
+    m.trigger_score = j.at("trigger").at("score").get<std::string>();
+    m.tau = j.at("trigger").at("tau").get<double>();
+  });
+  return m;
+}
+
+}  // namespace
+
+std::string ArchitectureJson(const predictors::MlpArchitecture& a) {
+  return ArchitectureToJson(a).dump();
+}
+
+predictors::MlpArchitecture ParseArchitectureJson(const std::string& text) {
+  try {
+    return ArchitectureFromJson(json::parse(text), "architecture");
+  } catch (const json::exception& e) {
+    throw std::invalid_argument(std::string("architecture: ") + e.what());
+  }
+}
+
+bool ModelSet::IsValid(std::string* error, bool calibrated) const {
+  std::string why;
+  if (!shape.IsValid(&why)) return Fail(error, "shape: " + why);
+  const int dz = shape.state_dim, da = shape.command_dim;
+  const Standardizer& s = standardizer;
+  if (!FiniteRow(s.z_mean, dz, false) || !FiniteRow(s.z_std, dz, true)) {
+    return Fail(error, "standardizer: z_mean and z_std need " + std::to_string(dz) +
+                           " finite entries (std >= 0)");
+  }
+  if (!FiniteRow(s.a_mean, da, false) || !FiniteRow(s.a_std, da, true)) {
+    return Fail(error, "standardizer: a_mean and a_std need " + std::to_string(da) +
+                           " finite entries (std >= 0)");
+  }
+  if (!(s.epsilon > 0) || !std::isfinite(s.epsilon)) {
+    return Fail(error, "standardizer.epsilon: must be finite and > 0");
+  }
+  for (double c : scales.cz) {
+    if (!(c > 0) || !std::isfinite(c)) return Fail(error, "reference_scales.c_z: finite, > 0");
+  }
+  for (double c : scales.ca) {
+    if (!(c > 0) || !std::isfinite(c)) return Fail(error, "reference_scales.c_a: finite, > 0");
+  }
+  if (!(scales.eta >= 0) || !std::isfinite(scales.eta)) {
+    return Fail(error, "reference_scales.eta: finite, >= 0");
+  }
+  if (ensemble.size() < 2) return Fail(error, "ensemble: needs at least two members");
+  for (std::size_t k = 0; k < ensemble.size(); ++k) {
+    if (!NetFits(ensemble[k], shape.one_step_inputs(), dz, "ensemble[" + std::to_string(k) + "]",
+                 error)) {
+      return false;
+    }
+  }
+  if (!NetFits(history, shape.history_inputs(), dz, "history", error)) return false;
+  if (!NetFits(direct, shape.direct_inputs(), shape.direct_outputs(), "direct", error)) {
+    return false;
+  }
+  if (plant.enabled) {
+    if (da != dz) return Fail(error, "plant: enabled, but commands are not goals of the states");
+    const auto n = static_cast<std::size_t>(dz);
+    if ((plant.kp.size() != 1 && plant.kp.size() != n) ||
+        (plant.kv.size() != 1 && plant.kv.size() != n)) {
+      return Fail(error, "plant: kp and kv need one gain or one per state coordinate");
+    }
+    for (int c = 0; c < dz; ++c) {
+      if (!(plant.Kp(c) > 0) || !std::isfinite(plant.Kp(c)) || !(plant.Kv(c) >= 0) ||
+          !std::isfinite(plant.Kv(c))) {
+        return Fail(error, "plant: gains must be finite, kp > 0, kv >= 0");
+      }
+    }
+    if (!(plant.options.control_hz > 0) || plant.options.substeps < 1 ||
+        plant.options.substeps > 100000) {
+      return Fail(error, "plant: control_hz > 0 and substeps in [1, 100000] required");
+    }
+  }
+  if (!(lambda > 0) || !std::isfinite(lambda)) return Fail(error, "channels.lambda: finite, > 0");
+  const std::optional<ChannelId> trig = ChannelByName(trigger_score);
+  if (!trig || *trig == ChannelId::kTrigger || (*trig == ChannelId::kDPlant && !plant.enabled)) {
+    return Fail(error, "trigger.score: unknown channel \"" + trigger_score + "\"");
+  }
+  if (calibrated) {
+    if (!(c_sr > 0) || !std::isfinite(c_sr)) return Fail(error, "channels.c_sr: finite, > 0");
+    if (!std::isfinite(tau)) return Fail(error, "trigger.tau: must be finite");
+  }
+  return true;
+}
+
+void SaveModelSet(const ModelSet& m, const std::string& path) {
+  std::string error;
+  if (!m.IsValid(&error)) throw std::invalid_argument(path + ": refusing to save: " + error);
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw std::runtime_error(path + ": cannot write model file");
+    out << ToJson(m).dump(1) << "\n";
+    if (!out) throw std::runtime_error(path + ": write failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error(path + ": cannot move model file into place");
+  }
+}
+
+ModelSet ParseModelSet(const std::string& text, const std::string& where) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(where + ": not a pcid model file (bad JSON: " + e.what() + ")");
+  }
+  ModelSet m;
+  try {
+    m = FromJson(j);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(where + ": " + e.what());
+  }
+  std::string error;
+  if (!m.IsValid(&error)) throw std::runtime_error(where + ": " + error);
+  return m;
+}
+
+ModelSet LoadModelSet(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open model file");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return ParseModelSet(text, path);
+}
+
+}  // namespace pcid::eval

@@ -1,0 +1,7 @@
+# Protocol: split, sampling, operators, training, the run's stages and writers, resume.
+add_library(pcid_protocol crash_point.cc interrupt.cc interval_writer.cc metrics_writer.cc
+                          options.cc perturb.cc prepare.cc run.cc sampling.cc scoring.cc
+                          training.cc)
+target_include_directories(pcid_protocol PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/eval)
+target_link_libraries(pcid_protocol PUBLIC pcid_data pcid_monitor pcid_predictors pcid_stats
+                                    pcid_db Threads::Threads PRIVATE pcid_warnings)

@@ -1,0 +1,283 @@
+#include "eval/protocol/interval_writer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include "db/queries.h"
+#include "db/schema.h"
+#include "stats/bootstrap.h"
+#include "stats/intervals.h"
+#include "stats/metrics.h"
+
+namespace pcid::eval {
+
+const std::vector<std::pair<std::string, std::string>>& PairedComparisons() {
+  static const std::vector<std::pair<std::string, std::string>> kPairs = {
+      {"d_max", "d_rms"},   {"r_spread", "d_rms"}, {"d_plant", "d_rms"},
+      {"r_state", "d_rms"}, {"u", "d_rms"},        {"r_cmd", "d_rms"}};
+  return kPairs;
+}
+
+namespace {
+
+// The run's labeled rows (nominal and perturbed), in window order; every channel has the same
+// rows.
+struct LabeledRows {
+  std::int32_t clusters = 0;  // test episodes
+  std::vector<std::int32_t> cluster;
+  std::vector<std::uint8_t> positive;
+  std::vector<std::string> family;
+  std::vector<double> rho;
+  std::vector<std::string> channels;
+  std::map<std::string, std::vector<double>> values;
+};
+
+LabeledRows LoadLabeledRows(db::ResultsStore& store, std::int64_t run_id) {
+  LabeledRows rows;
+  const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(store.db(), run_id);
+  rows.clusters = static_cast<std::int32_t>(cluster_of.size());
+  rows.channels = store.Channels(run_id);
+  const std::vector<std::string> roles = {std::string(db::role::kNominal),
+                                          std::string(db::role::kPerturbed)};
+  for (const std::string& ch : rows.channels) {
+    const std::vector<db::ScoreRow> scores = store.Scores(run_id, ch, roles);
+    std::vector<double>& v = rows.values[ch];
+    v.reserve(scores.size());
+    const bool first = rows.cluster.empty();
+    for (const db::ScoreRow& r : scores) {
+      v.push_back(r.value);
+      if (!first) continue;
+      const auto it = cluster_of.find(r.episode);
+      if (it == cluster_of.end()) {
+        throw std::runtime_error("run " + std::to_string(run_id) + ": window " +
+                                 std::to_string(r.window_id) + " is not from a test episode");
+      }
+      rows.cluster.push_back(it->second);
+      rows.positive.push_back(r.role == db::role::kPerturbed ? 1 : 0);
+      rows.family.push_back(r.family.value_or(""));
+      rows.rho.push_back(r.rho.value_or(0.0));
+    }
+    if (v.size() != rows.cluster.size()) {
+      throw std::runtime_error("channel " + ch + " does not score every labeled row");
+    }
+  }
+  return rows;
+}
+
+// The rows of one subset: every negative row plus the subset's positives (indices into the
+// labeled rows, in row order).
+struct Subset {
+  std::string name;
+  std::vector<std::size_t> rows;
+};
+
+std::vector<Subset> BuildSubsets(const LabeledRows& rows) {
+  std::map<std::string, std::vector<std::size_t>> positives;
+  std::vector<std::size_t> negatives, all(rows.cluster.size());
+  for (std::size_t i = 0; i < rows.cluster.size(); ++i) {
+    all[i] = i;
+    if (rows.positive[i]) {
+      positives[db::FamilySubset(rows.family[i])].push_back(i);
+      positives[db::CellSubset(rows.family[i], rows.rho[i])].push_back(i);
+    } else {
+      negatives.push_back(i);
+    }
+  }
+  std::vector<Subset> subsets = {{std::string(db::subset::kPooled), all}};
+  for (auto& [name, pos] : positives) {
+    pos.insert(pos.end(), negatives.begin(), negatives.end());
+    std::sort(pos.begin(), pos.end());
+    subsets.push_back({name, std::move(pos)});
+  }
+  return subsets;
+}
+
+// Writes interval rows of one run with a fixed level, seed and replicate count.
+class IntervalRows {
+ public:
+  IntervalRows(db::ResultsStore& store, std::int64_t run, const IntervalWriterOptions& o)
+      : store_(store), run_(run), o_(o) {}
+
+  void Put(const std::string& channel, const std::string& subset, const std::string& metric,
+           std::string_view method, double estimate, const stats::Interval& iv) {
+    db::IntervalRow row;
+    row.run_id = run_;
+    row.channel = channel;
+    row.subset = subset;
+    row.metric = metric;
+    row.method = std::string(method);
+    row.level = o_.level;
+    if (std::isfinite(estimate)) row.estimate = estimate;
+    if (iv.defined) {
+      row.lower = iv.lower;
+      row.upper = iv.upper;
+    }
+    if (method == db::method::kClusterBootstrap || method == db::method::kBca) {
+      row.replicates = o_.replicates;
+      row.seed = static_cast<std::int64_t>(o_.seed);
+    }
+    store_.InsertInterval(row);
+  }
+  void PutPairedTest(const db::PairedTestRow& row) { store_.InsertPairedTest(row); }
+  std::int64_t run() const { return run_; }
+  const IntervalWriterOptions& options() const { return o_; }
+
+ private:
+  db::ResultsStore& store_;
+  std::int64_t run_;
+  const IntervalWriterOptions& o_;
+};
+
+// One subset's rows per channel, ranked once, and their bootstrap replicates.
+struct SubsetScores {
+  std::vector<stats::RankedScores> ranked;
+  std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> split;  // pos, neg
+  std::map<std::string, std::size_t> index;
+  std::vector<std::vector<double>> auc, ap;  // [channel][replicate]
+};
+
+SubsetScores ScoreSubset(const LabeledRows& rows, const Subset& sub,
+                         const IntervalWriterOptions& o) {
+  SubsetScores s;
+  std::vector<std::int32_t> cl(sub.rows.size());
+  std::vector<std::uint8_t> pos(sub.rows.size());
+  for (std::size_t k = 0; k < sub.rows.size(); ++k) {
+    cl[k] = rows.cluster[sub.rows[k]];
+    pos[k] = rows.positive[sub.rows[k]];
+  }
+  s.ranked.reserve(rows.channels.size());
+  for (std::size_t c = 0; c < rows.channels.size(); ++c) {
+    const std::string& ch = rows.channels[c];
+    s.index[ch] = c;
+    std::vector<double> v(sub.rows.size());
+    auto& [p, n] = s.split[ch];
+    for (std::size_t k = 0; k < sub.rows.size(); ++k) {
+      v[k] = rows.values.at(ch)[sub.rows[k]];
+      (pos[k] ? p : n).push_back(v[k]);
+    }
+    s.ranked.emplace_back(v, pos, cl, rows.clusters);
+  }
+  std::vector<const stats::RankedScores*> ptrs;
+  for (const auto& r : s.ranked) ptrs.push_back(&r);
+  stats::BootstrapOptions bo;
+  bo.replicates = o.replicates;
+  bo.seed = o.seed;
+  bo.num_threads = o.num_threads;
+  stats::ClusterBootstrap(ptrs, bo, s.auc, s.ap);
+  return s;
+}
+
+void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
+                           const SubsetScores& s, IntervalRows& out) {
+  const double level = out.options().level;
+  for (std::size_t k = 0; k < rows.channels.size(); ++k) {
+    const std::string& ch = rows.channels[k];
+    const auto& [p, n] = s.split.at(ch);
+    const double a = stats::RocAuc(p, n), b = stats::AveragePrecision(p, n);
+    out.Put(ch, subset, "auc", db::method::kClusterBootstrap, a,
+            stats::PercentileInterval(s.auc[k], level));
+    out.Put(ch, subset, "ap", db::method::kClusterBootstrap, b,
+            stats::PercentileInterval(s.ap[k], level));
+    std::vector<double> jack_auc, jack_ap;
+    stats::ClusterJackknife(s.ranked[k], jack_auc, jack_ap);
+    out.Put(ch, subset, "auc", db::method::kBca, a,
+            stats::BcaInterval(s.auc[k], a, jack_auc, level));
+    out.Put(ch, subset, "ap", db::method::kBca, b, stats::BcaInterval(s.ap[k], b, jack_ap, level));
+    out.Put(ch, subset, "auc", db::method::kDeLong, a, stats::DeLong(p, n, level).interval);
+  }
+}
+
+// Paired differences a - b on shared replicates, and the paired DeLong test.
+void WritePairedDifferences(const std::string& subset, const SubsetScores& s, IntervalRows& out) {
+  const double level = out.options().level;
+  const auto R = static_cast<std::size_t>(out.options().replicates);
+  for (const auto& [ca, cb] : PairedComparisons()) {
+    if (!s.index.count(ca) || !s.index.count(cb)) continue;
+    const std::size_t ka = s.index.at(ca), kb = s.index.at(cb);
+    const std::string name = ca + "-" + cb;
+    const auto& [pa, na] = s.split.at(ca);
+    const auto& [pb, nb] = s.split.at(cb);
+    for (int m = 0; m < 2; ++m) {
+      const auto& reps = m == 0 ? s.auc : s.ap;
+      std::vector<double> diff(R);
+      for (std::size_t r = 0; r < R; ++r) diff[r] = reps[ka][r] - reps[kb][r];
+      const double est = m == 0 ? stats::RocAuc(pa, na) - stats::RocAuc(pb, nb)
+                                : stats::AveragePrecision(pa, na) - stats::AveragePrecision(pb, nb);
+      out.Put(name, subset, m == 0 ? "auc" : "ap", db::method::kClusterBootstrap, est,
+              stats::PercentileInterval(diff, level));
+    }
+    const stats::PairedDeLongResult t = stats::PairedDeLong(pa, na, pb, nb, level);
+    out.Put(name, subset, "auc", db::method::kDeLong, t.difference, t.interval);
+    out.PutPairedTest({out.run(), ca, cb, subset, std::string(db::method::kDeLong), t.auc_a,
+                       t.auc_b, t.difference, t.variance, t.z, t.p_value});
+  }
+}
+
+// A rate k / n over clusters: per-cluster counts, the point estimate, Wilson's interval and the
+// cluster bootstrap's.
+struct ClusterCounts {
+  std::vector<double> hits, rows;
+  double k = 0, n = 0;
+  explicit ClusterCounts(std::int32_t clusters)
+      : hits(static_cast<std::size_t>(clusters), 0.0),
+        rows(static_cast<std::size_t>(clusters), 0.0) {}
+  void Add(std::int32_t cluster, double hit) {
+    hits[static_cast<std::size_t>(cluster)] += hit;
+    rows[static_cast<std::size_t>(cluster)] += 1;
+    k += hit;
+    n += 1;
+  }
+};
+
+void WriteRate(const std::string& subset, const ClusterCounts& c, std::int32_t clusters,
+               IntervalRows& out) {
+  const IntervalWriterOptions& o = out.options();
+  std::vector<double> reps(static_cast<std::size_t>(o.replicates)), counts;
+  for (std::int64_t r = 0; r < o.replicates; ++r) {
+    stats::ReplicateCounts(o.seed, r, clusters, counts);
+    double num = 0, den = 0;
+    for (std::int32_t k = 0; k < clusters; ++k) {
+      num += counts[std::size_t(k)] * c.hits[std::size_t(k)];
+      den += counts[std::size_t(k)] * c.rows[std::size_t(k)];
+    }
+    reps[std::size_t(r)] = den > 0 ? num / den : std::nan("");
+  }
+  const double est = c.n > 0 ? c.k / c.n : std::nan("");
+  out.Put("trigger", subset, "rate", db::method::kWilson, est,
+          stats::WilsonInterval(c.k, c.n, o.level));
+  out.Put("trigger", subset, "rate", db::method::kClusterBootstrap, est,
+          stats::PercentileInterval(reps, o.level));
+}
+
+// The trigger's detection rate on the subset's positives; its false-alarm rate on the negatives
+// once, as subset 'nominal'.
+void WriteTriggerRates(const LabeledRows& rows, const Subset& sub, IntervalRows& out) {
+  if (!rows.values.count("trigger")) return;
+  const std::vector<double>& trig = rows.values.at("trigger");
+  ClusterCounts detect(rows.clusters), alarm(rows.clusters);
+  for (std::size_t row : sub.rows) {
+    (rows.positive[row] ? detect : alarm).Add(rows.cluster[row], trig[row]);
+  }
+  WriteRate(sub.name, detect, rows.clusters, out);
+  if (sub.name == db::subset::kPooled) {
+    WriteRate(std::string(db::subset::kNominal), alarm, rows.clusters, out);
+  }
+}
+
+}  // namespace
+
+void WriteIntervals(db::ResultsStore& store, std::int64_t run_id, const IntervalWriterOptions& o) {
+  const LabeledRows rows = LoadLabeledRows(store, run_id);
+  if (rows.clusters == 0 || rows.channels.empty()) return;
+  IntervalRows out(store, run_id, o);
+  for (const Subset& sub : BuildSubsets(rows)) {
+    const SubsetScores s = ScoreSubset(rows, sub, o);
+    WriteChannelIntervals(rows, sub.name, s, out);
+    WritePairedDifferences(sub.name, s, out);
+    WriteTriggerRates(rows, sub, out);
+  }
+}
+
+}  // namespace pcid::eval

@@ -1,0 +1,41 @@
+// The intervals stage: intervals for every metric of a run, computed from the score rows in the
+// database (db/schema.h methods and subsets):
+//
+//   cluster_bootstrap  percentile interval over replicates that resample test episodes with
+//                      replacement (every nominal and perturbed row of a drawn episode enters
+//                      with the episode's multiplicity); AUC and AP per channel; the trigger's
+//                      rates; paired channel differences on the same replicates
+//   bca                bias-corrected and accelerated interval from the same replicates
+//                      (jackknife over episodes), where it is defined
+//   delong             DeLong's iid interval for AUC, and the paired DeLong test of two channels
+//   wilson             Wilson score interval of the trigger's false-alarm and detection rates
+//
+// for the subsets 'pooled', 'family:<name>' and 'cell:<family>:<rho>' (rates also 'nominal').
+// The iid methods (delong, wilson) ignore that windows share episodes; set beside the cluster
+// bootstrap they show how much the clustering widens an interval.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "db/results_store.h"
+
+namespace pcid::eval {
+
+struct IntervalWriterOptions {
+  std::int64_t replicates = 2000;
+  double level = 0.95;
+  std::uint64_t seed = 0;  // replicate r draws from DeriveSeed(seed, {r})
+  int num_threads = 2;
+};
+
+// Channel pairs (a, b) whose difference a - b gets paired intervals and a paired DeLong test.
+const std::vector<std::pair<std::string, std::string>>& PairedComparisons();
+
+// Writes `intervals` and `paired_tests` rows for the run (inside the caller's transaction).
+void WriteIntervals(db::ResultsStore& store, std::int64_t run_id,
+                    const IntervalWriterOptions& options);
+
+}  // namespace pcid::eval

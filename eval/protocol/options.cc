@@ -1,0 +1,151 @@
+#include "eval/protocol/options.h"
+
+#include <cmath>
+#include <set>
+
+#include "eval/monitor/channel_catalogue.h"
+#include "eval/protocol/perturb.h"
+
+namespace pcid::eval {
+namespace {
+
+bool Fail(std::string* error, const std::string& what) {
+  if (error) *error = what;
+  return false;
+}
+
+bool Fraction(double x) { return x > 0 && x < 1; }
+
+}  // namespace
+
+bool SplitOptions::IsValid(std::string* error) const {
+  if (order != "shuffle" && order != "index") {
+    return Fail(error, "split.order must be \"shuffle\" or \"index\", not \"" + order + "\"");
+  }
+  if (!Fraction(train) || !Fraction(calibration) || !(train + calibration < 1)) {
+    return Fail(error, "split.train: train and calibration fractions must be > 0 and sum to < 1");
+  }
+  return true;
+}
+
+bool ScaleOptions::IsValid(std::string* error) const {
+  if (!(epsilon > 0) || !std::isfinite(epsilon)) return Fail(error, "scores.epsilon must be > 0");
+  if (!(margin > 0) || !std::isfinite(margin)) return Fail(error, "scores.margin must be > 0");
+  if (!(quantile > 0 && quantile <= 1)) return Fail(error, "scores.quantile must be in (0, 1]");
+  if (!(pair_eta >= 0) || !std::isfinite(pair_eta)) {
+    return Fail(error, "scores.pair_eta must be >= 0");
+  }
+  return true;
+}
+
+bool SamplingOptions::IsValid(std::string* error) const {
+  if (name != "fixed" && name != "rerun") {
+    return Fail(error, "protocol.name must be \"fixed\" or \"rerun\", not \"" + name + "\"");
+  }
+  ProposalShape shape;
+  shape.horizon = horizon;
+  std::string why;
+  if (!shape.IsValid(&why)) return Fail(error, "protocol.horizon: " + why);
+  if (calibration_windows < 1) return Fail(error, "protocol.calibration_windows must be >= 1");
+  if (nominal_windows < 1) return Fail(error, "protocol.nominal_windows must be >= 1");
+  if (windows_per_cell < 1) return Fail(error, "protocol.windows_per_cell must be >= 1");
+  if (rho.empty()) return Fail(error, "protocol.rho must not be empty");
+  const double max_rho = MaxRho(horizon);
+  std::set<double> seen_rho;
+  for (double r : rho) {
+    if (!(r > 0 && r <= max_rho)) {
+      return Fail(error, "protocol.rho: values must lie in (0, " + std::to_string(max_rho) +
+                             "] (the delay operator needs a non-empty start range)");
+    }
+    if (!seen_rho.insert(r).second) return Fail(error, "protocol.rho: values must be distinct");
+  }
+  if (families.empty()) return Fail(error, "protocol.families must not be empty");
+  std::set<std::string> seen_family;
+  for (const std::string& f : families) {
+    if (!ParseFamily(f)) {
+      return Fail(error, "protocol.families: unknown family \"" + f +
+                             "\" (known: pulse delay compress rotate reorder shift)");
+    }
+    if (!seen_family.insert(f).second) {
+      return Fail(error, "protocol.families: families must be distinct");
+    }
+  }
+  return true;
+}
+
+bool PredictorOptions::IsValid(std::string* error) const {
+  if (samples < 16) return Fail(error, "samples must be >= 16");
+  for (int h : hidden) {
+    if (h < 1 || h > 4096) return Fail(error, "hidden: widths must lie in [1, 4096]");
+  }
+  if (!predictors::ParseActivation(activation)) {
+    return Fail(error, "activation must be \"tanh\" or \"silu\", not \"" + activation + "\"");
+  }
+  return fit.IsValid(error);
+}
+
+bool ChannelOptions::IsValid(std::string* error) const {
+  if (!(lambda > 0) || !std::isfinite(lambda)) return Fail(error, "channels.lambda must be > 0");
+  if (!(spread_margin > 0) || !std::isfinite(spread_margin)) {
+    return Fail(error, "channels.spread_margin must be > 0");
+  }
+  if (!(spread_quantile > 0 && spread_quantile <= 1)) {
+    return Fail(error, "channels.spread_quantile must be in (0, 1]");
+  }
+  if (spread_calibration_windows < 1) {
+    return Fail(error, "channels.spread_calibration_windows must be >= 1");
+  }
+  return true;
+}
+
+bool PlantOptions::IsValid(std::string* error) const {
+  if (mode != "auto" && mode != "off") {
+    return Fail(error, "plant.mode must be \"auto\" or \"off\", not \"" + mode + "\"");
+  }
+  std::string why;
+  if (!fit.IsValid(&why)) return Fail(error, "plant." + why);
+  return true;
+}
+
+bool TriggerOptions::IsValid(std::string* error) const {
+  const std::optional<ChannelId> id = ChannelByName(score);
+  if (!id || *id == ChannelId::kTrigger) {
+    return Fail(error, "trigger.score: unknown channel \"" + score + "\"");
+  }
+  if (!Fraction(level)) return Fail(error, "trigger.level must be in (0, 1)");
+  return true;
+}
+
+bool IntervalOptions::IsValid(std::string* error) const {
+  if (replicates < 2 || replicates > 10000000) {
+    return Fail(error, "intervals.replicates must lie in [2, 10000000]");
+  }
+  if (!Fraction(level)) return Fail(error, "intervals.level must be in (0, 1)");
+  return true;
+}
+
+bool RunOptions::IsValid(std::string* error) const {
+  if (seed > kMaxSeed) return Fail(error, "seed must lie in [0, 2^63 - 1]");
+  if (num_threads < 1 || num_threads > 256) return Fail(error, "num_threads must lie in [1, 256]");
+  if (!split.IsValid(error) || !scores.IsValid(error) || !protocol.IsValid(error)) return false;
+  if (ensemble_members < 2 || ensemble_members > 1000) {
+    return Fail(error, "ensemble.members must lie in [2, 1000] (sigma needs M - 1 > 0)");
+  }
+  if (history_length < 1 || history_length > 64) {
+    return Fail(error, "history.length must lie in [1, 64]");
+  }
+  const std::pair<const char*, const PredictorOptions*> predictors[] = {
+      {"ensemble", &ensemble}, {"history", &history}, {"direct", &direct}};
+  for (const auto& [name, p] : predictors) {
+    std::string why;
+    if (!p->IsValid(&why)) return Fail(error, std::string(name) + "." + why);
+  }
+  if (!plant.IsValid(error) || !channels.IsValid(error) || !trigger.IsValid(error) ||
+      !intervals.IsValid(error)) {
+    return false;
+  }
+  if (rollout_windows < 1) return Fail(error, "rollout.windows must be >= 1");
+  return true;
+}
+
+}  // namespace pcid::eval

@@ -1,0 +1,133 @@
+// The protocol's own options: everything a run needs beyond its data and its database. Each
+// struct documents its defaults (the paper's values, section 4 and appendices A-C) and checks
+// itself with IsValid, so library callers get the same checks as the CLI; the app's TOML config
+// (eval/app/config.h) reads and writes these fields and delegates validation to them. Errors name
+// the config key the field is read from.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "eval/monitor/window.h"
+#include "predictors/fit.h"
+#include "predictors/plant_fit.h"
+
+namespace pcid::eval {
+
+struct SplitOptions {
+  std::string order = "shuffle";  // "shuffle": seeded permutation of episode ids; "index": stored
+  double train = 0.70;            // floor(train N) train episodes
+  double calibration = 0.15;      // floor(calibration N) calibration episodes; the rest test
+  bool IsValid(std::string* error) const;
+  bool operator==(const SplitOptions&) const = default;
+};
+
+// Standardization (eq. 4) and the reference scales (eqs. 6-7).
+struct ScaleOptions {
+  double epsilon = 1e-6;    // standardization and scale offset
+  double margin = 1.25;     // c = margin * Q_quantile(V) + epsilon
+  double quantile = 0.995;  // reference-scale quantile level
+  double pair_eta = 0.1;    // eta = pair_eta * c^z_1 for r_pair (appendix B)
+  bool IsValid(std::string* error) const;
+  bool operator==(const ScaleOptions&) const = default;
+};
+
+// Which windows are drawn and perturbed (section 4, "Synthetic perturbations").
+struct SamplingOptions {
+  std::string name = "fixed";                           // "fixed" | "rerun"
+  int horizon = 32;                                     // K, transitions per window
+  std::int64_t calibration_windows = 600;               // B, drawn from calibration episodes
+  std::int64_t nominal_windows = 700;                   // nominal test windows (negatives)
+  std::int64_t windows_per_cell = 175;                  // windows per (family, rho) cell
+  std::vector<double> rho = {0.5, 1.0, 1.5, 2.0, 2.5};  // not stated by the paper
+  std::vector<std::string> families = {"pulse", "delay", "compress", "rotate", "reorder", "shift"};
+  bool IsValid(std::string* error) const;
+  bool operator==(const SamplingOptions&) const = default;
+};
+
+// One learned predictor: its network and how Ceres fits it.
+struct PredictorOptions {
+  std::int64_t samples = 8192;  // training samples drawn (episode-uniform, then index-uniform)
+  std::vector<int> hidden = {32};
+  std::string activation = "tanh";  // "tanh" | "silu"
+  bool linear_skip = true;          // a linear input-to-output path beside the hidden layers
+  predictors::FitOptions fit;
+  bool IsValid(std::string* error) const;
+  bool operator==(const PredictorOptions&) const = default;
+};
+
+struct ChannelOptions {
+  double lambda = 0.03;         // spread floor in e^sr (eq. 11)
+  double spread_margin = 1.20;  // c_sr = 1.20 Q_0.995(V_sr) + eps (eq. 12)
+  double spread_quantile = 0.995;
+  std::int64_t spread_calibration_windows = 600;  // B_sr
+  bool IsValid(std::string* error) const;
+  bool operator==(const ChannelOptions&) const = default;
+};
+
+// The plant channel: the PD position-goal law, fitted on raw train transitions.
+struct PlantOptions {
+  std::string mode = "auto";  // "auto": on where commands are goals of the states (d_a = d_z)
+                              // "off": no plant channel
+  predictors::PlantFitOptions fit;
+  bool IsValid(std::string* error) const;
+  bool operator==(const PlantOptions&) const = default;
+};
+
+struct TriggerOptions {
+  std::string score = "d_max";  // any channel but the trigger
+  double level = 0.95;          // k = 1 + ceil(level (B - 1)), tau = d_(k) over calibration windows
+  bool IsValid(std::string* error) const;
+  bool operator==(const TriggerOptions&) const = default;
+};
+
+struct IntervalOptions {
+  std::int64_t replicates = 2000;  // cluster-bootstrap replicates over test episodes
+  double level = 0.95;
+  bool IsValid(std::string* error) const;
+  bool operator==(const IntervalOptions&) const = default;
+};
+
+// Everything the protocol takes. The run's seed drives every random draw.
+struct RunOptions {
+  std::uint64_t seed = 0;  // in [0, 2^63 - 1], so that TOML and SQLite hold it exactly
+  int num_threads = 2;     // fits and scoring run on this many threads; rows do not depend on it
+  SplitOptions split;
+  ScaleOptions scores;
+  SamplingOptions protocol;
+  std::int64_t ensemble_members = 5;  // M
+  PredictorOptions ensemble = [] {    // f_m(z~_i, a~_i) -> Delta z~
+    PredictorOptions p;
+    p.hidden = {16};
+    return p;
+  }();
+  int history_length = 4;          // H
+  PredictorOptions history = [] {  // (z~_{i-H+1..i}, a~_{i-H..i-1}, a~_i) -> Delta z~
+    PredictorOptions p;
+    p.hidden = {16};
+    return p;
+  }();
+  PredictorOptions direct = [] {  // (z~_0, a~_{0..K-1}) -> z~_{1..K} - z~_0
+    PredictorOptions p;
+    p.samples = 4096;
+    p.hidden = {32};
+    p.fit.minimizer_type = ceres::LINE_SEARCH;
+    p.fit.max_iterations = 300;
+    return p;
+  }();
+  PlantOptions plant;
+  ChannelOptions channels;
+  TriggerOptions trigger;
+  std::int64_t rollout_windows = 700;  // test windows for rollout RMSE_K
+  IntervalOptions intervals;
+
+  // Every struct's IsValid, the seed range, the thread count; the error names the key.
+  bool IsValid(std::string* error) const;
+  bool operator==(const RunOptions&) const = default;
+};
+
+// The largest seed a run accepts: 2^63 - 1.
+inline constexpr std::uint64_t kMaxSeed = 9223372036854775807ULL;
+
+}  // namespace pcid::eval

@@ -1,0 +1,66 @@
+// The six synthetic perturbation operators of the paper's appendix C (Table 2), on a standardized
+// window (K + 1 states z~_0..K, K commands a~_0..K-1). Each edits exactly one stream and leaves
+// the other bit-identical; entries not named below are unchanged.
+//
+//   pulse     j in {4..K-7}:  z'_{j+r} = z_{j+r} + rho c^z_2 sin(pi r / 7) v,  r = 0..7   (eq. 27)
+//   delay     l = max(1, round(1 + rho)), j in {6..K-1-l}:  z'_k = z_{k-l},  k = j+l..K  (eq. 28)
+//   compress  j in {3..K-11}: xi_r = min((1 + 0.35 rho) r, 7), L = floor(xi), H = min(L + 1, 7),
+//             w = xi - L:  z'_{j+r} = (1 - w) z_{j+L} + w z_{j+H},  r = 0..7       (eqs. 29-30)
+//   rotate    j in {4..K-9}, theta = min(pi, 0.35 rho): increments d_k = z_k - z_{k-1} rotated by
+//             R_theta for j <= k <= j+7, kept for k >= j+8; z'_k = z_{j-1} + sum_{r=j..k} d'_r,
+//             k = j..K                                                            (eqs. 31-32)
+//   reorder   j in {2..K-8}:  a'_{j+r} = (1 + 0.25 rho) a_{j+5-r},  r = 0..5           (eq. 33)
+//   shift     j in {2..K-8}:  a'_{j+r} = a_{j+r} + 2.5 rho c^a_1 v,  r = 0..5         (eq. 33)
+//
+// with v = g / (||g||_2 + 1e-8), g ~ N(0, I_d) (eq. 26; d = d_z for pulse, d_a for shift). For
+// K = 32 the start ranges are the paper's exactly; for another horizon they keep the paper's
+// distance from the window's end. With d_z > 2, rotate turns the increments in the plane of the
+// first two state coordinates; it needs d_z >= 2. Random draws happen in a fixed order: the start
+// j (uniform on its range), then, for pulse and shift only, the components of g in coordinate
+// order. A positive label records only that an operator was applied; it is not a
+// physical-feasibility label.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string_view>
+#include <utility>
+
+#include "eval/monitor/empirical.h"
+#include "eval/monitor/window.h"
+#include "stats/random.h"
+
+namespace pcid::eval {
+
+enum class Family { kPulse, kDelay, kCompress, kRotate, kReorder, kShift };
+inline constexpr std::array<Family, 6> kAllFamilies = {Family::kPulse,    Family::kDelay,
+                                                       Family::kCompress, Family::kRotate,
+                                                       Family::kReorder,  Family::kShift};
+
+std::string_view FamilyName(Family f);
+std::optional<Family> ParseFamily(std::string_view name);
+// True for the families that edit the command stream (reorder, shift); the others edit states.
+bool EditsCommands(Family f);
+
+// Largest rho every operator accepts at horizon K: the delay's start range {6..K-1-l} is empty
+// past l = K - 7.
+double MaxRho(int horizon);
+
+// The inclusive range of the start index j for a family at a given rho and horizon.
+std::pair<int, int> StartRange(Family f, double rho, int horizon);
+// The delay l = max(1, round(1 + rho)) (round half away from zero).
+int DelaySteps(double rho);
+
+struct OperatorDraw {
+  int j = 0;
+  Eigen::VectorXd v;  // unit direction; used by pulse (d_z entries) and shift (d_a entries)
+};
+
+// Draws j, then (pulse, shift) v, from rng, for a window of the given shape.
+OperatorDraw DrawOperator(Family f, double rho, const ProposalShape& shape, stats::Rng& rng);
+// Applies the operator with the given draws to w in place. Throws std::invalid_argument if j lies
+// outside StartRange or the window cannot take the family (rotate with d_z < 2).
+void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const OperatorDraw& draw,
+                   Window& w);
+
+}  // namespace pcid::eval

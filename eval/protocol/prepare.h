@@ -1,0 +1,43 @@
+// The first stage of a run: split the episodes, fit the standardization and the reference scales
+// on the train split (paper section 4, "Data and split"; eqs. 4, 6-7).
+//
+// Split: a seeded permutation of the retained episodes ("shuffle") or their stored order
+// ("index"), then floor(0.70 N) train, floor(0.15 N) calibration, the rest test.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "eval/data/dataset.h"
+#include "eval/monitor/empirical.h"
+#include "eval/monitor/standardize.h"
+#include "eval/monitor/window.h"
+#include "eval/protocol/options.h"
+
+namespace pcid::eval {
+
+// The run's data after the split, in standardized coordinates.
+struct PreparedData {
+  ProposalShape shape;                // d_z, d_a from the data; K, H from the options
+  std::vector<Episode> standardized;  // every retained episode, standardized, in dataset order
+  std::vector<std::string> split;     // split name of standardized[i]
+  std::vector<const Episode*> train, calibration, test;  // in permutation order
+  Standardizer standardizer;
+  ReferenceScales scales;
+};
+
+// Means and population stds over every frame of the given (training) episodes, per coordinate.
+Standardizer FitStandardizer(std::span<const Episode* const> train, double epsilon);
+
+// c^z_p = margin Q^lin_quantile(V^z_p) + eps (eq. 6), c^a_p likewise (eq. 7): V^z_p holds
+// ||Delta^p z~_i|| over every standardized training episode and every index where the difference
+// is defined, V^a_p likewise over the episode's commands.
+ReferenceScales FitReferenceScales(std::span<const Episode* const> standardized_train,
+                                   const ScaleOptions& options);
+
+// Splits, standardizes and fits the scales. Throws std::runtime_error when the data are too few
+// for a train, calibration and test split.
+PreparedData PrepareData(const Dataset& data, const RunOptions& options);
+
+}  // namespace pcid::eval

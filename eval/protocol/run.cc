@@ -1,0 +1,345 @@
+#include "eval/protocol/run.h"
+
+#include <mutex>
+#include <set>
+#include <stdexcept>
+
+#include "db/queries.h"
+#include "db/schema.h"
+#include "eval/monitor/channel_catalogue.h"
+#include "eval/monitor/channels.h"
+#include "eval/protocol/crash_point.h"
+#include "eval/protocol/interrupt.h"
+#include "eval/protocol/interval_writer.h"
+#include "eval/protocol/metrics_writer.h"
+#include "eval/protocol/prepare.h"
+#include "eval/protocol/sampling.h"
+#include "eval/protocol/scoring.h"
+#include "pcid_version.h"
+#include "stats/random.h"
+
+namespace pcid::eval {
+namespace {
+
+void Progress(const RunIo& io, const std::string& stage, std::int64_t done, std::int64_t total) {
+  if (io.progress) io.progress(stage, done, total);
+}
+
+bool Done(const std::set<std::string>& stages, std::string_view stage) {
+  return stages.count(std::string(stage)) > 0;
+}
+
+// Commits `write` and the stage's record together, with the stage's crash point just before the
+// commit.
+template <typename Write>
+void CommitStage(const RunIo& io, std::string_view stage, Write&& write) {
+  db::Transaction tx(io.store.db());
+  write();
+  io.store.MarkStage(io.run_id, std::string(stage));
+  CrashPoint(stage);
+  tx.Commit();
+}
+
+// ---- prepare --------------------------------------------------------------------------------
+
+void WriteChannelCatalogue(const RunIo& io, const ModelSet& shape_only) {
+  std::int64_t position = 0;
+  for (ChannelId id : ActiveChannels(shape_only)) {
+    const ChannelInfo& c = Info(id);
+    db::ChannelRow row;
+    row.channel = std::string(c.name);
+    row.position = position++;
+    row.kind = std::string(KindName(c.kind));
+    row.label = std::string(c.label);
+    row.definition = std::string(c.definition);
+    row.equation = std::string(c.equation);
+    row.table1_row = std::string(c.table1_row);
+    row.supports = std::string(c.supports);
+    row.does_not_establish = std::string(c.does_not_establish);
+    row.diagnostic_vector = c.diagnostic_vector;
+    row.binary = c.binary;
+    if (!std::isnan(c.paper_auc)) row.paper_auc = c.paper_auc;
+    if (!std::isnan(c.paper_ap)) row.paper_ap = c.paper_ap;
+    io.store.InsertChannel(io.run_id, row);
+  }
+}
+
+void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
+                   const RunOptions& o) {
+  db::ResultsStore& store = io.store;
+  const std::int64_t run = io.run_id;
+  const Standardizer& s = p.standardizer;
+  for (Eigen::Index k = 0; k < s.z_mean.size(); ++k) {
+    const std::string i = std::to_string(k);
+    store.SetParam(run, "z_mean_" + i, s.z_mean[k]);
+    store.SetParam(run, "z_std_" + i, s.z_std[k]);
+  }
+  for (Eigen::Index k = 0; k < s.a_mean.size(); ++k) {
+    const std::string i = std::to_string(k);
+    store.SetParam(run, "a_mean_" + i, s.a_mean[k]);
+    store.SetParam(run, "a_std_" + i, s.a_std[k]);
+  }
+  store.SetParam(run, "epsilon", s.epsilon);
+  for (int k = 0; k < 3; ++k) store.SetParam(run, "c_z" + std::to_string(k + 1), p.scales.cz[k]);
+  for (int k = 0; k < 2; ++k) store.SetParam(run, "c_a" + std::to_string(k + 1), p.scales.ca[k]);
+  store.SetParam(run, "eta_pair", p.scales.eta);
+  store.SetParam(run, "frames_read", static_cast<double>(data.frames_read));
+  store.SetParam(run, "episodes_read", static_cast<double>(data.episodes_read));
+  store.SetParam(run, "episodes_dropped_short", static_cast<double>(data.episodes_dropped_short));
+  store.SetParam(run, "episodes_train", static_cast<double>(p.train.size()));
+  store.SetParam(run, "episodes_calibration", static_cast<double>(p.calibration.size()));
+  store.SetParam(run, "episodes_test", static_cast<double>(p.test.size()));
+  store.SetParam(run, "horizon", p.shape.horizon);
+  if (p.shape != ProposalShape{2, 2, 32, 4}) {  // PushT's shape is implied; others are recorded
+    store.SetParam(run, "state_dim", p.shape.state_dim);
+    store.SetParam(run, "command_dim", p.shape.command_dim);
+    store.SetParam(run, "history", p.shape.history);
+  }
+  const std::string off = PlantOffReason(p.shape, o.plant);
+  if (!off.empty()) store.SetTextParam(run, "plant_off_reason", off);
+  for (std::size_t i = 0; i < data.episodes.size(); ++i) {
+    store.InsertEpisode(run, data.episodes[i].id, p.split[i], data.episodes[i].frames());
+  }
+  ModelSet shape_only;
+  shape_only.plant.enabled = off.empty();
+  WriteChannelCatalogue(io, shape_only);
+}
+
+PreparedData PrepareStage(const RunOptions& o, const Dataset& data, const RunIo& io,
+                          const std::set<std::string>& done) {
+  Progress(io, "prepare", 0, 1);
+  PreparedData p = PrepareData(data, o);
+  if (!Done(done, db::stage::kPrepare)) {
+    CommitStage(io, db::stage::kPrepare, [&] { WritePrepared(io, data, p, o); });
+  }
+  Progress(io, "prepare", 1, 1);
+  return p;
+}
+
+// ---- fit ------------------------------------------------------------------------------------
+
+db::FitRow ToRow(std::int64_t run, const FitRecord& f) {
+  return {run,
+          f.predictor,
+          f.member,
+          f.summary.minimizer,
+          f.summary.iterations,
+          f.summary.initial_cost,
+          f.summary.final_cost,
+          f.summary.termination,
+          f.summary.seconds,
+          f.summary.num_residuals,
+          f.summary.num_parameters,
+          f.summary.message};
+}
+
+FittedNets StoredNets(const RunIo& io) {
+  FittedNets nets;
+  for (const db::FittedModelRow& r : io.store.FittedModels(io.run_id)) {
+    NetModel n{predictors::Mlp(ParseArchitectureJson(r.architecture)), r.theta};
+    if (static_cast<int>(n.theta.size()) != n.mlp.num_parameters()) {
+      throw std::runtime_error("run " + std::to_string(io.run_id) + ": stored " + r.predictor +
+                               " network has the wrong number of parameters");
+    }
+    nets[{r.predictor, static_cast<int>(r.member)}] = std::move(n);
+  }
+  return nets;
+}
+
+void WritePlantParams(const RunIo& io, const TrainingResult& t, std::int64_t members) {
+  db::ResultsStore& store = io.store;
+  const std::int64_t run = io.run_id;
+  if (t.models.plant.enabled) {
+    const predictors::PlantFitResult& f = t.plant;
+    if (f.kp.size() == 1) {
+      store.SetParam(run, "plant_kp", f.kp[0]);
+      store.SetParam(run, "plant_kv", f.kv[0]);
+      store.SetParam(run, "plant_kp_se", f.kp_se[0]);
+      store.SetParam(run, "plant_kv_se", f.kv_se[0]);
+    } else {
+      for (std::size_t c = 0; c < f.kp.size(); ++c) {
+        const std::string i = std::to_string(c);
+        store.SetParam(run, "plant_kp_" + i, f.kp[c]);
+        store.SetParam(run, "plant_kv_" + i, f.kv[c]);
+        store.SetParam(run, "plant_kp_se_" + i, f.kp_se[c]);
+        store.SetParam(run, "plant_kv_se_" + i, f.kv_se[c]);
+      }
+    }
+    store.SetParam(run, "plant_rms", t.plant_rms_standardized);
+    store.SetParam(run, "plant_rms_raw", f.rms);
+  }
+  store.SetParam(run, "ensemble_members", static_cast<double>(members));
+  store.SetParam(run, "lambda", t.models.lambda);
+}
+
+TrainingResult FitStage(const RunOptions& o, const PreparedData& p, const RunIo& io,
+                        const std::set<std::string>& done) {
+  ThrowIfInterrupted();
+  const FittedNets stored = StoredNets(io);
+  std::mutex db_mutex;  // networks finish on worker threads
+  int stored_now = 0;
+  TrainingResult t = TrainModels(o, p, stored, io.fits, [&](const FitRecord& f, const NetModel& n) {
+    std::lock_guard<std::mutex> lock(db_mutex);
+    db::Transaction tx(io.store.db());
+    io.store.InsertFit(ToRow(io.run_id, f));
+    io.store.InsertFittedModel(
+        io.run_id, {f.predictor, f.member, ArchitectureJson(n.mlp.architecture()), n.theta});
+    tx.Commit();
+    CrashPoint("fit:" + std::to_string(++stored_now));
+  });
+  if (!Done(done, db::stage::kFit)) {
+    CommitStage(io, db::stage::kFit, [&] {
+      for (const FitRecord& f : t.fits) {
+        if (f.predictor == "plant") io.store.InsertFit(ToRow(io.run_id, f));
+      }
+      WritePlantParams(io, t, o.ensemble_members);
+    });
+  }
+  return t;
+}
+
+// ---- score ----------------------------------------------------------------------------------
+
+db::WindowRow ToRow(std::int64_t run, const Window& w, std::string_view role) {
+  db::WindowRow row;
+  row.run_id = run;
+  row.role = std::string(role);
+  row.episode = w.episode;
+  row.start = w.start;
+  row.states_json = MatrixJson(w.z);
+  row.commands_json = MatrixJson(w.a);
+  return row;
+}
+
+std::int64_t WriteScoredWindows(const RunIo& io, const ModelSet& models,
+                                const std::vector<PendingWindow>& pending,
+                                const std::vector<WindowScores>& scores) {
+  const std::vector<ChannelId> channels = ActiveChannels(models);
+  std::vector<std::int64_t> ids(pending.size(), 0);
+  std::int64_t rows = 0;
+  for (std::size_t i = 0; i < pending.size(); ++i) {
+    const PendingWindow& pw = pending[i];
+    db::WindowRow row = ToRow(io.run_id, pw.window, pw.role);
+    row.family = pw.family;
+    row.rho = pw.rho;
+    if (pw.base_index >= 0) row.base_window_id = ids[static_cast<std::size_t>(pw.base_index)];
+    ids[i] = io.store.InsertWindow(row);
+    for (ChannelId ch : channels) {
+      io.store.InsertScore(ids[i], std::string(Info(ch).name), scores[i][ch]);
+      ++rows;
+    }
+  }
+  return rows;
+}
+
+void WriteRollouts(const RunIo& io, const std::vector<RolloutWindow>& windows,
+                   std::vector<RolloutErrors>& errors) {
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const std::int64_t id =
+        io.store.InsertWindow(ToRow(io.run_id, windows[i].window, db::role::kRollout));
+    for (Predictor p : kRolloutPredictors) {
+      io.store.InsertRollout(io.run_id, std::string(PredictorName(p)), id, errors[i][p]);
+    }
+  }
+  for (Predictor p : kRolloutPredictors) {
+    const std::string name(PredictorName(p));
+    const db::RolloutSummary r = db::RolloutStats(io.store.db(), io.run_id, name);
+    if (r.count > 1) {
+      io.store.SetParam(io.run_id, "rollout_rmse_mean_" + name, r.mean);
+      io.store.SetParam(io.run_id, "rollout_rmse_std_" + name, r.std);
+    }
+  }
+}
+
+void WriteCalibration(const RunIo& io, const ModelSet& models, const Calibration& c,
+                      double trigger_level) {
+  db::ResultsStore& store = io.store;
+  store.SetParam(io.run_id, "c_sr", c.c_sr);
+  store.SetParam(io.run_id, "tau_k", static_cast<double>(c.k));
+  store.SetParam(io.run_id, "tau_B", static_cast<double>(c.B));
+  store.SetParam(io.run_id, "trigger_level", trigger_level);
+  for (const auto& [ch, value] : c.tau) {
+    const std::string name(Info(ch).name);
+    store.SetParam(io.run_id, "tau_" + name, value);
+    store.SetParam(io.run_id, "tau_k_" + name, static_cast<double>(c.k));
+    store.SetParam(io.run_id, "tau_B_" + name, static_cast<double>(c.B));
+  }
+  store.SetParam(io.run_id, "tau", c.tau.at(*ChannelByName(models.trigger_score)));
+  store.SetTextParam(io.run_id, "trigger_score", models.trigger_score);
+}
+
+// Samples, scores and calibrates, then writes everything in one transaction. Returns the rows
+// written; sets c_sr and tau in `models`.
+void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, const RunIo& io,
+                const std::set<std::string>& done, RunSummary& summary) {
+  if (Done(done, db::stage::kScore)) {  // calibrated earlier: read it back
+    models.c_sr = *io.store.Param(io.run_id, "c_sr");
+    models.tau = *io.store.Param(io.run_id, "tau");
+    return;
+  }
+  const std::vector<PendingWindow> pending = SampleScoredWindows(o, p);
+  const auto shared = std::make_shared<const ModelSet>(models);
+  std::vector<double> e_sr;
+  std::vector<WindowScores> scores =
+      ScoreWindows(shared, pending, o.num_threads, io.progress, e_sr);
+  const Calibration c = Calibrate(o, models, pending, e_sr, scores);
+  models.c_sr = c.c_sr;
+  models.tau = c.tau.at(*ChannelByName(models.trigger_score));
+  const std::vector<RolloutWindow> rollout_windows = SampleRolloutWindows(o, p);
+  std::vector<RolloutErrors> errors = EvaluateRollouts(shared, rollout_windows, o.num_threads);
+  ThrowIfInterrupted();
+  CommitStage(io, db::stage::kScore, [&] {
+    summary.score_rows = WriteScoredWindows(io, models, pending, scores);
+    WriteRollouts(io, rollout_windows, errors);
+    WriteCalibration(io, models, c, o.trigger.level);
+  });
+  summary.windows = static_cast<std::int64_t>(pending.size() + rollout_windows.size());
+}
+
+// ---- metrics and intervals ------------------------------------------------------------------
+
+void MetricsStage(const RunIo& io, const std::set<std::string>& done) {
+  ThrowIfInterrupted();
+  Progress(io, "metrics", 0, 1);
+  if (!Done(done, db::stage::kMetrics)) {
+    CommitStage(io, db::stage::kMetrics, [&] { WriteMetrics(io.store, io.run_id); });
+  }
+  Progress(io, "metrics", 1, 1);
+}
+
+void IntervalsStage(const RunOptions& o, const RunIo& io, const std::set<std::string>& done) {
+  ThrowIfInterrupted();
+  Progress(io, "intervals", 0, 1);
+  if (!Done(done, db::stage::kIntervals)) {
+    IntervalWriterOptions iw;
+    iw.replicates = o.intervals.replicates;
+    iw.level = o.intervals.level;
+    iw.seed = stats::DeriveSeed(o.seed, {stats::Tag("bootstrap")});
+    iw.num_threads = o.num_threads;
+    CommitStage(io, db::stage::kIntervals, [&] { WriteIntervals(io.store, io.run_id, iw); });
+  }
+  Progress(io, "intervals", 1, 1);
+}
+
+}  // namespace
+
+RunSummary WriteRun(const RunOptions& o, const Dataset& data, const RunIo& io) {
+  std::string error;
+  if (!o.IsValid(&error)) throw std::invalid_argument(error);
+  RunSummary summary;
+  summary.run_id = io.run_id;
+  const std::set<std::string> done = io.store.Stages(io.run_id);
+  const PreparedData p = PrepareStage(o, data, io, done);
+  TrainingResult trained = FitStage(o, p, io, done);
+  ModelSet& models = trained.models;
+  ScoreStage(o, p, models, io, done, summary);
+  MetricsStage(io, done);
+  IntervalsStage(o, io, done);
+  summary.model_path = io.model_path;
+  models.code_version = kPcidCodeVersion;
+  SaveModelSet(models, summary.model_path);
+  io.store.SetModelPath(io.run_id, summary.model_path);
+  return summary;
+}
+
+}  // namespace pcid::eval

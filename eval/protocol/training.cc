@@ -1,0 +1,257 @@
+#include "eval/protocol/training.h"
+
+#include <cmath>
+
+#include "eval/monitor/rollout.h"
+#include "eval/protocol/interrupt.h"
+#include "eval/protocol/parallel.h"
+#include "stats/random.h"
+
+namespace pcid::eval {
+
+predictors::MlpArchitecture Architecture(const PredictorOptions& p, int inputs, int outputs) {
+  predictors::MlpArchitecture a;
+  a.inputs = inputs;
+  a.outputs = outputs;
+  a.hidden = p.hidden;
+  a.activation = *predictors::ParseActivation(p.activation);
+  a.linear_skip = p.linear_skip;
+  return a;
+}
+
+std::string PlantOffReason(const ProposalShape& shape, const PlantOptions& options) {
+  if (options.mode == "off") return "plant.mode = \"off\"";
+  if (shape.command_dim != shape.state_dim) {
+    return "commands (d_a = " + std::to_string(shape.command_dim) +
+           ") are not position goals of the states (d_z = " + std::to_string(shape.state_dim) + ")";
+  }
+  return "";
+}
+
+namespace {
+
+using stats::DeriveSeed;
+using stats::Rng;
+using stats::Tag;
+
+const Episode& Pick(const std::vector<const Episode*>& pool, Rng& rng) {
+  return *pool[static_cast<std::size_t>(rng.UniformInt(0, std::int64_t(pool.size()) - 1))];
+}
+
+// Training pairs of each network, drawn episode-uniformly, then index-uniformly.
+using DataFn = void (*)(const std::vector<const Episode*>&, const ProposalShape&, std::int64_t,
+                        Rng&, Eigen::MatrixXd&, Eigen::MatrixXd&);
+
+void EnsembleData(const std::vector<const Episode*>& train, const ProposalShape& s, std::int64_t n,
+                  Rng& rng, Eigen::MatrixXd& x, Eigen::MatrixXd& t) {
+  x.resize(s.one_step_inputs(), n);
+  t.resize(s.state_dim, n);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const Episode& e = Pick(train, rng);
+    const std::int64_t i = rng.UniformInt(0, e.frames() - 2);
+    x.col(k).head(s.state_dim) = e.z.row(i).transpose();
+    x.col(k).tail(s.command_dim) = e.a.row(i).transpose();
+    t.col(k) = (e.z.row(i + 1) - e.z.row(i)).transpose();
+  }
+}
+
+void HistoryData(const std::vector<const Episode*>& train, const ProposalShape& s, std::int64_t n,
+                 Rng& rng, Eigen::MatrixXd& x, Eigen::MatrixXd& t) {
+  x.resize(s.history_inputs(), n);
+  t.resize(s.state_dim, n);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const Episode& e = Pick(train, rng);
+    const std::int64_t i = rng.UniformInt(s.history, e.frames() - 2);
+    HistoryInput(e.z, e.a, i, i, s.history, x.col(k));
+    t.col(k) = (e.z.row(i + 1) - e.z.row(i)).transpose();
+  }
+}
+
+void DirectData(const std::vector<const Episode*>& train, const ProposalShape& s, std::int64_t n,
+                Rng& rng, Eigen::MatrixXd& x, Eigen::MatrixXd& t) {
+  x.resize(s.direct_inputs(), n);
+  t.resize(s.direct_outputs(), n);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const Episode& e = Pick(train, rng);
+    const std::int64_t st = rng.UniformInt(0, e.frames() - s.states());
+    DirectInput(e.z, e.a, st, s.horizon, x.col(k));
+    for (int i = 0; i < s.horizon; ++i) {
+      t.col(k).segment(s.state_dim * i, s.state_dim) =
+          (e.z.row(st + i + 1) - e.z.row(st)).transpose();
+    }
+  }
+}
+
+// The direct predictor's horizon weights, rising linearly from 1.0 to 1.5 (section 4).
+Eigen::VectorXd DirectWeights(const ProposalShape& s) {
+  Eigen::VectorXd w(s.direct_outputs());
+  for (int k = 0; k < s.horizon; ++k) {
+    w.segment(s.state_dim * k, s.state_dim).setConstant(1.0 + 0.5 * k / double(s.horizon - 1));
+  }
+  return w;
+}
+
+struct NetTask {
+  std::string name;  // 'ensemble' | 'history' | 'direct'
+  int member = 0;
+  const PredictorOptions* options = nullptr;
+  int inputs = 0, outputs = 0;
+  Eigen::VectorXd weights;
+  DataFn data;
+  NetModel* out = nullptr;
+};
+
+// Draws a network's training data and fits it with Ceres.
+FitRecord FitNet(const NetTask& task, const RunOptions& o, const PreparedData& data, int slot,
+                 const std::string& label, FitProgress* progress) {
+  if (progress) progress->Start(slot, label);
+  const auto member = static_cast<std::uint64_t>(task.member);
+  Rng data_rng(DeriveSeed(o.seed, {Tag("train-data"), Tag(task.name.c_str()), member}));
+  Eigen::MatrixXd x, t;
+  task.data(data.train, data.shape, task.options->samples, data_rng, x, t);
+  task.out->mlp = predictors::Mlp(Architecture(*task.options, task.inputs, task.outputs));
+  predictors::FitOptions fo = task.options->fit;
+  fo.num_threads = 1;
+  FitRecord rec{task.name, task.member, {}};
+  rec.summary =
+      predictors::FitMlp(task.out->mlp, x, t, task.weights, fo,
+                         DeriveSeed(o.seed, {Tag("train-init"), Tag(task.name.c_str()), member}),
+                         task.out->theta, [&](int it, double cost) {
+                           if (progress) progress->Iteration(slot, it, cost);
+                           return !Interrupted();  // stop the fit on Ctrl-C
+                         });
+  ThrowIfInterrupted();
+  if (progress) progress->Finish(slot, rec);
+  return rec;
+}
+
+// Raw (unstandardized) train transition triples: the prepared episodes, de-standardized.
+std::vector<predictors::PlantSample> PlantSamples(const PreparedData& data) {
+  std::vector<predictors::PlantSample> samples;
+  for (const Episode* e : data.train) {
+    const Eigen::MatrixXd z = data.standardizer.RestoreStates(e->z);
+    const Eigen::MatrixXd a = data.standardizer.RestoreCommands(e->a);
+    for (Eigen::Index i = 1; i + 1 < e->frames(); ++i) {
+      samples.push_back({z.row(i - 1).transpose(), z.row(i).transpose(), z.row(i + 1).transpose(),
+                         a.row(i - 1).transpose(), a.row(i).transpose()});
+    }
+  }
+  return samples;
+}
+
+// The plant's one-step residual RMS in standardized units: residuals divided coordinate-wise by
+// (std + eps).
+double StandardizedPlantRms(const std::vector<predictors::PlantSample>& samples,
+                            const predictors::PlantFitResult& fit,
+                            const predictors::PdPlantOptions& options, const Standardizer& s) {
+  const auto d = static_cast<int>(s.z_std.size());
+  std::vector<predictors::PeriodMap<double>> maps;
+  for (int c = 0; c < d; ++c) {
+    const std::size_t g = fit.kp.size() == 1 ? 0 : static_cast<std::size_t>(c);
+    maps.push_back(predictors::ComputePeriodMap<double>(fit.kp[g], fit.kv[g], options));
+  }
+  double ss = 0.0;
+  Eigen::ArrayXd term(d);
+  for (const auto& smp : samples) {
+    for (int c = 0; c < d; ++c) {
+      const double pred = predictors::PredictNextPosition<double, double>(
+          maps[std::size_t(c)], smp.x_prev[c], smp.a_prev[c], smp.x[c], smp.a[c]);
+      term[c] = (smp.x_next[c] - pred) / (s.z_std[c] + s.epsilon);
+    }
+    ss += term.square().sum();
+  }
+  return std::sqrt(ss / (static_cast<double>(d) * double(samples.size())));
+}
+
+FitRecord FitPlantStage(const RunOptions& o, const PreparedData& data, int slot,
+                        FitProgress* progress, TrainingResult& result) {
+  if (progress) progress->Start(slot, "plant");
+  const std::vector<predictors::PlantSample> samples = PlantSamples(data);
+  predictors::PlantFitOptions po = o.plant.fit;
+  po.num_threads = 1;
+  result.plant = predictors::FitPlant(samples, po);
+  result.plant_rms_standardized =
+      StandardizedPlantRms(samples, result.plant, po.plant, data.standardizer);
+  PlantModel& plant = result.models.plant;
+  plant.kp = result.plant.kp;
+  plant.kv = result.plant.kv;
+  FitRecord rec;
+  rec.predictor = "plant";
+  rec.summary.minimizer = "levenberg_marquardt";
+  rec.summary.iterations = result.plant.iterations;
+  rec.summary.initial_cost = result.plant.initial_cost;
+  rec.summary.final_cost = result.plant.final_cost;
+  rec.summary.termination = result.plant.termination;
+  rec.summary.seconds = result.plant.seconds;
+  rec.summary.num_residuals = result.plant.num_residuals;
+  rec.summary.num_parameters = static_cast<int>(2 * result.plant.kp.size());
+  if (progress) progress->Finish(slot, rec);
+  return rec;
+}
+
+std::vector<NetTask> NetTasks(const RunOptions& o, const ProposalShape& s, ModelSet& m) {
+  std::vector<NetTask> tasks;
+  const int members = static_cast<int>(o.ensemble_members);
+  m.ensemble.resize(static_cast<std::size_t>(members));
+  for (int k = 0; k < members; ++k) {
+    tasks.push_back({"ensemble",
+                     k,
+                     &o.ensemble,
+                     s.one_step_inputs(),
+                     s.state_dim,
+                     {},
+                     EnsembleData,
+                     &m.ensemble[std::size_t(k)]});
+  }
+  tasks.push_back(
+      {"history", 0, &o.history, s.history_inputs(), s.state_dim, {}, HistoryData, &m.history});
+  tasks.push_back({"direct", 0, &o.direct, s.direct_inputs(), s.direct_outputs(), DirectWeights(s),
+                   DirectData, &m.direct});
+  return tasks;
+}
+
+}  // namespace
+
+TrainingResult TrainModels(const RunOptions& o, const PreparedData& data, const FittedNets& done,
+                           FitProgress* progress, const NetFittedFn& on_fitted) {
+  TrainingResult result;
+  ModelSet& m = result.models;
+  m.shape = data.shape;
+  m.standardizer = data.standardizer;
+  m.scales = data.scales;
+  m.lambda = o.channels.lambda;
+  m.trigger_score = o.trigger.score;
+  m.plant.options = o.plant.fit.plant;
+  m.plant.off_reason = PlantOffReason(data.shape, o.plant);
+  m.plant.enabled = m.plant.off_reason.empty();
+
+  std::vector<NetTask> tasks = NetTasks(o, data.shape, m);
+  const int members = static_cast<int>(o.ensemble_members);
+  // Slots: the networks in task order, then the plant.
+  const auto n_tasks = static_cast<std::int64_t>(tasks.size()) + (m.plant.enabled ? 1 : 0);
+  std::vector<std::optional<FitRecord>> records(static_cast<std::size_t>(n_tasks));
+  ParallelFor(n_tasks, o.num_threads, [&](std::int64_t slot) {
+    const auto i = static_cast<std::size_t>(slot);
+    if (i == tasks.size()) {
+      records[i] = FitPlantStage(o, data, static_cast<int>(slot), progress, result);
+      return;
+    }
+    const NetTask& task = tasks[i];
+    if (const auto it = done.find({task.name, task.member}); it != done.end()) {
+      *task.out = it->second;
+      return;
+    }
+    const std::string label =
+        members > 1 && task.name == "ensemble"
+            ? task.name + " " + std::to_string(task.member + 1) + "/" + std::to_string(members)
+            : task.name;
+    records[i] = FitNet(task, o, data, static_cast<int>(slot), label, progress);
+    if (on_fitted) on_fitted(*records[i], *task.out);
+  });
+  for (auto& r : records) {
+    if (r) result.fits.push_back(std::move(*r));
+  }
+  return result;
+}
+
+}  // namespace pcid::eval

@@ -32,3 +32,5 @@ target_compile_definitions(operating_point_test PRIVATE PCID_PYTHON="${PCID_TEST
 pcid_test(reports_test reports_test.cc test_util.cc)
 pcid_test(regression_test regression_test.cc test_util.cc)
 add_dependencies(regression_test pcid)
+pcid_test(hdf5_test hdf5_test.cc test_util.cc)
+target_link_libraries(hdf5_test PRIVATE HDF5::HDF5)  # the test writes its fixtures with the C API

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "eval/data/csv.h"
+#include "eval/data/hdf5.h"
 #include "eval/data/zarr.h"
 
 namespace pcid::eval {
@@ -82,7 +83,10 @@ Dataset LoadDataset(const std::string& path, const LoadOptions& options) {
   if (fs::is_directory(path)) return LoadZarrReplay(path, options);
   const std::string ext = fs::path(path).extension().string();
   if (ext == ".csv") return LoadCsv(path, options);
-  throw DataError(path + ": unrecognised data path (need a .zarr directory or a .csv file)");
+  if (ext == ".hdf5" || ext == ".h5") return LoadHdf5(path, options);
+  throw DataError(path +
+                  ": unrecognised data path (need a .zarr directory, a .csv file, or an .hdf5 or "
+                  ".h5 file)");
 }
 
 }  // namespace pcid::eval

@@ -54,7 +54,12 @@ bool Statement::Step() {
   const int rc = sqlite3_step(stmt_);
   if (rc == SQLITE_ROW) return true;
   if (rc == SQLITE_DONE) return false;
-  Fail(db_, "step", sql_);
+  // Reset after the message is taken, so that a prepared statement stays usable after a failed
+  // step (a constraint violation, a busy database).
+  const std::string message = sqlite3_errmsg(db_);
+  sqlite3_reset(stmt_);
+  sqlite3_clear_bindings(stmt_);
+  throw DbError("sqlite: step: " + message + " [" + sql_ + "]");
 }
 
 void Statement::Run() {

@@ -84,6 +84,14 @@ std::string Shortest(double v) {
   return std::string(buf, r.ptr);
 }
 
+// True when `table` has `column` (a file of an older schema may lack it).
+bool HasColumn(Database& db, const char* table, const char* column) {
+  Statement st =
+      db.Prepare(std::string("SELECT 1 FROM pragma_table_info('") + table + "') WHERE name = ?");
+  st.Bind(1, column);
+  return st.Step();
+}
+
 }  // namespace
 
 std::string DumpRun(Database& db, std::int64_t run_id) {
@@ -96,10 +104,15 @@ std::string DumpRun(Database& db, std::int64_t run_id) {
       ordinal[st.ColumnInt(0)] = next;
     }
   }
+  const bool param_text = HasColumn(db, "run_params", "text");
   std::ostringstream out;
   for (const Section& s : Sections()) {
     out << "## " << s.table << "\n";
-    Statement st = db.Prepare(s.sql);
+    std::string sql = s.sql;
+    if (!param_text && std::string(s.table) == "run_params") {
+      sql = "SELECT name, value, NULL FROM run_params WHERE run_id = ?1 ORDER BY name";
+    }
+    Statement st = db.Prepare(sql);
     st.Bind(1, run_id);
     while (st.Step()) {
       sqlite3_stmt* raw = st.handle();

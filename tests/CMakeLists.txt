@@ -34,3 +34,6 @@ pcid_test(regression_test regression_test.cc test_util.cc)
 add_dependencies(regression_test pcid)
 pcid_test(hdf5_test hdf5_test.cc test_util.cc)
 target_link_libraries(hdf5_test PRIVATE HDF5::HDF5)  # the test writes its fixtures with the C API
+pcid_test(resume_test resume_test.cc test_util.cc)
+add_dependencies(resume_test pcid)
+pcid_test(schema_test schema_test.cc test_util.cc)

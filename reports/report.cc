@@ -71,7 +71,7 @@ Table SemanticsTable(const RunFacts& f) {
           {"Channel", "Signal (Table 1 row)", "Definition", "Equation", "Supports",
            "Does not establish"},
           {},
-          "Rows marked (pcid) extend the paper's Table 1; the PushT study of the paper "
+          "Signal rows marked (pcid) extend the paper's Table 1; the PushT study of the paper "
           "instantiates only the empirical-difference and learned-transition rows."};
   for (const db::ChannelRow& c : f.channels) {
     t.rows.push_back({Cell::Text(c.channel), Cell::Text(c.table1_row), Cell::Text(c.definition),

@@ -9,7 +9,7 @@ namespace pcid::stats {
 
 // Mann-Whitney estimate of the area under the ROC curve.
 //
-// Definition (paper eq. 17): with P positive scores d+_p and Q negative scores d-_q,
+// Definition (paper eq. 19): with P positive scores d+_p and Q negative scores d-_q,
 //   AUC = (1 / PQ) * sum_p sum_q c_pq,  c_pq = 1 if d+_p > d-_q, 1/2 if equal, 0 otherwise.
 // Ties between a positive and a negative get half credit; ties within a class do not matter.
 // Computed in O(n log n) from mid-ranks of the pooled sample (the Wilcoxon rank-sum form),

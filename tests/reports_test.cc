@@ -10,6 +10,7 @@
 #include "reports/compare.h"
 #include "reports/report.h"
 #include "stats/metrics.h"
+#include "tests/paper_refs.h"
 #include "tests/test_util.h"
 
 namespace pcid {
@@ -167,6 +168,12 @@ TEST_F(ReportsTest, MarkdownAndLatexCarryTheTablesAndSemantics) {
   EXPECT_NE(m.find("calibrated predictive uncertainty"), std::string::npos);
   EXPECT_NE(t.find("\\begin{tabular}"), std::string::npos);
   EXPECT_NE(t.find("d\\_rms"), std::string::npos);
+  // Every equation, table and figure the generated report cites is the paper's.
+  for (const testing::BadCitation& b :
+       testing::CheckCitations(md.at(0), m, testing::KnownNumbering())) {
+    ADD_FAILURE() << b.file << ":" << b.line << ": " << b.why << "\n    " << b.text;
+  }
+  EXPECT_NE(m.find("paper Table 3"), std::string::npos);
   EXPECT_THROW(reports::WriteReport(db_path, 999, "md", *dir_ + "/x"), std::runtime_error);
   EXPECT_THROW(reports::WriteReport(db_path, run_, "pdf", *dir_ + "/x"), std::invalid_argument);
 }

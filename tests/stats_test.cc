@@ -8,7 +8,7 @@
 namespace pcid::stats {
 namespace {
 
-// The O(PQ) definition of eq. 17.
+// The O(PQ) definition of the AUC, eq. 19.
 double BruteAuc(const std::vector<double>& pos, const std::vector<double>& neg) {
   double s = 0;
   for (double p : pos) {

@@ -44,7 +44,7 @@ struct ChannelInfo {
   std::string_view name;        // as stored in scores.channel
   std::string_view label;       // as reports print it
   std::string_view definition;  // the formula, in plain text
-  std::string_view equation;    // the paper's equation(s), e.g. "eq. 13"; "" for pcid's own
+  std::string_view equation;    // the paper's equation(s), e.g. "eq. 13" for d_rms; "" for pcid's
   std::string_view table1_row;  // the paper's Table 1 row, or pcid's extension row
   std::string_view supports;
   std::string_view does_not_establish;

@@ -1,4 +1,5 @@
-// Every score channel of a proposal window (paper section 3, eqs. 6-18, plus the plant channel).
+// Every score channel of a proposal window, r_state to the trigger (paper section 3, eqs. 6-18),
+// plus the plant channel.
 // What each channel supports and what it does not establish (the paper's Table 1) is in the
 // channel catalogue (channel_catalogue.h), next to its definition; in short:
 //

@@ -1,4 +1,5 @@
-// Empirical-variation scores (paper section 3.1, eqs. 5-7, and appendix B).
+// Empirical-variation scores (paper section 3.1): forward differences (eq. 5), r^z_p and r^a_p
+// against the reference scales (eqs. 6-7), and r_pair (appendix B).
 //
 // Channel semantics (the paper's Table 1, row "Empirical difference scale"):
 //   Supports:          at least one standardized sample-index difference of the proposal is large

@@ -1,5 +1,6 @@
-// K-step rollouts of the fitted predictors and their RMSE (paper appendix A, eqs. 20-22), in
-// standardized coordinates:
+// K-step rollouts of the fitted predictors and their RMSE (paper appendix A: RMSE eq. 20, the
+// history and direct predictors eq. 21, the ensemble rollout eq. 22), in standardized
+// coordinates:
 //
 //   RMSE_K = sqrt(1/(K d_z) sum_{k=1..K} ||z~^pred_k - z~^obs_k||^2)                   (eq. 20)
 //

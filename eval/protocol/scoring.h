@@ -1,5 +1,6 @@
 // The score stage's computations, in memory: every channel of every sampled window, the
-// calibration that the derived channels need (paper eqs. 12 and 17), and the rollouts.
+// calibration that the derived channels need (c_sr and tau, paper eqs. 12 and 17), and the
+// rollouts.
 //
 //   c_sr  = spread_margin Q^lin_spread_quantile(V_sr) + eps, V_sr every e^sr_i of the B_sr
 //           spread-calibration windows (eq. 12)

@@ -1,5 +1,5 @@
 // Fitting every predictor of a run from the train split (paper section 4, "Predictors"; appendix
-// A, eqs. 21-22):
+// A: the history and direct predictors of eq. 21, the ensemble rollout of eq. 22):
 //
 //   ensemble  M members f_m(z~_i, a~_i) -> z~_{i+1} - z~_i, each on its own draw of train
 //             transitions (episode uniformly, then transition index uniformly, with replacement)

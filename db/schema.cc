@@ -1,6 +1,7 @@
 #include "db/schema.h"
 
 #include <charconv>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <stdexcept>
@@ -104,14 +105,12 @@ CREATE INDEX IF NOT EXISTS windows_by_run_role ON windows(run_id, role);
 CREATE INDEX IF NOT EXISTS scores_by_channel ON scores(channel);
 )sql";
 
-std::string Version2Schema() {
-  return R"sql(
+// The tables of schema version 2; @NAME@ stands for a vocabulary list or a shared table.
+const char* kVersion2Tables = R"sql(
 CREATE TABLE runs(
   run_id INTEGER PRIMARY KEY,
-  status TEXT NOT NULL CHECK (status IN ()sql" +
-         SqlList(kStatuses) + R"sql()),
-  protocol TEXT NOT NULL CHECK (protocol IN ()sql" +
-         SqlList(kProtocols) + R"sql()),
+  status TEXT NOT NULL CHECK (status IN (@STATUSES@)),
+  protocol TEXT NOT NULL CHECK (protocol IN (@PROTOCOLS@)),
   seed INTEGER NOT NULL,
   config TEXT NOT NULL,
   data_source TEXT,
@@ -137,12 +136,10 @@ CREATE TABLE run_params(
 CREATE TABLE episodes(
   run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
   episode INTEGER NOT NULL,
-  split TEXT NOT NULL CHECK (split IN ()sql" +
-         SqlList(kSplits) + R"sql()),
+  split TEXT NOT NULL CHECK (split IN (@SPLITS@)),
   frames INTEGER NOT NULL,
   PRIMARY KEY (run_id, episode));
-)sql" + WindowsTable("windows") +
-         R"sql(
+@WINDOWS@
 CREATE TABLE scores(
   window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE CASCADE,
   channel TEXT NOT NULL,
@@ -171,15 +168,13 @@ CREATE TABLE fits(
   num_parameters INTEGER,
   message TEXT,
   PRIMARY KEY (run_id, predictor, member));
-)sql" + RolloutsTable("rollouts") +
-         R"sql(
+@ROLLOUTS@
 CREATE TABLE intervals(
   run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
   channel TEXT NOT NULL,
   subset TEXT NOT NULL,
   metric TEXT NOT NULL,
-  method TEXT NOT NULL CHECK (method IN ()sql" +
-         SqlList(kMethods) + R"sql()),
+  method TEXT NOT NULL CHECK (method IN (@METHODS@)),
   level REAL NOT NULL,
   estimate REAL,
   lower REAL,
@@ -201,8 +196,16 @@ CREATE TABLE paired_tests(
   z REAL,
   p_value REAL,
   PRIMARY KEY (run_id, channel_a, channel_b, subset, method));
-)sql" + kLabeledScoresView +
-         kVersion2Additions;
+)sql";
+
+std::string Version2Schema() {
+  std::string sql = kVersion2Tables;
+  const std::pair<const char*, std::string> fills[] = {
+      {"@STATUSES@", SqlList(kStatuses)},     {"@PROTOCOLS@", SqlList(kProtocols)},
+      {"@SPLITS@", SqlList(kSplits)},         {"@METHODS@", SqlList(kMethods)},
+      {"@WINDOWS@", WindowsTable("windows")}, {"@ROLLOUTS@", RolloutsTable("rollouts")}};
+  for (const auto& [name, text] : fills) sql.replace(sql.find(name), std::strlen(name), text);
+  return sql + kLabeledScoresView + kVersion2Additions;
 }
 
 // Version 1 -> 2: new run columns (every existing run gets a UUID), windows rebuilt with the new

@@ -211,14 +211,15 @@ void AddPredictor(std::vector<Key>& keys, const std::string& s, F get) {
   keys.push_back(Field(               \
       section, name, [](auto& c) -> auto& { return c.expr; }))
 
-std::vector<Key> BuildKeys() {
-  std::vector<Key> keys;
+void AddTopKeys(std::vector<Key>& keys) {
   PCID_KEY("", "seed", seed);
   PCID_KEY("", "db", db);
   PCID_KEY("", "num_threads", num_threads);
   PCID_KEY("", "model_out", model_out);
   PCID_KEY("", "label", label);
+}
 
+void AddDataKeys(std::vector<Key>& keys) {
   PCID_KEY("data", "path", data);
   PCID_KEY("data", "max_frames", load.max_frames);
   PCID_KEY("data", "zarr_state_array", load.zarr_state_array);
@@ -233,7 +234,9 @@ std::vector<Key> BuildKeys() {
   PCID_KEY("data", "hdf5_state_keys", load.hdf5_state_keys);
   PCID_KEY("data", "hdf5_action_key", load.hdf5_action_key);
   PCID_KEY("data", "hdf5_action_columns", load.hdf5_action_columns);
+}
 
+void AddSimulatorKeys(std::vector<Key>& keys) {
   PCID_KEY("simulator", "seed", simulator_seed);
   PCID_KEY("simulator", "episodes", simulator.episodes);
   PCID_KEY("simulator", "min_frames", simulator.min_frames);
@@ -250,16 +253,22 @@ std::vector<Key> BuildKeys() {
   PCID_KEY("simulator", "waypoint_sigma", simulator.waypoint_sigma);
   PCID_KEY("simulator", "min_segment", simulator.min_segment);
   PCID_KEY("simulator", "max_segment", simulator.max_segment);
+}
 
+void AddSplitKeys(std::vector<Key>& keys) {
   PCID_KEY("split", "order", split.order);
   PCID_KEY("split", "train", split.train);
   PCID_KEY("split", "calibration", split.calibration);
+}
 
+void AddScoresKeys(std::vector<Key>& keys) {
   PCID_KEY("scores", "epsilon", scores.epsilon);
   PCID_KEY("scores", "margin", scores.margin);
   PCID_KEY("scores", "quantile", scores.quantile);
   PCID_KEY("scores", "pair_eta", scores.pair_eta);
+}
 
+void AddProtocolKeys(std::vector<Key>& keys) {
   PCID_KEY("protocol", "name", protocol.name);
   PCID_KEY("protocol", "horizon", protocol.horizon);
   PCID_KEY("protocol", "calibration_windows", protocol.calibration_windows);
@@ -267,7 +276,9 @@ std::vector<Key> BuildKeys() {
   PCID_KEY("protocol", "windows_per_cell", protocol.windows_per_cell);
   PCID_KEY("protocol", "rho", protocol.rho);
   PCID_KEY("protocol", "families", protocol.families);
+}
 
+void AddPredictorKeys(std::vector<Key>& keys) {
   PCID_KEY("ensemble", "members", ensemble_members);
   AddPredictor(
       keys, "ensemble", [](auto& c) -> auto& { return c.ensemble; });
@@ -276,7 +287,9 @@ std::vector<Key> BuildKeys() {
       keys, "history", [](auto& c) -> auto& { return c.history; });
   AddPredictor(
       keys, "direct", [](auto& c) -> auto& { return c.direct; });
+}
 
+void AddPlantKeys(std::vector<Key>& keys) {
   PCID_KEY("plant", "mode", plant.mode);
   PCID_KEY("plant", "per_coordinate", plant.fit.per_coordinate);
   PCID_KEY("plant", "control_hz", plant.fit.plant.control_hz);
@@ -284,19 +297,41 @@ std::vector<Key> BuildKeys() {
   PCID_KEY("plant", "kp_init", plant.fit.kp_init);
   PCID_KEY("plant", "kv_init", plant.fit.kv_init);
   PCID_KEY("plant", "max_iterations", plant.fit.max_iterations);
+}
 
+void AddChannelKeys(std::vector<Key>& keys) {
   PCID_KEY("channels", "lambda", channels.lambda);
   PCID_KEY("channels", "spread_margin", channels.spread_margin);
   PCID_KEY("channels", "spread_quantile", channels.spread_quantile);
   PCID_KEY("channels", "spread_calibration_windows", channels.spread_calibration_windows);
+}
 
+void AddTriggerKeys(std::vector<Key>& keys) {
   PCID_KEY("trigger", "score", trigger.score);
   PCID_KEY("trigger", "level", trigger.level);
+}
 
-  PCID_KEY("rollout", "windows", rollout_windows);
+void AddRolloutKeys(std::vector<Key>& keys) { PCID_KEY("rollout", "windows", rollout_windows); }
 
+void AddIntervalKeys(std::vector<Key>& keys) {
   PCID_KEY("intervals", "replicates", intervals.replicates);
   PCID_KEY("intervals", "level", intervals.level);
+}
+
+std::vector<Key> BuildKeys() {
+  std::vector<Key> keys;
+  AddTopKeys(keys);
+  AddDataKeys(keys);
+  AddSimulatorKeys(keys);
+  AddSplitKeys(keys);
+  AddScoresKeys(keys);
+  AddProtocolKeys(keys);
+  AddPredictorKeys(keys);
+  AddPlantKeys(keys);
+  AddChannelKeys(keys);
+  AddTriggerKeys(keys);
+  AddRolloutKeys(keys);
+  AddIntervalKeys(keys);
   return keys;
 }
 

@@ -54,20 +54,63 @@ bool ParseOptions(const std::vector<std::string>& args, const po::options_descri
   return true;
 }
 
+// "A..B" -> (A, B); po::error on anything else.
+std::pair<std::uint64_t, std::uint64_t> ParseSeedRange(const std::string& seeds) {
+  const std::size_t dots = seeds.find("..");
+  std::uint64_t first = 0, last = 0;
+  try {
+    if (dots == std::string::npos) throw std::invalid_argument(seeds);
+    first = std::stoull(seeds.substr(0, dots));
+    last = std::stoull(seeds.substr(dots + 2));
+  } catch (const std::exception&) {
+    throw po::error("--seeds takes A..B with whole numbers A <= B, not '" + seeds + "'");
+  }
+  if (first > last || last - first > 10000) {
+    throw po::error("--seeds takes A..B with A <= B (at most 10,001 seeds)");
+  }
+  return {first, last};
+}
+
+int ResumeMain(const po::variables_map& vm, const std::string& db) {
+  for (const char* other : {"config", "data", "seed", "seeds", "protocol"}) {
+    if (vm.count(other))
+      throw po::error("--resume takes only --db: the run's stored config is used");
+  }
+  const std::int64_t run_id = vm["resume"].as<std::int64_t>();
+  const std::string db_path = vm.count("db") ? db : eval::DefaultConfig().db;
+  eval::InstallInterruptHandler();
+  eval::ResumeRun(db_path, run_id, std::clog);
+  eval::PrintPooledTable(db_path, run_id, std::cout);
+  std::cout << "run_id " << run_id << " complete in " << db_path << "\n";
+  return 0;
+}
+
+int SeedRunsMain(const eval::Config& config, const std::string& seeds) {
+  const auto [first, last] = ParseSeedRange(seeds);
+  eval::InstallInterruptHandler();
+  const std::vector<std::int64_t> ids = eval::ExecuteSeedRuns(config, first, last, std::clog);
+  std::cout << "runs";
+  for (std::int64_t id : ids) std::cout << " " << id;
+  std::cout << " complete in " << config.db << " (compare them with: pcid compare --db "
+            << config.db << ")\n";
+  return 0;
+}
+
 int RunMain(const std::vector<std::string>& args) {
   po::options_description opts(
       "pcid run [options]\n\n"
       "Runs the evaluation protocol and writes one run (params, episodes, windows, scores,\n"
-      "metrics) into the database, then prints pooled AUC/AP per channel read back from it.\n"
-      "With no --data it runs on the embedded PushT pusher simulator.\n\nOptions");
+      "metrics, intervals) into the database, then prints pooled AUC/AP per channel read back\n"
+      "from it. With no --data it runs on the embedded PushT pusher simulator.\n\nOptions");
   std::string config_path, data, db, protocol, seeds;
   std::uint64_t seed = 0;
   opts.add_options()("help,h", "show this help")(
       "config", po::value(&config_path),
       "TOML configuration (default: built-in configs/pusht.toml)")(
-      "data", po::value(&data), "a .zarr replay-buffer directory or a LeRobot-style .csv file")(
+      "data", po::value(&data),
+      "a .zarr replay-buffer directory, a LeRobot-style .csv file or a robomimic .hdf5 file")(
       "db", po::value(&db), "results database file (default from config: results.sqlite)")(
-      "seed", po::value(&seed), "run seed (overrides the config)")(
+      "seed", po::value(&seed), "run seed in [0, 2^63 - 1] (overrides the config)")(
       "seeds", po::value(&seeds),
       "A..B: one run per seed A, A+1, ..., B into the same database, two at a time")(
       "protocol", po::value(&protocol), "fixed | rerun (overrides the config)")(
@@ -76,19 +119,7 @@ int RunMain(const std::vector<std::string>& args) {
       "completed stage, with its stored config; its rows equal an uninterrupted run's");
   po::variables_map vm;
   if (!ParseOptions(args, opts, vm)) return 0;
-  if (vm.count("resume")) {
-    if (vm.count("config") || vm.count("data") || vm.count("seed") || vm.count("seeds") ||
-        vm.count("protocol")) {
-      throw po::error("--resume takes only --db: the run's stored config is used");
-    }
-    const std::int64_t run_id = vm["resume"].as<std::int64_t>();
-    const std::string db_path = vm.count("db") ? db : eval::DefaultConfig().db;
-    eval::InstallInterruptHandler();
-    eval::ResumeRun(db_path, run_id, std::clog);
-    eval::PrintPooledTable(db_path, run_id, std::cout);
-    std::cout << "run_id " << run_id << " complete in " << db_path << "\n";
-    return 0;
-  }
+  if (vm.count("resume")) return ResumeMain(vm, db);
   eval::Config config =
       config_path.empty() ? eval::DefaultConfig() : eval::LoadConfigFile(config_path);
   if (vm.count("data")) config.data = data;
@@ -96,27 +127,7 @@ int RunMain(const std::vector<std::string>& args) {
   if (vm.count("seed")) config.seed = seed;
   if (vm.count("protocol")) config.protocol.name = protocol;
   eval::ValidateConfig(config, "command line");
-  if (!seeds.empty()) {
-    const std::size_t dots = seeds.find("..");
-    std::uint64_t first = 0, last = 0;
-    try {
-      if (dots == std::string::npos) throw std::invalid_argument(seeds);
-      first = std::stoull(seeds.substr(0, dots));
-      last = std::stoull(seeds.substr(dots + 2));
-    } catch (const std::exception&) {
-      throw po::error("--seeds takes A..B with whole numbers A <= B, not '" + seeds + "'");
-    }
-    if (first > last || last - first > 10000) {
-      throw po::error("--seeds takes A..B with A <= B (at most 10,001 seeds)");
-    }
-    eval::InstallInterruptHandler();
-    const std::vector<std::int64_t> ids = eval::ExecuteSeedRuns(config, first, last, std::clog);
-    std::cout << "runs";
-    for (std::int64_t id : ids) std::cout << " " << id;
-    std::cout << " complete in " << config.db << " (compare them with: pcid compare --db "
-              << config.db << ")\n";
-    return 0;
-  }
+  if (!seeds.empty()) return SeedRunsMain(config, seeds);
   eval::InstallInterruptHandler();
   const std::int64_t run_id = eval::ExecuteRun(config, std::clog);
   eval::PrintPooledTable(config.db, run_id, std::cout);

@@ -216,11 +216,11 @@ predictors::MlpArchitecture ParseArchitectureJson(const std::string& text) {
   }
 }
 
-bool ModelSet::IsValid(std::string* error, bool calibrated) const {
-  std::string why;
-  if (!shape.IsValid(&why)) return Fail(error, "shape: " + why);
-  const int dz = shape.state_dim, da = shape.command_dim;
-  const Standardizer& s = standardizer;
+namespace {
+
+bool StandardizationIsValid(const ModelSet& m, std::string* error) {
+  const int dz = m.shape.state_dim, da = m.shape.command_dim;
+  const Standardizer& s = m.standardizer;
   if (!FiniteRow(s.z_mean, dz, false) || !FiniteRow(s.z_std, dz, true)) {
     return Fail(error, "standardizer: z_mean and z_std need " + std::to_string(dz) +
                            " finite entries (std >= 0)");
@@ -232,54 +232,77 @@ bool ModelSet::IsValid(std::string* error, bool calibrated) const {
   if (!(s.epsilon > 0) || !std::isfinite(s.epsilon)) {
     return Fail(error, "standardizer.epsilon: must be finite and > 0");
   }
-  for (double c : scales.cz) {
+  for (double c : m.scales.cz) {
     if (!(c > 0) || !std::isfinite(c)) return Fail(error, "reference_scales.c_z: finite, > 0");
   }
-  for (double c : scales.ca) {
+  for (double c : m.scales.ca) {
     if (!(c > 0) || !std::isfinite(c)) return Fail(error, "reference_scales.c_a: finite, > 0");
   }
-  if (!(scales.eta >= 0) || !std::isfinite(scales.eta)) {
+  if (!(m.scales.eta >= 0) || !std::isfinite(m.scales.eta)) {
     return Fail(error, "reference_scales.eta: finite, >= 0");
   }
-  if (ensemble.size() < 2) return Fail(error, "ensemble: needs at least two members");
-  for (std::size_t k = 0; k < ensemble.size(); ++k) {
-    if (!NetFits(ensemble[k], shape.one_step_inputs(), dz, "ensemble[" + std::to_string(k) + "]",
-                 error)) {
+  return true;
+}
+
+bool NetworksAreValid(const ModelSet& m, std::string* error) {
+  const ProposalShape& shape = m.shape;
+  if (m.ensemble.size() < 2) return Fail(error, "ensemble: needs at least two members");
+  for (std::size_t k = 0; k < m.ensemble.size(); ++k) {
+    if (!NetFits(m.ensemble[k], shape.one_step_inputs(), shape.state_dim,
+                 "ensemble[" + std::to_string(k) + "]", error)) {
       return false;
     }
   }
-  if (!NetFits(history, shape.history_inputs(), dz, "history", error)) return false;
-  if (!NetFits(direct, shape.direct_inputs(), shape.direct_outputs(), "direct", error)) {
-    return false;
+  return NetFits(m.history, shape.history_inputs(), shape.state_dim, "history", error) &&
+         NetFits(m.direct, shape.direct_inputs(), shape.direct_outputs(), "direct", error);
+}
+
+bool PlantIsValid(const ModelSet& m, std::string* error) {
+  const PlantModel& plant = m.plant;
+  if (!plant.enabled) return true;
+  const int dz = m.shape.state_dim;
+  if (m.shape.command_dim != dz) {
+    return Fail(error, "plant: enabled, but commands are not goals of the states");
   }
-  if (plant.enabled) {
-    if (da != dz) return Fail(error, "plant: enabled, but commands are not goals of the states");
-    const auto n = static_cast<std::size_t>(dz);
-    if ((plant.kp.size() != 1 && plant.kp.size() != n) ||
-        (plant.kv.size() != 1 && plant.kv.size() != n)) {
-      return Fail(error, "plant: kp and kv need one gain or one per state coordinate");
-    }
-    for (int c = 0; c < dz; ++c) {
-      if (!(plant.Kp(c) > 0) || !std::isfinite(plant.Kp(c)) || !(plant.Kv(c) >= 0) ||
-          !std::isfinite(plant.Kv(c))) {
-        return Fail(error, "plant: gains must be finite, kp > 0, kv >= 0");
-      }
-    }
-    if (!(plant.options.control_hz > 0) || plant.options.substeps < 1 ||
-        plant.options.substeps > 100000) {
-      return Fail(error, "plant: control_hz > 0 and substeps in [1, 100000] required");
+  const auto n = static_cast<std::size_t>(dz);
+  if ((plant.kp.size() != 1 && plant.kp.size() != n) ||
+      (plant.kv.size() != 1 && plant.kv.size() != n)) {
+    return Fail(error, "plant: kp and kv need one gain or one per state coordinate");
+  }
+  for (int c = 0; c < dz; ++c) {
+    if (!(plant.Kp(c) > 0) || !std::isfinite(plant.Kp(c)) || !(plant.Kv(c) >= 0) ||
+        !std::isfinite(plant.Kv(c))) {
+      return Fail(error, "plant: gains must be finite, kp > 0, kv >= 0");
     }
   }
-  if (!(lambda > 0) || !std::isfinite(lambda)) return Fail(error, "channels.lambda: finite, > 0");
-  const std::optional<ChannelId> trig = ChannelByName(trigger_score);
-  if (!trig || *trig == ChannelId::kTrigger || (*trig == ChannelId::kDPlant && !plant.enabled)) {
-    return Fail(error, "trigger.score: unknown channel \"" + trigger_score + "\"");
-  }
-  if (calibrated) {
-    if (!(c_sr > 0) || !std::isfinite(c_sr)) return Fail(error, "channels.c_sr: finite, > 0");
-    if (!std::isfinite(tau)) return Fail(error, "trigger.tau: must be finite");
+  if (!(plant.options.control_hz > 0) || plant.options.substeps < 1 ||
+      plant.options.substeps > 100000) {
+    return Fail(error, "plant: control_hz > 0 and substeps in [1, 100000] required");
   }
   return true;
+}
+
+bool ChannelsAreValid(const ModelSet& m, std::string* error, bool calibrated) {
+  if (!(m.lambda > 0) || !std::isfinite(m.lambda)) {
+    return Fail(error, "channels.lambda: finite, > 0");
+  }
+  const std::optional<ChannelId> trig = ChannelByName(m.trigger_score);
+  if (!trig || *trig == ChannelId::kTrigger || (*trig == ChannelId::kDPlant && !m.plant.enabled)) {
+    return Fail(error, "trigger.score: unknown channel \"" + m.trigger_score + "\"");
+  }
+  if (!calibrated) return true;
+  if (!(m.c_sr > 0) || !std::isfinite(m.c_sr)) return Fail(error, "channels.c_sr: finite, > 0");
+  if (!std::isfinite(m.tau)) return Fail(error, "trigger.tau: must be finite");
+  return true;
+}
+
+}  // namespace
+
+bool ModelSet::IsValid(std::string* error, bool calibrated) const {
+  std::string why;
+  if (!shape.IsValid(&why)) return Fail(error, "shape: " + why);
+  return StandardizationIsValid(*this, error) && NetworksAreValid(*this, error) &&
+         PlantIsValid(*this, error) && ChannelsAreValid(*this, error, calibrated);
 }
 
 void SaveModelSet(const ModelSet& m, const std::string& path) {

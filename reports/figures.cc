@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "db/queries.h"
+#include "db/schema.h"
 #include "stats/metrics.h"
 
 namespace pcid::reports {
@@ -111,7 +112,7 @@ Figure Distributions(db::Database& db, const RunFacts& facts, double tau) {
     }
     return h;
   };
-  const std::vector<double> nominal = hist(by["nominal"]);
+  const std::vector<double> nominal = hist(by[std::string(db::role::kNominal)]);
   std::ostringstream o;
   const int cols = 3;
   const double pw = 260, ph = 150;
@@ -193,7 +194,7 @@ Figure Roc(db::Database& db, const RunFacts& facts) {
     const std::string& ch = c.channel;
     std::vector<double> pos, neg;
     for (const auto& [fam, v] : db::LabeledValues(db, facts.run_id, ch))
-      (fam == "nominal" ? neg : pos).push_back(v);
+      (fam == db::role::kNominal ? neg : pos).push_back(v);
     if (pos.empty() || neg.empty()) continue;
     const auto curve = stats::RocCurve(pos, neg);
     std::string pts;

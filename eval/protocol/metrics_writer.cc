@@ -5,10 +5,13 @@
 #include <vector>
 
 #include "db/schema.h"
+#include "eval/monitor/channel_catalogue.h"
 #include "stats/metrics.h"
 
 namespace pcid::eval {
 namespace {
+
+const std::string_view kTrigger = Info(ChannelId::kTrigger).name;
 
 double Sum(const std::vector<double>& v) {
   double s = 0;
@@ -26,7 +29,7 @@ void WriteSubset(db::ResultsStore& store, std::int64_t run_id, const std::string
   store.InsertMetric(run_id, channel, subset, "n_pos", np);
   store.InsertMetric(run_id, channel, subset, "n_neg", nn);
   store.InsertMetric(run_id, channel, subset, "prevalence", np / (np + nn));
-  if (channel == "trigger") {  // detection rate on this subset's positives
+  if (channel == kTrigger) {  // detection rate on this subset's positives
     store.InsertMetric(run_id, channel, subset, "rate", Sum(positives) / np);
   }
 }
@@ -53,7 +56,7 @@ void WriteMetrics(db::ResultsStore& store, std::int64_t run_id) {
       if (positives.empty() || negatives.empty()) continue;
       WriteSubset(store, run_id, channel, subset, positives, negatives);
     }
-    if (channel == "trigger" && !negatives.empty()) {  // false-alarm rate on nominal test rows
+    if (channel == kTrigger && !negatives.empty()) {  // false-alarm rate on nominal test rows
       store.InsertMetric(run_id, channel, std::string(db::subset::kNominal), "rate",
                          Sum(negatives) / double(negatives.size()));
     }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "db/schema.h"
 #include "stats/metrics.h"
 #include "stats/random.h"
 
@@ -86,11 +87,13 @@ PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
   }
   p.split.assign(n, "");
   for (std::size_t r = 0; r < n; ++r) {
-    p.split[order[r]] = r < n_train ? "train" : (r < n_train + n_cal ? "calibration" : "test");
+    p.split[order[r]] = std::string(r < n_train           ? db::split::kTrain
+                                    : r < n_train + n_cal ? db::split::kCalibration
+                                                          : db::split::kTest);
   }
   std::vector<const Episode*> raw_train;
   for (std::size_t i = 0; i < n; ++i) {
-    if (p.split[i] == "train") raw_train.push_back(&data.episodes[i]);
+    if (p.split[i] == db::split::kTrain) raw_train.push_back(&data.episodes[i]);
   }
   p.standardizer = FitStandardizer(raw_train, o.scores.epsilon);
   p.standardized.reserve(n);
@@ -102,9 +105,9 @@ PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
   for (std::size_t r = 0; r < n; ++r) {
     const std::size_t i = order[r];
     const Episode* e = &p.standardized[i];
-    (p.split[i] == "train"         ? p.train
-     : p.split[i] == "calibration" ? p.calibration
-                                   : p.test)
+    (p.split[i] == db::split::kTrain         ? p.train
+     : p.split[i] == db::split::kCalibration ? p.calibration
+                                             : p.test)
         .push_back(e);
   }
   p.scales = FitReferenceScales(p.train, o.scores);

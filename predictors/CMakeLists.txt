@@ -1,5 +1,6 @@
 # Predictor models (MLPs and the PD plant law): Eigen only, for the online monitor.
-add_library(pcid_models mlp.cc)
+add_library(pcid_models activation.cc activation_sse2.cc activation_avx2.cc mlp.cc)
+set_source_files_properties(activation_avx2.cc PROPERTIES COMPILE_OPTIONS -mavx2)
 target_include_directories(pcid_models PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pcid_models PUBLIC Eigen3::Eigen PRIVATE pcid_warnings)
 

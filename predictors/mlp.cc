@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "predictors/activation.h"
+
 namespace pcid::predictors {
 
 using Eigen::Map;
@@ -53,16 +55,77 @@ void Mlp::Prepare(Workspace& ws, Eigen::Index n) const {
   }
 }
 
-// tanh(a) = 1 - 2 / (exp(2a) + 1) and silu(a) = a / (1 + exp(-a)), written with Eigen's
-// vectorized exp; both saturate cleanly (no NaN) for large |a|.
+// tanh(a) = 1 - 2 / (exp(2a) + 1) and silu(a) = a / (1 + exp(-a)) with their slopes
+// (activation.h); both saturate cleanly (no NaN) for large |a|.
 void Mlp::Activate(const MatrixXd& pre, MatrixXd& post, MatrixXd& slope) const {
+  const auto n = static_cast<std::size_t>(pre.size());
   if (arch_.activation == Activation::kTanh) {
-    post.array() = 1.0 - 2.0 / ((2.0 * pre.array()).exp() + 1.0);
-    slope.array() = 1.0 - post.array().square();
+    TanhActivation(pre.data(), post.data(), slope.data(), n);
   } else {
-    slope.array() = 1.0 / (1.0 + (-pre.array()).exp());  // sigmoid, temporarily
-    post.array() = pre.array() * slope.array();
-    slope.array() = slope.array() * (1.0 + pre.array() * (1.0 - slope.array()));
+    SiluActivation(pre.data(), post.data(), slope.data(), n);
+  }
+}
+
+void Mlp::ActivateOnly(const MatrixXd& pre, MatrixXd& post) const {
+  const auto n = static_cast<std::size_t>(pre.size());
+  if (arch_.activation == Activation::kTanh) {
+    TanhActivation(pre.data(), post.data(), nullptr, n);
+  } else {
+    SiluActivation(pre.data(), post.data(), nullptr, n);
+  }
+}
+
+void Mlp::OutputLayer(const double* theta, const Eigen::Ref<const MatrixXd>& x,
+                      const Eigen::Ref<const MatrixXd>& last, Eigen::Ref<MatrixXd> y) const {
+  const Eigen::Index n = x.cols();
+  const Layer& out = layers_.back();
+  Map<const MatrixXd> W(theta + out.w_offset, out.out, out.in);
+  Map<const Eigen::VectorXd> b(theta + out.b_offset, out.out);
+  if (n <= kSmallBatch) {
+    y.noalias() = W.lazyProduct(last);
+  } else {
+    y.noalias() = W * last;
+  }
+  y.colwise() += b;
+  if (skip_offset_ >= 0) {
+    Map<const MatrixXd> S(theta + skip_offset_, arch_.outputs, arch_.inputs);
+    if (n <= kSmallBatch) {
+      y.noalias() += S.lazyProduct(x);
+    } else {
+      y.noalias() += S * x;
+    }
+  }
+}
+
+void Mlp::Predict(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eigen::Ref<MatrixXd> y,
+                  Workspace& ws) const {
+  const Eigen::Index n = x.cols();
+  const std::size_t L = layers_.size();
+  if (ws.post.size() != L) ws.post.assign(L, MatrixXd());
+  for (std::size_t l = 0; l + 1 < L; ++l) {
+    const Layer& ly = layers_[l];
+    Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
+    Map<const Eigen::VectorXd> b(theta + ly.b_offset, ly.out);
+    MatrixXd& h = ws.post[l + 1];
+    h.resize(ly.out, n);
+    if (n <= kSmallBatch) {  // as Forward: pre-activation, then the activation in place
+      if (l == 0) {
+        ws.delta.noalias() = W.lazyProduct(x);
+      } else {
+        ws.delta.noalias() = W.lazyProduct(ws.post[l]);
+      }
+    } else if (l == 0) {
+      ws.delta.noalias() = W * x;
+    } else {
+      ws.delta.noalias() = W * ws.post[l];
+    }
+    ws.delta.colwise() += b;
+    ActivateOnly(ws.delta, h);
+  }
+  if (L == 1) {
+    OutputLayer(theta, x, x, y);
+  } else {
+    OutputLayer(theta, x, ws.post[L - 1], y);
   }
 }
 
@@ -85,23 +148,7 @@ void Mlp::Forward(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eige
     ws.delta.colwise() += b;
     Activate(ws.delta, ws.post[l + 1], ws.slope[l + 1]);
   }
-  const Layer& out = layers_.back();
-  Map<const MatrixXd> W(theta + out.w_offset, out.out, out.in);
-  Map<const Eigen::VectorXd> b(theta + out.b_offset, out.out);
-  if (n <= kSmallBatch) {
-    y.noalias() = W.lazyProduct(ws.post[L - 1]);
-  } else {
-    y.noalias() = W * ws.post[L - 1];
-  }
-  y.colwise() += b;
-  if (skip_offset_ >= 0) {
-    Map<const MatrixXd> S(theta + skip_offset_, arch_.outputs, arch_.inputs);
-    if (n <= kSmallBatch) {
-      y.noalias() += S.lazyProduct(x);
-    } else {
-      y.noalias() += S * x;
-    }
-  }
+  OutputLayer(theta, x, ws.post[L - 1], y);
 }
 
 void Mlp::ForwardJacobian(const double* theta, const Eigen::Ref<const MatrixXd>& x,

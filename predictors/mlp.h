@@ -54,6 +54,11 @@ class Mlp {
   void Forward(const double* theta, const Eigen::Ref<const Eigen::MatrixXd>& x,
                Eigen::Ref<Eigen::MatrixXd> y, Workspace& ws) const;
 
+  // The same outputs as Forward, bit for bit, without the activation slopes that Backward and
+  // ForwardJacobian need: what online scoring and rollouts use.
+  void Predict(const double* theta, const Eigen::Ref<const Eigen::MatrixXd>& x,
+               Eigen::Ref<Eigen::MatrixXd> y, Workspace& ws) const;
+
   // Forward, then the Jacobian dy/dtheta into `jacobian`, row-major with num_parameters()
   // columns and one row per (sample b, output o), row index b * outputs + o, each row scaled by
   // row_scale[o] (pass nullptr for 1).
@@ -81,6 +86,12 @@ class Mlp {
  private:
   void Prepare(Workspace& ws, Eigen::Index n) const;
   void Activate(const Eigen::MatrixXd& pre, Eigen::MatrixXd& post, Eigen::MatrixXd& slope) const;
+  // post = act(pre) only: the same values as Activate's post.
+  void ActivateOnly(const Eigen::MatrixXd& pre, Eigen::MatrixXd& post) const;
+  // y = W_L h_{L-1} + b_L + S x, the output layer shared by Forward and Predict.
+  void OutputLayer(const double* theta, const Eigen::Ref<const Eigen::MatrixXd>& x,
+                   const Eigen::Ref<const Eigen::MatrixXd>& last,
+                   Eigen::Ref<Eigen::MatrixXd> y) const;
 
   MlpArchitecture arch_;
   std::vector<Layer> layers_;

@@ -2,7 +2,10 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "eval/data/simulator.h"
+#include "predictors/activation.h"
 #include "predictors/fit.h"
 #include "predictors/mlp.h"
 #include "predictors/mlp_cost.h"
@@ -249,6 +252,53 @@ TEST(PlantModel, TwoSampleFormPredictsThePlantExactly) {
   const Eigen::Array2d pred = PredictNextPosition<double, Eigen::Array2d>(m, x0.array(), a0.array(),
                                                                           x1.array(), a1.array());
   EXPECT_NEAR((pred.matrix() - x).norm(), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace pcid::predictors
+
+namespace pcid::predictors {
+namespace {
+
+// The activation kernels give Eigen's array-expression bits on every lane and path: SSE2, AVX2
+// (where the processor has it) and the scalar last element, over the whole range an MLP sees,
+// saturation and tiny values included.
+TEST(Activation, KernelsAreBitIdenticalToEigenExpressions) {
+  stats::Rng rng(99);
+  std::vector<double> values = {0.0,    -0.0,  1e-300, -1e-300, 1e-17,  354.0, -354.0, 355.5,
+                                -355.5, 709.0, -709.0, 720.0,   -720.0, 1e5,   -1e5};
+  for (int i = 0; i < 200000; ++i) {
+    const double scale = std::pow(10.0, rng.Uniform() * 6 - 4);  // 1e-4 .. 1e2
+    values.push_back((2 * rng.Uniform() - 1) * scale);
+  }
+  for (const std::size_t n : {values.size(), values.size() - 1}) {  // even, and odd with a tail
+    const Eigen::Map<const Eigen::ArrayXd> pre(values.data(), static_cast<Eigen::Index>(n));
+    const Eigen::ArrayXd tanh_e = 1.0 - 2.0 / ((2.0 * pre).exp() + 1.0);
+    const Eigen::ArrayXd tanh_slope_e = 1.0 - tanh_e.square();
+    const Eigen::ArrayXd sig = 1.0 / (1.0 + (-pre).exp());
+    const Eigen::ArrayXd silu_e = pre * sig;
+    const Eigen::ArrayXd silu_slope_e = sig * (1.0 + pre * (1.0 - sig));
+    Eigen::ArrayXd post(n), slope(n);
+    auto same = [&](const Eigen::ArrayXd& a, const Eigen::ArrayXd& b) {
+      return std::memcmp(a.data(), b.data(), n * sizeof(double)) == 0;
+    };
+    TanhActivation(values.data(), post.data(), slope.data(), n);
+    EXPECT_TRUE(same(post, tanh_e)) << ActivationKernel() << " n = " << n;
+    EXPECT_TRUE(same(slope, tanh_slope_e));
+    SiluActivation(values.data(), post.data(), slope.data(), n);
+    EXPECT_TRUE(same(post, silu_e));
+    EXPECT_TRUE(same(slope, silu_slope_e));
+    const std::size_t pairs = n / 2 * 2;
+    Eigen::ArrayXd sse = tanh_e, avx = tanh_e;
+    internal::TanhPairsSse2(values.data(), sse.data(), nullptr, pairs);
+    EXPECT_TRUE(same(sse, tanh_e));
+    internal::SiluPairsSse2(values.data(), sse.data(), nullptr, pairs);
+    EXPECT_TRUE(std::memcmp(sse.data(), silu_e.data(), pairs * sizeof(double)) == 0);
+    if (internal::HaveAvx2()) {
+      internal::TanhPairsAvx2(values.data(), avx.data(), nullptr, pairs);
+      EXPECT_TRUE(same(avx, tanh_e));
+    }
+  }
 }
 
 }  // namespace

@@ -65,7 +65,7 @@ void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
   const double M = static_cast<double>(m_->ensemble.size());
   mean_.setZero();
   for (std::size_t k = 0; k < m_->ensemble.size(); ++k) {
-    m_->ensemble[k].mlp.Forward(m_->ensemble[k].theta.data(), x_, y_, ws_);
+    m_->ensemble[k].mlp.Predict(m_->ensemble[k].theta.data(), x_, y_, ws_);
     preds_[k] = x_.topRows(dz) + y_;
     mean_ += preds_[k];
   }

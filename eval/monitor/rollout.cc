@@ -63,7 +63,7 @@ void RolloutEvaluator::PredictEnsemble(const Window& w) {
     x_.col(0).tail(da) = w.a.row(k).transpose();
     mean_.setZero();
     for (const NetModel& n : m_->ensemble) {
-      n.mlp.Forward(n.theta.data(), x_, y_, ws_);
+      n.mlp.Predict(n.theta.data(), x_, y_, ws_);
       mean_ += y_.col(0).transpose();
     }
     pred_.row(k + 1) = pred_.row(k) + mean_ / static_cast<double>(m_->ensemble.size());
@@ -83,7 +83,7 @@ void RolloutEvaluator::PredictHistory(const RolloutWindow& rw) {
   y_.resize(m_->shape.state_dim, 1);
   for (int i = 0; i < K; ++i) {
     HistoryInput(z_all_, a_all_, i + H - 1, i + H, H, x_.col(0));
-    m_->history.mlp.Forward(m_->history.theta.data(), x_, y_, ws_);
+    m_->history.mlp.Predict(m_->history.theta.data(), x_, y_, ws_);
     z_all_.row(i + H) = z_all_.row(i + H - 1) + y_.col(0).transpose();
   }
   pred_ = z_all_.bottomRows(K + 1);
@@ -94,7 +94,7 @@ void RolloutEvaluator::PredictDirect(const Window& w) {
   x_.resize(m_->shape.direct_inputs(), 1);
   y_.resize(m_->shape.direct_outputs(), 1);
   DirectInput(w.z, w.a, 0, K, x_.col(0));
-  m_->direct.mlp.Forward(m_->direct.theta.data(), x_, y_, ws_);
+  m_->direct.mlp.Predict(m_->direct.theta.data(), x_, y_, ws_);
   pred_.row(0) = w.z.row(0);
   for (int k = 0; k < K; ++k) {
     pred_.row(k + 1) = w.z.row(0) + y_.col(0).segment(dz * k, dz).transpose();

@@ -1,0 +1,50 @@
+// The activation kernels on AVX2, four lanes; compiled with -mavx2 (no FMA: Eigen's pmadd does
+// not fuse) and called only where the processor has AVX2. It includes no Eigen or other inline
+// code that another translation unit could share, so nothing compiled for AVX2 can be linked in
+// place of baseline code.
+#include <immintrin.h>
+
+#include <cstddef>
+
+#include "predictors/activation.h"
+
+namespace pcid::predictors {
+namespace {
+
+using V = __m256d;
+constexpr std::size_t kLanes = 4;
+inline V Load(const double* p) { return _mm256_loadu_pd(p); }
+inline void Store(double* p, V v) { _mm256_storeu_pd(p, v); }
+inline V Set1(double v) { return _mm256_set1_pd(v); }
+inline V Add(V a, V b) { return _mm256_add_pd(a, b); }
+inline V Sub(V a, V b) { return _mm256_sub_pd(a, b); }
+inline V Mul(V a, V b) { return _mm256_mul_pd(a, b); }
+inline V Div(V a, V b) { return _mm256_div_pd(a, b); }
+inline V Min(V a, V b) { return _mm256_min_pd(b, a); }
+inline V Max(V a, V b) { return _mm256_max_pd(b, a); }
+inline V Floor(V x) { return _mm256_floor_pd(x); }
+inline V Pow2(V e) {
+  const V biased = _mm256_add_pd(e, _mm256_set1_pd(1023.0 + 4503599627370496.0));
+  return _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_castpd_si256(biased), 52));
+}
+
+#include "predictors/activation_kernel.inc"
+
+}  // namespace
+
+namespace internal {
+void TanhPairsAvx2(const double* pre, double* post, double* slope, std::size_t n) {
+  const std::size_t quads = n / 4 * 4;
+  TanhPairs(pre, post, slope, quads);
+  if (quads < n)
+    TanhPairsSse2(pre + quads, post + quads, slope ? slope + quads : nullptr, n - quads);
+}
+void SiluPairsAvx2(const double* pre, double* post, double* slope, std::size_t n) {
+  const std::size_t quads = n / 4 * 4;
+  SiluPairs(pre, post, slope, quads);
+  if (quads < n)
+    SiluPairsSse2(pre + quads, post + quads, slope ? slope + quads : nullptr, n - quads);
+}
+}  // namespace internal
+
+}  // namespace pcid::predictors

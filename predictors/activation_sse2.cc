@@ -1,0 +1,48 @@
+// The activation kernels on SSE2, two lanes: the baseline of every x86-64 processor.
+#include <emmintrin.h>
+
+#include <cstddef>
+
+#include "predictors/activation.h"
+
+namespace pcid::predictors {
+namespace {
+
+using V = __m128d;
+constexpr std::size_t kLanes = 2;
+inline V Load(const double* p) { return _mm_loadu_pd(p); }
+inline void Store(double* p, V v) { _mm_storeu_pd(p, v); }
+inline V Set1(double v) { return _mm_set1_pd(v); }
+inline V Add(V a, V b) { return _mm_add_pd(a, b); }
+inline V Sub(V a, V b) { return _mm_sub_pd(a, b); }
+inline V Mul(V a, V b) { return _mm_mul_pd(a, b); }
+inline V Div(V a, V b) { return _mm_div_pd(a, b); }
+// The operand order of Eigen's pmin/pmax (b, a), which decides what a NaN gives.
+inline V Min(V a, V b) { return _mm_min_pd(b, a); }
+inline V Max(V a, V b) { return _mm_max_pd(b, a); }
+// floor for |x| < 2^31: truncate, then step down where that rounded up.
+inline V Floor(V x) {
+  const V t = _mm_cvtepi32_pd(_mm_cvttpd_epi32(x));
+  return _mm_sub_pd(t, _mm_and_pd(_mm_cmpgt_pd(t, x), _mm_set1_pd(1.0)));
+}
+// 2^e: e + 1023 + 2^52 holds e + 1023 in its low mantissa bits; shifted by 52 they are the
+// exponent field of 2^e.
+inline V Pow2(V e) {
+  const V biased = _mm_add_pd(e, _mm_set1_pd(1023.0 + 4503599627370496.0));
+  return _mm_castsi128_pd(_mm_slli_epi64(_mm_castpd_si128(biased), 52));
+}
+
+#include "predictors/activation_kernel.inc"
+
+}  // namespace
+
+namespace internal {
+void TanhPairsSse2(const double* pre, double* post, double* slope, std::size_t n) {
+  TanhPairs(pre, post, slope, n);
+}
+void SiluPairsSse2(const double* pre, double* post, double* slope, std::size_t n) {
+  SiluPairs(pre, post, slope, n);
+}
+}  // namespace internal
+
+}  // namespace pcid::predictors

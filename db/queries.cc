@@ -1,5 +1,6 @@
 #include "db/queries.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "db/schema.h"
@@ -208,6 +209,20 @@ std::vector<std::int64_t> CompleteRuns(Database& db) {
   st.Bind(1, status::kComplete);
   std::vector<std::int64_t> out;
   while (st.Step()) out.push_back(st.ColumnInt(0));
+  return out;
+}
+
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> CompleteRunsByLabel(Database& db) {
+  Statement st =
+      db.Prepare("SELECT COALESCE(label, ''), run_id FROM runs WHERE status = ? ORDER BY run_id");
+  st.Bind(1, status::kComplete);
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
+  while (st.Step()) {
+    const std::string label = st.ColumnText(0);
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& g) { return g.first == label; });
+    if (it == out.end()) it = out.insert(out.end(), {label, {}});
+    it->second.push_back(st.ColumnInt(1));
+  }
   return out;
 }
 

@@ -77,6 +77,8 @@ std::vector<PairedTestSummary> PairedTests(Database& db, std::int64_t run_id,
 
 // The ids of every complete run, in id order.
 std::vector<std::int64_t> CompleteRuns(Database& db);
+// The complete runs grouped by label, labels in the order of their first run.
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> CompleteRunsByLabel(Database& db);
 
 // Every labeled row of a channel with what a rerun comparison needs.
 struct LabeledScore {

@@ -177,6 +177,17 @@ Table TriggerTable(db::Database& db, const RunFacts& f) {
                     Stored(db, f, "trigger", pooled, "rate")});
   t.rows.push_back({Cell::Text("detection rate, Wilson"),
                     Stored(db, f, "trigger", pooled, "rate", db::method::kWilson)});
+  if (db::Metric(db, f.run_id, "trigger_s1", nominal, "rate")) {
+    // The archived script's fixed threshold of Figures 4-5 (distributions; fractions with S > 1).
+    t.rows.push_back({Cell::Text("legacy S > 1 (d_max > 1): false-alarm rate"),
+                      Stored(db, f, "trigger_s1", nominal, "rate")});
+    t.rows.push_back({Cell::Text("legacy S > 1 (d_max > 1): detection rate"),
+                      Stored(db, f, "trigger_s1", pooled, "rate")});
+    t.note +=
+        " The legacy S > 1 rows apply the archived script's fixed threshold to d_max: it "
+        "follows from the normalizations, not from the nominal scores, so its false-alarm "
+        "rate is whatever the data make it.";
+  }
   return t;
 }
 

@@ -221,7 +221,7 @@ TEST(Simulator, DeterministicPdPusherInsideWorkspace) {
     EXPECT_GE(a[e].a.minCoeff(), o.margin);
     EXPECT_LE(a[e].a.maxCoeff(), o.workspace - o.margin);
   }
-  EXPECT_NE(a[0].z, c[0].z);
+  EXPECT_FALSE(a[0].z.rows() == c[0].z.rows() && a[0].z == c[0].z);  // another seed, other data
   // Frames obey the PD law from zero initial velocity: the plant model of predictors/, replaying
   // the goals, reproduces the simulator's positions bit for bit.
   const Episode& e = a[3];

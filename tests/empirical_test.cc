@@ -54,7 +54,9 @@ TEST(Empirical, ReferenceScalesAreMarginTimesQuantilePlusEpsilon) {
   e.a << 0, 0, 0, 1, 0, 3, 0, 3;  // first-difference norms {1, 2, 0}
   const Episode* train[] = {&e};
   ScaleOptions o;
-  const ReferenceScales s = FitReferenceScales(train, o);
+  CompatOptions all_frames;
+  all_frames.command_frames = "all_frames";
+  const ReferenceScales s = FitReferenceScales(train, o, all_frames);
   EXPECT_DOUBLE_EQ(s.cz[0], 1.25 * (0 + 0.99 * 5) + 1e-6);  // h = 0.995 * 2 = 1.99
   EXPECT_DOUBLE_EQ(s.ca[0], 1.25 * (1 + 0.99 * 1) + 1e-6);
   EXPECT_DOUBLE_EQ(s.eta, 0.1 * s.cz[0]);
@@ -94,7 +96,7 @@ TEST(Standardizer, PopulationStdOfTrainFrames) {
   e2.z << 4, 10, 6, 10;
   e2.a = e2.z;
   const Episode* train[] = {&e1, &e2};
-  const Standardizer s = FitStandardizer(train, 1e-6);
+  const Standardizer s = FitStandardizer(train, 1e-6, CompatOptions{});
   EXPECT_DOUBLE_EQ(s.z_mean[0], 3.0);
   EXPECT_DOUBLE_EQ(s.z_std[0], std::sqrt(5.0));  // population: (9 + 1 + 1 + 9) / 4
   EXPECT_DOUBLE_EQ(s.z_std[1], 0.0);

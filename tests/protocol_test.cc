@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "db/dump.h"
@@ -68,7 +69,7 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'rollout'"), 50);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM rollouts" + r), 150);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores JOIN windows USING (window_id)" + r),
-            (600 + 600 + 700 + 5250) * 14);
+            (600 + 600 + 700 + 5250) * kNumChannels);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r), 5 + 3);
   // The trigger fires on calibration windows exactly B - k times at most (ties can lower it).
   EXPECT_LE(Count(d, "SELECT SUM(value) FROM labeled_scores" + r +
@@ -181,7 +182,7 @@ TEST(Protocol, SavedModelsReproduceStoredScoresExactly) {
       }
       ++channels;
     }
-    EXPECT_EQ(channels, 14);
+    EXPECT_EQ(channels, kNumChannels);
     ++n;
   }
   EXPECT_EQ(n, 400);
@@ -292,6 +293,46 @@ TEST(Protocol, RerunSharesOneBaseBankAndReusesOperatorDraws) {
     ++n;
   }
   EXPECT_EQ(n, 20);
+}
+
+// A delay edit first changes row j + l (eq. 28), which gives its start j. Under the text's reading
+// (the same operator seed at every rho, j drawn on a range that depends on rho) j differs across
+// rho for most base windows; with compat.rerun_delay_start = "common_start" it is one j for every
+// rho.
+std::map<std::int64_t, std::set<int>> DelayStartsByBase(const Config& c) {
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(c, log);
+  db::Database d(c.db);
+  db::Statement st = d.Prepare(
+      "SELECT b.window_id, b.states, p.states, p.rho FROM windows b JOIN windows p ON "
+      "p.base_window_id = b.window_id AND p.family = 'delay' WHERE b.run_id = ?");
+  st.Bind(1, run);
+  std::map<std::int64_t, std::set<int>> starts;
+  while (st.Step()) {
+    const Eigen::MatrixXd base = States(st.ColumnText(1)), edited = States(st.ColumnText(2));
+    int first = 0;
+    while (first <= kHorizon && base.row(first) == edited.row(first)) ++first;
+    starts[st.ColumnInt(0)].insert(first - DelaySteps(st.ColumnDouble(3)));
+  }
+  return starts;
+}
+
+TEST(Protocol, RerunDelayStartIsCommonAcrossRhoOnlyWhenAsked) {
+  const std::string dir = testing::MakeTempDir("pcid-rerun-delay");
+  Config c = SmallConfig(dir + "/text.sqlite");
+  c.protocol.name = "rerun";
+  c.protocol.families = {"delay"};
+  int differing = 0;
+  for (const auto& [base, js] : DelayStartsByBase(c)) differing += js.size() > 1;
+  EXPECT_GT(differing, 0);  // the text's reading: j moves with rho for some base windows
+  c.db = dir + "/common.sqlite";
+  c.compat.rerun_delay_start = "common_start";
+  const auto starts = DelayStartsByBase(c);
+  EXPECT_EQ(starts.size(), 175u);
+  for (const auto& [base, js] : starts) {
+    ASSERT_EQ(js.size(), 1u) << "base window " << base;
+    EXPECT_GE(*js.begin(), 6);
+  }
 }
 
 TEST(Protocol, BadDataMarksTheRunFailedAndNotComplete) {

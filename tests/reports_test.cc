@@ -83,6 +83,33 @@ class ReportsTest : public ::testing::Test {
 std::string* ReportsTest::dir_ = nullptr;
 std::int64_t ReportsTest::run_ = 0;
 
+// The legacy fixed threshold S > 1 of Figures 4-5 (distributions; fractions with S > 1) is
+// produced beside tau: its rates are the fractions of rows with d_max > 1.
+TEST_F(ReportsTest, LegacyThresholdRatesAreFractionsOfRowsWithDmaxAboveOne) {
+  const std::string db_path = *dir_ + "/r.sqlite";
+  reports::WriteReport(db_path, run_, "csv", *dir_ + "/csv-legacy");
+  db::Database d(db_path);
+  const std::string r = std::to_string(run_);
+  const auto trigger = ReadCsv(*dir_ + "/csv-legacy/trigger.csv");
+  std::map<std::string, double> value;
+  for (const auto& row : trigger) value[row.at("Quantity")] = std::atof(row.at("Value").c_str());
+  auto fraction = [&](int label) {
+    return Sql(d, "SELECT AVG(value > 1.0) FROM labeled_scores WHERE run_id = " + r +
+                      " AND channel = 'd_max' AND label = " + std::to_string(label));
+  };
+  ASSERT_TRUE(value.count("legacy S > 1 (d_max > 1): false-alarm rate"));
+  EXPECT_NEAR(value.at("legacy S > 1 (d_max > 1): false-alarm rate"), fraction(0), 1e-12);
+  EXPECT_NEAR(value.at("legacy S > 1 (d_max > 1): detection rate"), fraction(1), 1e-12);
+  // The stored channel agrees with d_max row for row.
+  EXPECT_EQ(Sql(d,
+                "SELECT COUNT(*) FROM scores s JOIN scores m USING (window_id) JOIN windows w "
+                "USING (window_id) WHERE w.run_id = " +
+                    r +
+                    " AND s.channel = 'trigger_s1' AND m.channel = 'd_max' AND s.value != "
+                    "(m.value > 1.0)"),
+            0.0);
+}
+
 TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
   const std::string db_path = *dir_ + "/r.sqlite";
   const auto paths = reports::WriteReport(db_path, run_, "csv", *dir_ + "/csv");
@@ -173,7 +200,7 @@ TEST_F(ReportsTest, MarkdownAndLatexCarryTheTablesAndSemantics) {
        testing::CheckCitations(md.at(0), m, testing::KnownNumbering())) {
     ADD_FAILURE() << b.file << ":" << b.line << ": " << b.why << "\n    " << b.text;
   }
-  EXPECT_NE(m.find("paper Table 3"), std::string::npos);
+  EXPECT_NE(m.find("Detection of perturbed rows (paper Table 3)"), std::string::npos);
   EXPECT_THROW(reports::WriteReport(db_path, 999, "md", *dir_ + "/x"), std::runtime_error);
   EXPECT_THROW(reports::WriteReport(db_path, run_, "pdf", *dir_ + "/x"), std::invalid_argument);
 }

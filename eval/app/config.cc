@@ -313,6 +313,14 @@ void AddTriggerKeys(std::vector<Key>& keys) {
 
 void AddRolloutKeys(std::vector<Key>& keys) { PCID_KEY("rollout", "windows", rollout_windows); }
 
+void AddCompatKeys(std::vector<Key>& keys) {
+  PCID_KEY("compat", "scale_differences", compat.scale_differences);
+  PCID_KEY("compat", "training_transitions", compat.training_transitions);
+  PCID_KEY("compat", "command_frames", compat.command_frames);
+  PCID_KEY("compat", "delay_rounding", compat.delay_rounding);
+  PCID_KEY("compat", "rerun_delay_start", compat.rerun_delay_start);
+}
+
 void AddIntervalKeys(std::vector<Key>& keys) {
   PCID_KEY("intervals", "replicates", intervals.replicates);
   PCID_KEY("intervals", "level", intervals.level);
@@ -332,6 +340,7 @@ std::vector<Key> BuildKeys() {
   AddTriggerKeys(keys);
   AddRolloutKeys(keys);
   AddIntervalKeys(keys);
+  AddCompatKeys(keys);
   return keys;
 }
 
@@ -421,6 +430,33 @@ void ValidateConfig(const Config& c, const std::string& where) {
     Fail(where, "simulator.min_frames", "must be >= protocol.horizon + 1 (one window)");
   }
   if (c.simulator_seed > kMaxSeed) Fail(where, "simulator.seed", "must lie in [0, 2^63 - 1]");
+}
+
+Config ApplyOverrides(const Config& base, const ConfigOverrides& overrides,
+                      const std::string& where) {
+  toml::table root = toml::parse(ToToml(base));
+  for (const auto& [dotted, value_text] : overrides) {
+    toml::table parsed;
+    try {
+      parsed = toml::parse("value = " + value_text);
+    } catch (const toml::parse_error& e) {
+      throw ConfigError(where + ": " + dotted + ": not a TOML value: " + value_text);
+    }
+    const std::size_t dot = dotted.find('.');
+    toml::table* table = &root;
+    std::string name = dotted;
+    if (dot != std::string::npos) {
+      const std::string section = dotted.substr(0, dot);
+      name = dotted.substr(dot + 1);
+      if (!root.contains(section)) Fail(where, dotted, "unknown key");
+      table = root[section].as_table();
+      if (!table) Fail(where, section, "expected a table [" + section + "]");
+    }
+    table->insert_or_assign(name, *parsed.get("value"));
+  }
+  std::ostringstream text;
+  text << root;
+  return ParseConfig(text.str(), where);
 }
 
 std::string ToToml(const Config& c) {

@@ -44,4 +44,11 @@ void ValidateConfig(const Config& config, const std::string& where);
 // The effective configuration as TOML; ParseConfig(ToToml(c)) == c for every valid c.
 std::string ToToml(const Config& config);
 
+// `base` with some keys set: each override is a dotted key ("seed", "protocol.rho") and its value
+// as TOML text ("3", "[1.0, 2.0]", "\"concatenated\""). Every key and value is checked as in a
+// file (ConfigError naming `where` and the key).
+using ConfigOverrides = std::vector<std::pair<std::string, std::string>>;
+Config ApplyOverrides(const Config& base, const ConfigOverrides& overrides,
+                      const std::string& where);
+
 }  // namespace pcid::eval

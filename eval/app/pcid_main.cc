@@ -1,5 +1,6 @@
 // pcid: evaluate runtime monitors at the prediction-control interface. A thin command line over
 // the eval, db and reports libraries.
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 
 #include "db/database.h"
 #include "eval/app/config.h"
+#include "eval/app/replicate.h"
 #include "eval/app/run_command.h"
 #include "eval/data/dataset.h"
 #include "eval/monitor/channel_catalogue.h"
@@ -16,6 +18,7 @@
 #include "eval/protocol/interrupt.h"
 #include "pcid_version.h"
 #include "reports/compare.h"
+#include "reports/replication.h"
 #include "reports/report.h"
 
 namespace po = boost::program_options;
@@ -35,6 +38,8 @@ Commands:
   score     score proposals online with a saved model set (no database)
   report    tables and figures of a run, from the database (md, latex, csv, html)
   compare   several runs side by side: seed-to-seed spread, paired rerun differences
+  replicate the paper's Table 3 (detection results) under declared hypotheses, several
+            seeds each, and a replication report
   config    print the built-in default configuration (configs/pusht.toml)
   version   print the code version recorded in each run
 
@@ -132,6 +137,61 @@ int RunMain(const std::vector<std::string>& args) {
   const std::int64_t run_id = eval::ExecuteRun(config, std::clog);
   eval::PrintPooledTable(config.db, run_id, std::cout);
   std::cout << "run_id " << run_id << " complete in " << config.db << "\n";
+  return 0;
+}
+
+int ReplicateMain(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "pcid replicate [--hypotheses FILE] [--data PATH] [--db FILE] [--out DIR] [options]\n\n"
+      "Runs every hypothesis of the hypotheses file (default configs/replication.toml: the\n"
+      "paper's text, each compatibility switch alone and combined, rho grids) for its seeds\n"
+      "(default 0..4), two runs at a time, into one database with each run labelled by its\n"
+      "hypothesis -- runs already complete there are not made again -- then writes the\n"
+      "replication report (replication.md, replication.html) from the database: every Table 3\n"
+      "detection result of the paper against every hypothesis, the paper's two qualitative\n"
+      "findings, and a verdict per entry.\n\nOptions");
+  std::string hypotheses = "configs/replication.toml", config_path, data, db = "replication.sqlite",
+              out = "replication_report", seeds, only;
+  opts.add_options()("help,h", "show this help")("hypotheses", po::value(&hypotheses),
+                                                 "hypotheses file (TOML)")(
+      "config", po::value(&config_path), "base config (default: built-in configs/pusht.toml)")(
+      "data", po::value(&data), "data for every run (default: the base config's)")(
+      "db", po::value(&db), "results database (default replication.sqlite)")(
+      "seeds", po::value(&seeds), "A..B: the study's seeds instead of the file's")(
+      "only", po::value(&only), "comma-separated hypothesis names to run (default: all)")(
+      "out", po::value(&out), "report directory (default replication_report)")(
+      "report-only", "write the report from the database without running anything");
+  po::variables_map vm;
+  if (!ParseOptions(args, opts, vm)) return 0;
+  eval::Config base =
+      config_path.empty() ? eval::DefaultConfig() : eval::LoadConfigFile(config_path);
+  base.db = db;
+  if (vm.count("data")) base.data = data;
+  eval::ReplicationStudy study = eval::LoadReplicationStudy(hypotheses, base);
+  if (!seeds.empty()) {
+    const auto [first, last] = ParseSeedRange(seeds);
+    study.seeds.clear();
+    for (std::uint64_t s = first; s <= last; ++s) study.seeds.push_back(s);
+  }
+  std::vector<std::string> names;
+  for (std::size_t at = 0; !only.empty() && at != std::string::npos;) {
+    const std::size_t comma = only.find(',', at);
+    names.push_back(only.substr(at, comma == std::string::npos ? comma : comma - at));
+    at = comma == std::string::npos ? comma : comma + 1;
+  }
+  if (!vm.count("report-only")) {
+    eval::InstallInterruptHandler();
+    eval::RunReplicationStudy(study, base, names, std::clog);
+  }
+  reports::ReplicationOptions ro;
+  for (const eval::Hypothesis& h : study.hypotheses) {
+    if (names.empty() || std::find(names.begin(), names.end(), h.name) != names.end()) {
+      ro.hypotheses.push_back(h.name);
+    }
+  }
+  for (const std::string& path : reports::WriteReplicationReport(db, ro, out)) {
+    std::cout << path << "\n";
+  }
   return 0;
 }
 
@@ -276,6 +336,7 @@ int main(int argc, char** argv) {
     if (command == "run") return RunMain(args);
     if (command == "score") return ScoreMain(args);
     if (command == "runs") return RunsMain(args);
+    if (command == "replicate") return ReplicateMain(args);
     if (command == "report") return ReportMain(args);
     if (command == "compare") return CompareMain(args);
     if (command == "config") {

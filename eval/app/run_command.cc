@@ -217,28 +217,27 @@ void ResumeRun(const std::string& db_path, std::int64_t run_id, std::ostream& lo
   WriteAndFinish(config, data, store, run_id, log);
 }
 
-std::vector<std::int64_t> ExecuteSeedRuns(const Config& config, std::uint64_t first,
-                                          std::uint64_t last, std::ostream& log) {
-  const auto n = static_cast<std::int64_t>(last - first + 1);
-  std::vector<std::int64_t> ids(static_cast<std::size_t>(n), 0);
+std::vector<std::int64_t> ExecuteRuns(const std::vector<Config>& configs,
+                                      const std::vector<std::string>& names, std::ostream& log) {
+  std::vector<std::int64_t> ids(configs.size(), 0);
   std::mutex log_mutex;
-  { db::ResultsStore create(config.db); }  // create the schema once, before concurrent writers
-  ParallelFor(n, std::min(2, std::max(1, config.num_threads)), [&](std::int64_t i) {
-    Config c = config;
-    c.seed = first + static_cast<std::uint64_t>(i);
+  for (const Config& c : configs) db::ResultsStore create(c.db);  // schemas before writers
+  const int threads = configs.empty() ? 1 : std::min(2, std::max(1, configs.front().num_threads));
+  ParallelFor(static_cast<std::int64_t>(configs.size()), threads, [&](std::int64_t i) {
+    const auto k = static_cast<std::size_t>(i);
+    Config c = configs[k];
     c.num_threads = 1;
-    c.model_out = "";
     const auto t0 = std::chrono::steady_clock::now();
     {
       std::lock_guard<std::mutex> lock(log_mutex);
-      log << "pcid: seed " << c.seed << " started\n" << std::flush;
+      log << "pcid: " << names[k] << " started\n" << std::flush;
     }
     std::ostringstream run_log;
     try {
-      ids[static_cast<std::size_t>(i)] = ExecuteRun(c, run_log);
+      ids[k] = ExecuteRun(c, run_log);
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(log_mutex);
-      log << "pcid: seed " << c.seed << " failed: " << e.what() << "\n" << std::flush;
+      log << "pcid: " << names[k] << " failed: " << e.what() << "\n" << std::flush;
       throw;
     }
     const double secs =
@@ -246,10 +245,24 @@ std::vector<std::int64_t> ExecuteSeedRuns(const Config& config, std::uint64_t fi
     char buf[64];
     std::snprintf(buf, sizeof buf, " (%.1f s)\n", secs);
     std::lock_guard<std::mutex> lock(log_mutex);
-    log << "pcid: seed " << c.seed << " complete as run " << ids[static_cast<std::size_t>(i)] << buf
-        << std::flush;
+    log << "pcid: " << names[k] << " complete as run " << ids[k] << buf << std::flush;
   });
   return ids;
+}
+
+std::vector<std::int64_t> ExecuteSeedRuns(const Config& config, std::uint64_t first,
+                                          std::uint64_t last, std::ostream& log) {
+  std::vector<Config> configs;
+  std::vector<std::string> names;
+  for (std::uint64_t seed = first; seed <= last; ++seed) {
+    Config c = config;
+    c.seed = seed;
+    c.model_out = "";
+    configs.push_back(c);
+    names.push_back("seed " + std::to_string(seed));
+    if (seed == last) break;  // last may be the largest seed
+  }
+  return ExecuteRuns(configs, names, log);
 }
 
 void PrintPooledTable(const std::string& db_path, std::int64_t run_id, std::ostream& out) {

@@ -42,6 +42,13 @@ void ResumeRun(const std::string& db_path, std::int64_t run_id, std::ostream& lo
 std::vector<std::int64_t> ExecuteSeedRuns(const Config& config, std::uint64_t first,
                                           std::uint64_t last, std::ostream& log);
 
+// Runs every config (each into its own config.db, which may be the same file), two at a time,
+// each with num_threads = 1 so that its rows are those a single run gives. Progress lines carry
+// `names[i]`. Returns the run ids in config order. On a failure, runs already going finish, later
+// ones are not started, and the first error is rethrown.
+std::vector<std::int64_t> ExecuteRuns(const std::vector<Config>& configs,
+                                      const std::vector<std::string>& names, std::ostream& log);
+
 // Prints pooled AUC and AP per channel of a run, read back from the database.
 void PrintPooledTable(const std::string& db_path, std::int64_t run_id, std::ostream& out);
 

@@ -84,6 +84,13 @@ const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
        "anything beyond rz1 in a max composite (r_pair <= rz1 always); it is not a "
        "forward-reachable-set computation",
        false, false, kNone, kNone},
+      {ChannelId::kTriggerS1, ChannelKind::kDecision, "trigger_s1", "Legacy trigger (d_max > 1)",
+       "1 if d_max > 1: the archived script's fixed rejection threshold S = 1 of the paper's "
+       "Figures 4-5 (distributions; fractions with S > 1)",
+       "", kComposite, "the archived script's normalization-derived rejection, beside tau",
+       "a calibrated operating point: S = 1 follows from the normalizations, not from the "
+       "nominal scores' distribution",
+       false, true, kNone, kNone},
   }};
   return k;
 }

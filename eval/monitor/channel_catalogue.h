@@ -30,8 +30,9 @@ enum class ChannelId : int {
   kRa1,
   kRa2,
   kRPair,
+  kTriggerS1,
 };
-inline constexpr std::size_t kNumChannels = 14;
+inline constexpr std::size_t kNumChannels = 15;
 
 // How reports treat a channel: a score of its own (summary tables), a component of one (the
 // diagnostic-vector entries rz1..ra2 and r_pair), or a decision (the binary trigger).

@@ -12,6 +12,7 @@ void SetSpreadReference(double c_sr, WindowScores& s) {
   s[ChannelId::kRSpread] = s.max_e_sr / c_sr;
   s[ChannelId::kDMax] =
       std::max({s[ChannelId::kRState], s[ChannelId::kRCmd], s[ChannelId::kRSpread]});
+  s[ChannelId::kTriggerS1] = s[ChannelId::kDMax] > 1.0 ? 1.0 : 0.0;
 }
 
 void SetTrigger(ChannelId channel, double tau, WindowScores& s) {

@@ -57,7 +57,8 @@ struct WindowScores {
   double& operator[](ChannelId id) { return value[Index(id)]; }
 };
 
-// r_spread = max_e_sr / c_sr (eq. 14) and d_max = max{r_state, r_cmd, r_spread} (eq. 16).
+// r_spread = max_e_sr / c_sr (eq. 14), d_max = max{r_state, r_cmd, r_spread} (eq. 16), and the
+// legacy fixed-threshold trigger_s1 = 1 if d_max > 1 (the archived script's S = 1).
 void SetSpreadReference(double c_sr, WindowScores& scores);
 // trigger = 1 if scores[channel] > tau else 0 (eq. 18).
 void SetTrigger(ChannelId channel, double tau, WindowScores& scores);

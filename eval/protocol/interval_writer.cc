@@ -7,6 +7,7 @@
 
 #include "db/queries.h"
 #include "db/schema.h"
+#include "eval/monitor/channel_catalogue.h"
 #include "stats/bootstrap.h"
 #include "stats/intervals.h"
 #include "stats/metrics.h"
@@ -231,8 +232,8 @@ struct ClusterCounts {
   }
 };
 
-void WriteRate(const std::string& subset, const ClusterCounts& c, std::int32_t clusters,
-               IntervalRows& out) {
+void WriteRate(const std::string& channel, const std::string& subset, const ClusterCounts& c,
+               std::int32_t clusters, IntervalRows& out) {
   const IntervalWriterOptions& o = out.options();
   std::vector<double> reps(static_cast<std::size_t>(o.replicates)), counts;
   for (std::int64_t r = 0; r < o.replicates; ++r) {
@@ -245,24 +246,27 @@ void WriteRate(const std::string& subset, const ClusterCounts& c, std::int32_t c
     reps[std::size_t(r)] = den > 0 ? num / den : std::nan("");
   }
   const double est = c.n > 0 ? c.k / c.n : std::nan("");
-  out.Put("trigger", subset, "rate", db::method::kWilson, est,
+  out.Put(channel, subset, "rate", db::method::kWilson, est,
           stats::WilsonInterval(c.k, c.n, o.level));
-  out.Put("trigger", subset, "rate", db::method::kClusterBootstrap, est,
+  out.Put(channel, subset, "rate", db::method::kClusterBootstrap, est,
           stats::PercentileInterval(reps, o.level));
 }
 
-// The trigger's detection rate on the subset's positives; its false-alarm rate on the negatives
-// once, as subset 'nominal'.
-void WriteTriggerRates(const LabeledRows& rows, const Subset& sub, IntervalRows& out) {
-  if (!rows.values.count("trigger")) return;
-  const std::vector<double>& trig = rows.values.at("trigger");
-  ClusterCounts detect(rows.clusters), alarm(rows.clusters);
-  for (std::size_t row : sub.rows) {
-    (rows.positive[row] ? detect : alarm).Add(rows.cluster[row], trig[row]);
-  }
-  WriteRate(sub.name, detect, rows.clusters, out);
-  if (sub.name == db::subset::kPooled) {
-    WriteRate(std::string(db::subset::kNominal), alarm, rows.clusters, out);
+// Each binary channel's (the trigger's, the legacy S > 1 trigger's) detection rate on the
+// subset's positives; its false-alarm rate on the negatives once, as subset 'nominal'.
+void WriteDecisionRates(const LabeledRows& rows, const Subset& sub, IntervalRows& out) {
+  for (const std::string& channel : rows.channels) {
+    const std::optional<ChannelId> id = ChannelByName(channel);
+    if (!id || !Info(*id).binary) continue;
+    const std::vector<double>& decided = rows.values.at(channel);
+    ClusterCounts detect(rows.clusters), alarm(rows.clusters);
+    for (std::size_t row : sub.rows) {
+      (rows.positive[row] ? detect : alarm).Add(rows.cluster[row], decided[row]);
+    }
+    WriteRate(channel, sub.name, detect, rows.clusters, out);
+    if (sub.name == db::subset::kPooled) {
+      WriteRate(channel, std::string(db::subset::kNominal), alarm, rows.clusters, out);
+    }
   }
 }
 
@@ -276,7 +280,7 @@ void WriteIntervals(db::ResultsStore& store, std::int64_t run_id, const Interval
     const SubsetScores s = ScoreSubset(rows, sub, o);
     WriteChannelIntervals(rows, sub.name, s, out);
     WritePairedDifferences(sub.name, s, out);
-    WriteTriggerRates(rows, sub, out);
+    WriteDecisionRates(rows, sub, out);
   }
 }
 

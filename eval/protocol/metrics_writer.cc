@@ -11,7 +11,11 @@
 namespace pcid::eval {
 namespace {
 
-const std::string_view kTrigger = Info(ChannelId::kTrigger).name;
+// Binary channels (the trigger and the legacy S > 1 trigger) also get their rates.
+bool IsBinary(const std::string& channel) {
+  const std::optional<ChannelId> id = ChannelByName(channel);
+  return id && Info(*id).binary;
+}
 
 double Sum(const std::vector<double>& v) {
   double s = 0;
@@ -29,7 +33,7 @@ void WriteSubset(db::ResultsStore& store, std::int64_t run_id, const std::string
   store.InsertMetric(run_id, channel, subset, "n_pos", np);
   store.InsertMetric(run_id, channel, subset, "n_neg", nn);
   store.InsertMetric(run_id, channel, subset, "prevalence", np / (np + nn));
-  if (channel == kTrigger) {  // detection rate on this subset's positives
+  if (IsBinary(channel)) {  // detection rate on this subset's positives
     store.InsertMetric(run_id, channel, subset, "rate", Sum(positives) / np);
   }
 }
@@ -56,7 +60,7 @@ void WriteMetrics(db::ResultsStore& store, std::int64_t run_id) {
       if (positives.empty() || negatives.empty()) continue;
       WriteSubset(store, run_id, channel, subset, positives, negatives);
     }
-    if (channel == kTrigger && !negatives.empty()) {  // false-alarm rate on nominal test rows
+    if (IsBinary(channel) && !negatives.empty()) {  // false-alarm rate on nominal test rows
       store.InsertMetric(run_id, channel, std::string(db::subset::kNominal), "rate",
                          Sum(negatives) / double(negatives.size()));
     }

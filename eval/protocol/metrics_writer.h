@@ -1,7 +1,7 @@
 // The metrics stage: AUC, AP and row counts from the score rows in the database, nominal test
 // rows negative and perturbed rows positive, for every channel, pooled, per family and per
-// (family, rho) cell (db/schema.h subsets); for the trigger also its detection rate per subset
-// and its false-alarm rate on the nominal rows.
+// (family, rho) cell (db/schema.h subsets); for the binary channels (the trigger, the legacy
+// S > 1 trigger) also the detection rate per subset and the false-alarm rate on the nominal rows.
 #pragma once
 
 #include <cstdint>

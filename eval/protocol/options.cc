@@ -50,7 +50,7 @@ bool SamplingOptions::IsValid(std::string* error) const {
   if (nominal_windows < 1) return Fail(error, "protocol.nominal_windows must be >= 1");
   if (windows_per_cell < 1) return Fail(error, "protocol.windows_per_cell must be >= 1");
   if (rho.empty()) return Fail(error, "protocol.rho must not be empty");
-  const double max_rho = MaxRho(horizon);
+  const double max_rho = MaxRho(horizon);  // also under half-even rounding: l <= K - 7
   std::set<double> seen_rho;
   for (double r : rho) {
     if (!(r > 0 && r <= max_rho)) {
@@ -124,6 +124,28 @@ bool IntervalOptions::IsValid(std::string* error) const {
   return true;
 }
 
+bool CompatOptions::IsValid(std::string* error) const {
+  const struct {
+    const char* key;
+    const std::string& value;
+    const char* a;
+    const char* b;
+  } choices[] = {
+      {"compat.scale_differences", scale_differences, "per_episode", "concatenated"},
+      {"compat.training_transitions", training_transitions, "within_episodes", "concatenated"},
+      {"compat.command_frames", command_frames, "transitions", "all_frames"},
+      {"compat.delay_rounding", delay_rounding, "half_away", "half_even"},
+      {"compat.rerun_delay_start", rerun_delay_start, "operator_seed", "common_start"},
+  };
+  for (const auto& c : choices) {
+    if (c.value != c.a && c.value != c.b) {
+      return Fail(error, std::string(c.key) + " must be \"" + c.a + "\" or \"" + c.b +
+                             "\", not \"" + c.value + "\"");
+    }
+  }
+  return true;
+}
+
 bool RunOptions::IsValid(std::string* error) const {
   if (seed > kMaxSeed) return Fail(error, "seed must lie in [0, 2^63 - 1]");
   if (num_threads < 1 || num_threads > 256) return Fail(error, "num_threads must lie in [1, 256]");
@@ -141,7 +163,7 @@ bool RunOptions::IsValid(std::string* error) const {
     if (!p->IsValid(&why)) return Fail(error, std::string(name) + "." + why);
   }
   if (!plant.IsValid(error) || !channels.IsValid(error) || !trigger.IsValid(error) ||
-      !intervals.IsValid(error)) {
+      !intervals.IsValid(error) || !compat.IsValid(error)) {
     return false;
   }
   if (rollout_windows < 1) return Fail(error, "rollout.windows must be >= 1");

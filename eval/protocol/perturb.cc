@@ -79,14 +79,19 @@ bool EditsCommands(Family f) { return f == Family::kReorder || f == Family::kShi
 
 double MaxRho(int horizon) { return horizon - 8.0; }
 
-int DelaySteps(double rho) { return std::max(1, static_cast<int>(std::round(1.0 + rho))); }
+int DelaySteps(double rho, DelayRounding rounding) {
+  // std::nearbyint rounds halves to even in the default rounding mode.
+  const double r =
+      rounding == DelayRounding::kHalfEven ? std::nearbyint(1.0 + rho) : std::round(1.0 + rho);
+  return std::max(1, static_cast<int>(r));
+}
 
-std::pair<int, int> StartRange(Family f, double rho, int K) {
+std::pair<int, int> StartRange(Family f, double rho, int K, DelayRounding rounding) {
   switch (f) {
     case Family::kPulse:
       return {4, K - 7};
     case Family::kDelay:
-      return {6, K - 1 - DelaySteps(rho)};
+      return {6, K - 1 - DelaySteps(rho, rounding)};
     case Family::kCompress:
       return {3, K - 11};
     case Family::kRotate:
@@ -98,9 +103,15 @@ std::pair<int, int> StartRange(Family f, double rho, int K) {
   return {0, -1};
 }
 
-OperatorDraw DrawOperator(Family f, double rho, const ProposalShape& shape, stats::Rng& rng) {
+OperatorDraw DrawOperator(Family f, double rho, const ProposalShape& shape, stats::Rng& rng,
+                          DelayRounding rounding) {
+  return DrawOperator(f, shape, StartRange(f, rho, shape.horizon, rounding), rng);
+}
+
+OperatorDraw DrawOperator(Family f, const ProposalShape& shape, std::pair<int, int> start_range,
+                          stats::Rng& rng) {
   OperatorDraw d;
-  const auto [lo, hi] = StartRange(f, rho, shape.horizon);
+  const auto [lo, hi] = start_range;
   if (lo > hi) {
     throw std::invalid_argument("rho too large for family " + std::string(FamilyName(f)));
   }
@@ -115,8 +126,8 @@ OperatorDraw DrawOperator(Family f, double rho, const ProposalShape& shape, stat
 }
 
 void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const OperatorDraw& draw,
-                   Window& w) {
-  const auto [lo, hi] = StartRange(f, rho, w.horizon());
+                   Window& w, DelayRounding rounding) {
+  const auto [lo, hi] = StartRange(f, rho, w.horizon(), rounding);
   const int j = draw.j;
   if (j < lo || j > hi) {
     throw std::invalid_argument("start index " + std::to_string(j) + " outside [" +
@@ -133,7 +144,7 @@ void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const Op
       Pulse(rho, scales, draw, z, w);
       break;
     case Family::kDelay: {
-      const int l = DelaySteps(rho);
+      const int l = DelaySteps(rho, rounding);
       for (int k = j + l; k <= w.horizon(); ++k) w.z.row(k) = z.row(k - l);
       break;
     }

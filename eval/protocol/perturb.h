@@ -46,21 +46,31 @@ bool EditsCommands(Family f);
 // past l = K - 7.
 double MaxRho(int horizon);
 
+// How round(1 + rho) rounds halves in the delay l = max(1, round(1 + rho)): away from zero
+// (C's round) or to even (Python's and NumPy's round). They differ at rho = 1.5, 3.5, ...
+enum class DelayRounding { kHalfAway, kHalfEven };
+
 // The inclusive range of the start index j for a family at a given rho and horizon.
-std::pair<int, int> StartRange(Family f, double rho, int horizon);
-// The delay l = max(1, round(1 + rho)) (round half away from zero).
-int DelaySteps(double rho);
+std::pair<int, int> StartRange(Family f, double rho, int horizon,
+                               DelayRounding rounding = DelayRounding::kHalfAway);
+// The delay l = max(1, round(1 + rho)).
+int DelaySteps(double rho, DelayRounding rounding = DelayRounding::kHalfAway);
 
 struct OperatorDraw {
   int j = 0;
   Eigen::VectorXd v;  // unit direction; used by pulse (d_z entries) and shift (d_a entries)
 };
 
-// Draws j, then (pulse, shift) v, from rng, for a window of the given shape.
-OperatorDraw DrawOperator(Family f, double rho, const ProposalShape& shape, stats::Rng& rng);
+// Draws j (uniformly on `start_range`), then (pulse, shift) v, from rng, for a window of the
+// given shape. Throws std::invalid_argument for an empty range.
+OperatorDraw DrawOperator(Family f, const ProposalShape& shape, std::pair<int, int> start_range,
+                          stats::Rng& rng);
+// The same on the family's own StartRange at rho.
+OperatorDraw DrawOperator(Family f, double rho, const ProposalShape& shape, stats::Rng& rng,
+                          DelayRounding rounding = DelayRounding::kHalfAway);
 // Applies the operator with the given draws to w in place. Throws std::invalid_argument if j lies
 // outside StartRange or the window cannot take the family (rotate with d_z < 2).
 void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const OperatorDraw& draw,
-                   Window& w);
+                   Window& w, DelayRounding rounding = DelayRounding::kHalfAway);
 
 }  // namespace pcid::eval

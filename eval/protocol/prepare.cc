@@ -1,6 +1,8 @@
 #include "eval/protocol/prepare.h"
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 
 #include "db/schema.h"
@@ -28,49 +30,99 @@ double ScaleOf(std::vector<double> v, const ScaleOptions& o) {
   return o.margin * stats::QuantileLinear(std::move(v), o.quantile) + o.epsilon;
 }
 
-}  // namespace
-
-Standardizer FitStandardizer(std::span<const Episode* const> train, double epsilon) {
-  if (train.empty()) throw std::invalid_argument("FitStandardizer: no training frames");
-  const Eigen::Index dz = train.front()->z.cols(), da = train.front()->a.cols();
-  Standardizer s;
-  s.epsilon = epsilon;
+// Column means and population stds of the rows of a list of matrices.
+void MeanAndStd(const std::vector<Eigen::Ref<const Eigen::MatrixXd>>& parts,
+                Eigen::RowVectorXd& mean, Eigen::RowVectorXd& std_dev) {
+  const Eigen::Index d = parts.front().cols();
   std::int64_t n = 0;
-  Eigen::RowVectorXd z_sum = Eigen::RowVectorXd::Zero(dz), a_sum = Eigen::RowVectorXd::Zero(da);
-  for (const Episode* e : train) {
-    z_sum += e->z.colwise().sum();
-    a_sum += e->a.colwise().sum();
-    n += e->frames();
+  Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(d);
+  for (const auto& m : parts) {
+    sum += m.colwise().sum();
+    n += m.rows();
   }
   if (n == 0) throw std::invalid_argument("FitStandardizer: no training frames");
-  s.z_mean = z_sum / static_cast<double>(n);
-  s.a_mean = a_sum / static_cast<double>(n);
+  mean = sum / static_cast<double>(n);
   // Second pass for the centred sums of squares (numerically safer than E[x^2] - E[x]^2).
-  Eigen::RowVectorXd z_ss = Eigen::RowVectorXd::Zero(dz), a_ss = Eigen::RowVectorXd::Zero(da);
-  for (const Episode* e : train) {
-    z_ss += (e->z.rowwise() - s.z_mean).array().square().colwise().sum().matrix();
-    a_ss += (e->a.rowwise() - s.a_mean).array().square().colwise().sum().matrix();
+  Eigen::RowVectorXd ss = Eigen::RowVectorXd::Zero(d);
+  for (const auto& m : parts) ss += (m.rowwise() - mean).array().square().colwise().sum().matrix();
+  std_dev = (ss / static_cast<double>(n)).cwiseSqrt();
+}
+
+// The train episodes' rows joined in id order.
+Eigen::MatrixXd Concatenated(
+    std::span<const Episode* const> train,
+    const std::function<Eigen::Ref<const Eigen::MatrixXd>(const Episode&)>& rows) {
+  std::vector<const Episode*> by_id(train.begin(), train.end());
+  std::sort(by_id.begin(), by_id.end(),
+            [](const Episode* a, const Episode* b) { return a->id < b->id; });
+  Eigen::Index total = 0;
+  for (const Episode* e : by_id) total += rows(*e).rows();
+  Eigen::MatrixXd out(total, rows(*by_id.front()).cols());
+  Eigen::Index at = 0;
+  for (const Episode* e : by_id) {
+    const auto r = rows(*e);
+    out.middleRows(at, r.rows()) = r;
+    at += r.rows();
   }
-  s.z_std = (z_ss / static_cast<double>(n)).cwiseSqrt();
-  s.a_std = (a_ss / static_cast<double>(n)).cwiseSqrt();
+  return out;
+}
+
+}  // namespace
+
+Eigen::Ref<const Eigen::MatrixXd> TransitionCommands(const Episode& e, const CompatOptions& c) {
+  return c.command_frames == "all_frames" ? e.a.topRows(e.a.rows())
+                                          : e.a.topRows(std::max<Eigen::Index>(0, e.a.rows() - 1));
+}
+
+Standardizer FitStandardizer(std::span<const Episode* const> train, double epsilon,
+                             const CompatOptions& compat) {
+  if (train.empty()) throw std::invalid_argument("FitStandardizer: no training frames");
+  Standardizer s;
+  s.epsilon = epsilon;
+  std::vector<Eigen::Ref<const Eigen::MatrixXd>> z, a;
+  for (const Episode* e : train) {
+    z.emplace_back(e->z);
+    a.emplace_back(TransitionCommands(*e, compat));
+  }
+  MeanAndStd(z, s.z_mean, s.z_std);
+  MeanAndStd(a, s.a_mean, s.a_std);
   return s;
 }
 
-ReferenceScales FitReferenceScales(std::span<const Episode* const> train, const ScaleOptions& o) {
+ReferenceScales FitReferenceScales(std::span<const Episode* const> train, const ScaleOptions& o,
+                                   const CompatOptions& compat) {
   ReferenceScales s;
+  auto states = [](const Episode& e) -> Eigen::Ref<const Eigen::MatrixXd> { return e.z; };
+  auto commands = [&](const Episode& e) { return TransitionCommands(e, compat); };
+  const bool joined = compat.scale_differences == "concatenated";
+  const Eigen::MatrixXd z_all = joined ? Concatenated(train, states) : Eigen::MatrixXd();
+  const Eigen::MatrixXd a_all = joined ? Concatenated(train, commands) : Eigen::MatrixXd();
   std::vector<double> v;
   for (int p = 1; p <= 3; ++p) {
     v.clear();
-    for (const Episode* e : train) AppendDifferenceNorms(e->z, p, v);
+    if (joined) {
+      AppendDifferenceNorms(z_all, p, v);
+    } else {
+      for (const Episode* e : train) AppendDifferenceNorms(e->z, p, v);
+    }
     s.cz[static_cast<std::size_t>(p - 1)] = ScaleOf(v, o);
   }
   for (int p = 1; p <= 2; ++p) {
     v.clear();
-    for (const Episode* e : train) AppendDifferenceNorms(e->a, p, v);
+    if (joined) {
+      AppendDifferenceNorms(a_all, p, v);
+    } else {
+      for (const Episode* e : train) AppendDifferenceNorms(commands(*e), p, v);
+    }
     s.ca[static_cast<std::size_t>(p - 1)] = ScaleOf(v, o);
   }
   s.eta = o.pair_eta * s.cz[0];
   return s;
+}
+
+std::vector<const Episode*> PreparedData::TrainingPool() const {
+  if (joined_train.frames() > 0) return {&joined_train};
+  return train;
 }
 
 PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
@@ -95,7 +147,7 @@ PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
   for (std::size_t i = 0; i < n; ++i) {
     if (p.split[i] == db::split::kTrain) raw_train.push_back(&data.episodes[i]);
   }
-  p.standardizer = FitStandardizer(raw_train, o.scores.epsilon);
+  p.standardizer = FitStandardizer(raw_train, o.scores.epsilon, o.compat);
   p.standardized.reserve(n);
   for (const Episode& e : data.episodes) {
     p.standardized.push_back(
@@ -110,7 +162,14 @@ PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
                                              : p.test)
         .push_back(e);
   }
-  p.scales = FitReferenceScales(p.train, o.scores);
+  p.scales = FitReferenceScales(p.train, o.scores, o.compat);
+  if (o.compat.training_transitions == "concatenated") {
+    p.joined_train.id = -1;
+    p.joined_train.z = Concatenated(
+        p.train, [](const Episode& e) -> Eigen::Ref<const Eigen::MatrixXd> { return e.z; });
+    p.joined_train.a = Concatenated(
+        p.train, [](const Episode& e) -> Eigen::Ref<const Eigen::MatrixXd> { return e.a; });
+  }
   return p;
 }
 

@@ -25,16 +25,29 @@ struct PreparedData {
   std::vector<const Episode*> train, calibration, test;  // in permutation order
   Standardizer standardizer;
   ReferenceScales scales;
+  // With compat.training_transitions = "concatenated": the standardized train episodes joined in
+  // id order (id -1), the one pool the predictors' training pairs are drawn from.
+  Episode joined_train;
+  // The pool of episodes the predictors are trained on: `train`, or the joined one.
+  std::vector<const Episode*> TrainingPool() const;
 };
 
-// Means and population stds over every frame of the given (training) episodes, per coordinate.
-Standardizer FitStandardizer(std::span<const Episode* const> train, double epsilon);
+// The commands of an episode that are commands of its transitions: every frame's but the last
+// (compat.command_frames = "transitions": the T_e commands V^a_p is taken over in eq. 7), or
+// every frame's ("all_frames").
+Eigen::Ref<const Eigen::MatrixXd> TransitionCommands(const Episode& e, const CompatOptions& compat);
+
+// Means and population stds per coordinate (eq. 4): of the states of every frame of the given
+// (training) episodes, and of their transition commands (TransitionCommands).
+Standardizer FitStandardizer(std::span<const Episode* const> train, double epsilon,
+                             const CompatOptions& compat);
 
 // c^z_p = margin Q^lin_quantile(V^z_p) + eps (eq. 6), c^a_p likewise (eq. 7): V^z_p holds
 // ||Delta^p z~_i|| over every standardized training episode and every index where the difference
-// is defined, V^a_p likewise over the episode's commands.
+// is defined, V^a_p likewise over the episode's transition commands; with
+// compat.scale_differences = "concatenated", over the train episodes joined in id order instead.
 ReferenceScales FitReferenceScales(std::span<const Episode* const> standardized_train,
-                                   const ScaleOptions& options);
+                                   const ScaleOptions& options, const CompatOptions& compat);
 
 // Splits, standardizes and fits the scales. Throws std::runtime_error when the data are too few
 // for a train, calibration and test split.

@@ -95,6 +95,14 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
     store.SetParam(run, "command_dim", p.shape.command_dim);
     store.SetParam(run, "history", p.shape.history);
   }
+  // The replication switches, so that reports can show which reading of the paper a run took.
+  const std::pair<const char*, const std::string*> compat[] = {
+      {"compat_scale_differences", &o.compat.scale_differences},
+      {"compat_training_transitions", &o.compat.training_transitions},
+      {"compat_command_frames", &o.compat.command_frames},
+      {"compat_delay_rounding", &o.compat.delay_rounding},
+      {"compat_rerun_delay_start", &o.compat.rerun_delay_start}};
+  for (const auto& [name, value] : compat) store.SetTextParam(run, name, *value);
   const std::string off = PlantOffReason(p.shape, o.plant);
   if (!off.empty()) store.SetTextParam(run, "plant_off_reason", off);
   for (std::size_t i = 0; i < data.episodes.size(); ++i) {

@@ -28,10 +28,30 @@ void SampleRole(const std::vector<const Episode*>& pool, const ProposalShape& sh
   }
 }
 
+DelayRounding Rounding(const CompatOptions& c) {
+  return c.delay_rounding == "half_even" ? DelayRounding::kHalfEven : DelayRounding::kHalfAway;
+}
+
+// The start range the family's draws use at rho: its own, or (rerun protocol, delay, the
+// compat.rerun_delay_start = "common_start" reading) the range every rho of the grid admits, so
+// that a base window's operator gets the same j at every rho.
+std::pair<int, int> DrawRange(Family f, double rho, const RunOptions& o, bool rerun) {
+  const int K = o.protocol.horizon;
+  const DelayRounding r = Rounding(o.compat);
+  if (!rerun || f != Family::kDelay || o.compat.rerun_delay_start != "common_start") {
+    return StartRange(f, rho, K, r);
+  }
+  std::pair<int, int> common = StartRange(f, o.protocol.rho.front(), K, r);
+  for (double each : o.protocol.rho)
+    common.second = std::min(common.second, StartRange(f, each, K, r).second);
+  return common;
+}
+
 // The perturbed rows of every (family, rho) cell.
 void SampleCells(const RunOptions& o, const PreparedData& p, std::int64_t bank_begin,
                  std::vector<PendingWindow>& out) {
   const std::uint64_t seed = o.seed;
+  const DelayRounding rounding = Rounding(o.compat);
   for (const std::string& name : o.protocol.families) {
     const Family f = *ParseFamily(name);
     const auto fam = static_cast<std::uint64_t>(f);
@@ -53,8 +73,9 @@ void SampleCells(const RunOptions& o, const PreparedData& p, std::int64_t bank_b
               DeriveSeed(seed, {Tag("operator"), fam, RhoBits(rho), static_cast<std::uint64_t>(n)});
         }
         Rng op_rng(op_seed);
-        const OperatorDraw draw = DrawOperator(f, rho, p.shape, op_rng);
-        ApplyOperator(f, rho, p.scales, draw, pw.window);
+        const OperatorDraw draw =
+            DrawOperator(f, p.shape, DrawRange(f, rho, o, bank_begin >= 0), op_rng);
+        ApplyOperator(f, rho, p.scales, draw, pw.window, rounding);
         out.push_back(std::move(pw));
       }
     }

@@ -108,7 +108,7 @@ FitRecord FitNet(const NetTask& task, const RunOptions& o, const PreparedData& d
   const auto member = static_cast<std::uint64_t>(task.member);
   Rng data_rng(DeriveSeed(o.seed, {Tag("train-data"), Tag(task.name.c_str()), member}));
   Eigen::MatrixXd x, t;
-  task.data(data.train, data.shape, task.options->samples, data_rng, x, t);
+  task.data(data.TrainingPool(), data.shape, task.options->samples, data_rng, x, t);
   task.out->mlp = predictors::Mlp(Architecture(*task.options, task.inputs, task.outputs));
   predictors::FitOptions fo = task.options->fit;
   fo.num_threads = 1;

@@ -1,0 +1,326 @@
+#include "reports/replication.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+
+#include "db/queries.h"
+#include "db/schema.h"
+#include "stats/bootstrap.h"
+#include "stats/intervals.h"
+#include "stats/metrics.h"
+
+namespace pcid::reports {
+namespace {
+
+// A Table 3 entry: a channel whose detection AUC and AP the paper reports.
+struct Entry {
+  std::string channel, label;
+  double paper_auc = 0.0, paper_ap = 0.0;
+};
+
+// The paper's two qualitative findings, as paired AUC differences a - b.
+struct Finding {
+  std::string a, b, claim;
+  double paper = 0.0;
+};
+const std::vector<Finding>& Findings() {
+  static const std::vector<Finding> k = {
+      {"d_rms", "r_spread", "d_rms ranks above r_spread", 0.982 - 0.972},
+      {"d_max", "d_rms", "the heterogeneous maximum costs AUC against d_rms", 0.957 - 0.982}};
+  return k;
+}
+
+// One hypothesis's numbers.
+struct Summary {
+  std::string name;
+  std::size_t runs = 0;
+  std::map<std::string, std::vector<double>> auc, ap;  // per channel, one value per run
+  std::map<std::string, double> pooled_auc, pooled_ap;
+  std::map<std::string, stats::Interval> pooled_auc_iv, pooled_ap_iv;
+  std::map<std::string, double> diff;  // finding a-b -> pooled difference
+  std::map<std::string, stats::Interval> diff_iv;
+  std::map<std::string, std::vector<double>> diff_runs;  // per run
+};
+
+std::vector<Entry> Table3Entries(db::Database& db, std::int64_t run) {
+  std::vector<Entry> out;
+  for (const db::ChannelRow& c : db::RunChannels(db, run)) {
+    if (c.paper_auc) out.push_back({c.channel, c.label, *c.paper_auc, c.paper_ap.value_or(NAN)});
+  }
+  return out;
+}
+
+// Every labeled row of every run of a hypothesis, for the listed channels, with clusters
+// (run, test episode).
+struct PooledRows {
+  std::vector<std::uint8_t> positive;
+  std::vector<std::int32_t> cluster;
+  std::map<std::string, std::vector<double>> values;
+  std::int32_t clusters = 0;
+};
+
+PooledRows Pool(db::Database& db, const std::vector<std::int64_t>& runs,
+                const std::vector<std::string>& channels) {
+  PooledRows p;
+  for (std::int64_t run : runs) {
+    const std::map<std::int64_t, std::int32_t> episode = db::TestEpisodeIndex(db, run);
+    const std::int32_t offset = p.clusters;
+    p.clusters += static_cast<std::int32_t>(episode.size());
+    bool first = true;
+    const std::size_t before = p.positive.size();
+    for (const std::string& ch : channels) {
+      const std::vector<db::LabeledScore> rows = db::LabeledScores(db, run, ch);
+      for (const db::LabeledScore& r : rows) {
+        p.values[ch].push_back(r.value);
+        if (!first) continue;
+        p.positive.push_back(r.role == db::role::kPerturbed ? 1 : 0);
+        const auto it = episode.find(r.episode);
+        if (it == episode.end())
+          throw std::runtime_error("run " + std::to_string(run) +
+                                   ": a labeled row is not from a test episode");
+        p.cluster.push_back(offset + it->second);
+      }
+      if (first && p.positive.size() == before) break;  // a run with no labeled rows
+      first = false;
+      if (p.values[ch].size() != p.positive.size()) {
+        throw std::runtime_error("run " + std::to_string(run) + ": channel " + ch +
+                                 " does not score every labeled row");
+      }
+    }
+  }
+  return p;
+}
+
+void PooledIntervals(const PooledRows& p, const std::vector<std::string>& channels,
+                     const ReplicationOptions& o, Summary& s) {
+  std::vector<stats::RankedScores> ranked;
+  ranked.reserve(channels.size());
+  for (const std::string& ch : channels) {
+    ranked.emplace_back(p.values.at(ch), p.positive, p.cluster, p.clusters);
+  }
+  std::vector<const stats::RankedScores*> ptrs;
+  for (const auto& r : ranked) ptrs.push_back(&r);
+  stats::BootstrapOptions bo;
+  bo.replicates = o.replicates;
+  bo.seed = o.seed;
+  bo.num_threads = o.num_threads;
+  std::vector<std::vector<double>> auc, ap;
+  stats::ClusterBootstrap(ptrs, bo, auc, ap);
+  const std::vector<double> ones(static_cast<std::size_t>(p.clusters), 1.0);
+  std::map<std::string, std::size_t> index;
+  for (std::size_t k = 0; k < channels.size(); ++k) {
+    index[channels[k]] = k;
+    const stats::RankedScores::Metrics m = ranked[k].EvaluateAucAp(ones);
+    s.pooled_auc[channels[k]] = m.auc;
+    s.pooled_ap[channels[k]] = m.ap;
+    s.pooled_auc_iv[channels[k]] = stats::PercentileInterval(auc[k], o.level);
+    s.pooled_ap_iv[channels[k]] = stats::PercentileInterval(ap[k], o.level);
+  }
+  for (const Finding& f : Findings()) {
+    if (!index.count(f.a) || !index.count(f.b)) continue;
+    const std::size_t a = index[f.a], b = index[f.b];
+    std::vector<double> d(auc[a].size());
+    for (std::size_t r = 0; r < d.size(); ++r) d[r] = auc[a][r] - auc[b][r];
+    const std::string key = f.a + "-" + f.b;
+    s.diff[key] = s.pooled_auc[f.a] - s.pooled_auc[f.b];
+    s.diff_iv[key] = stats::PercentileInterval(d, o.level);
+  }
+}
+
+Summary Summarize(db::Database& db, const std::string& name, const std::vector<std::int64_t>& runs,
+                  const std::vector<std::string>& channels, const ReplicationOptions& o) {
+  Summary s;
+  s.name = name;
+  s.runs = runs.size();
+  const std::string pooled(db::subset::kPooled);
+  for (std::int64_t run : runs) {
+    for (const std::string& ch : channels) {
+      s.auc[ch].push_back(db::Metric(db, run, ch, pooled, "auc").value_or(NAN));
+      s.ap[ch].push_back(db::Metric(db, run, ch, pooled, "ap").value_or(NAN));
+    }
+    for (const Finding& f : Findings()) {
+      s.diff_runs[f.a + "-" + f.b].push_back(s.auc[f.a].back() - s.auc[f.b].back());
+    }
+  }
+  PooledIntervals(Pool(db, runs, channels), channels, o, s);
+  return s;
+}
+
+double Mean(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m += x / double(v.size());
+  return v.empty() ? NAN : m;
+}
+
+Cell Range(const std::vector<double>& v) {
+  if (v.empty()) return Cell::Text("-");
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return Cell::Estimate(Mean(v), *lo, *hi);
+}
+
+Cell Pooled(double v, const stats::Interval& iv) {
+  return iv.defined ? Cell::Estimate(v, iv.lower, iv.upper) : Cell::Number(v);
+}
+
+bool Contains(const stats::Interval& iv, double x) {
+  return iv.defined && iv.lower <= x && x <= iv.upper;
+}
+
+std::string Signed(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%+.3f", v);
+  return buf;
+}
+
+Table EntriesTable(const std::vector<Entry>& entries, const std::vector<Summary>& sums,
+                   const ReplicationOptions& o) {
+  Table t{"replication_table3",
+          "The paper's Table 3 against each hypothesis",
+          {"Score", "Hypothesis", "runs", "paper AUC", "AUC: mean [seed range]", "AUC: pooled",
+           "AUC - paper", "paper AP", "AP: mean [seed range]", "AP: pooled", "reproduced"},
+          {},
+          ""};
+  for (const Entry& e : entries) {
+    for (const Summary& s : sums) {
+      const double mean = Mean(s.auc.at(e.channel));
+      const bool inside = Contains(s.pooled_auc_iv.at(e.channel), e.paper_auc);
+      const bool close = std::fabs(mean - e.paper_auc) <= o.tolerance;
+      t.rows.push_back({Cell::Text(e.label), Cell::Text(s.name), Cell::Number(double(s.runs), 0),
+                        Cell::Number(e.paper_auc), Range(s.auc.at(e.channel)),
+                        Pooled(s.pooled_auc.at(e.channel), s.pooled_auc_iv.at(e.channel)),
+                        Cell::Text(Signed(mean - e.paper_auc)), Cell::Number(e.paper_ap),
+                        Range(s.ap.at(e.channel)),
+                        Pooled(s.pooled_ap.at(e.channel), s.pooled_ap_iv.at(e.channel)),
+                        Cell::Text(inside  ? "in interval"
+                                   : close ? "within tolerance"
+                                           : "no")});
+    }
+  }
+  char tol[32];
+  std::snprintf(tol, sizeof tol, "%.2f", o.tolerance);
+  t.note = "Mean and range of the runs' pooled AUC and AP across seeds; 'pooled' is a " +
+           std::to_string(static_cast<int>(std::lround(100 * o.level))) +
+           " % cluster-bootstrap interval over the union of every seed's labeled rows (" +
+           std::to_string(o.replicates) +
+           " replicates, clusters = (run, test episode)). 'in interval': the paper's AUC lies in "
+           "the pooled interval; 'within tolerance': |mean - paper| <= " +
+           tol + ". The paper's values are its Table 3 point estimates.";
+  return t;
+}
+
+Table FindingsTable(const std::vector<Summary>& sums) {
+  Table t{"replication_findings",
+          "The paper's qualitative findings per hypothesis",
+          {"Hypothesis", "Finding", "paper", "mean [seed range]", "pooled", "holds"},
+          {},
+          "Paired AUC differences on the same rows and bootstrap replicates. The first finding "
+          "holds when the difference is positive (d_rms above r_spread); the second when the "
+          "maximum loses at least half the paper's 0.025 against d_rms."};
+  for (const Summary& s : sums) {
+    for (const Finding& f : Findings()) {
+      const std::string key = f.a + "-" + f.b;
+      if (!s.diff.count(key)) continue;
+      const double d = s.diff.at(key);
+      const bool holds = f.paper > 0 ? d > 0 : d <= f.paper / 2;
+      t.rows.push_back({Cell::Text(s.name), Cell::Text(f.claim + " (" + key + ")"),
+                        Cell::Text(Signed(f.paper)), Range(s.diff_runs.at(key)),
+                        Pooled(d, s.diff_iv.at(key)), Cell::Text(holds ? "yes" : "no")});
+    }
+  }
+  return t;
+}
+
+Table VerdictTable(const std::vector<Entry>& entries, const std::vector<Summary>& sums,
+                   const ReplicationOptions& o) {
+  Table t{"replication_verdicts",
+          "Verdicts per Table 3 entry",
+          {"Score", "paper AUC", "Verdict"},
+          {},
+          ""};
+  for (const Entry& e : entries) {
+    std::string inside, close, best;
+    double best_gap = INFINITY;
+    for (const Summary& s : sums) {
+      const double gap = Mean(s.auc.at(e.channel)) - e.paper_auc;
+      if (Contains(s.pooled_auc_iv.at(e.channel), e.paper_auc))
+        inside += (inside.empty() ? "" : ", ") + s.name;
+      if (std::fabs(gap) <= o.tolerance) close += (close.empty() ? "" : ", ") + s.name;
+      if (std::fabs(gap) < std::fabs(best_gap)) best_gap = gap, best = s.name;
+    }
+    t.rows.push_back({Cell::Text(e.label), Cell::Number(e.paper_auc),
+                      Cell::Text("in the pooled interval: " + (inside.empty() ? "none" : inside) +
+                                 "; within tolerance: " + (close.empty() ? "none" : close) +
+                                 "; closest: " + best + " (" + Signed(best_gap) + ")")});
+  }
+  // The target: every entry within tolerance and both findings, under one hypothesis.
+  std::string all;
+  for (const Summary& s : sums) {
+    bool ok = true;
+    for (const Entry& e : entries)
+      ok = ok && std::fabs(Mean(s.auc.at(e.channel)) - e.paper_auc) <= o.tolerance;
+    for (const Finding& f : Findings()) {
+      const std::string key = f.a + "-" + f.b;
+      ok = ok && s.diff.count(key) &&
+           (f.paper > 0 ? s.diff.at(key) > 0 : s.diff.at(key) <= f.paper / 2);
+    }
+    if (ok) all += (all.empty() ? "" : ", ") + s.name;
+  }
+  t.note = "Every Table 3 AUC within tolerance and both findings holding: " +
+           (all.empty() ? std::string("no hypothesis") : all) + ".";
+  return t;
+}
+
+}  // namespace
+
+Report BuildReplicationReport(db::Database& db, const ReplicationOptions& o) {
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> groups =
+      db::CompleteRunsByLabel(db);
+  if (!o.hypotheses.empty()) {
+    std::vector<std::pair<std::string, std::vector<std::int64_t>>> chosen;
+    for (const std::string& h : o.hypotheses) {
+      const auto it =
+          std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == h; });
+      if (it != groups.end()) chosen.push_back(*it);
+    }
+    groups = std::move(chosen);
+  }
+  if (groups.empty())
+    throw std::runtime_error(db.path() + ": no complete labelled runs to compare");
+  const std::vector<Entry> entries = Table3Entries(db, groups.front().second.front());
+  std::vector<std::string> channels;
+  for (const Entry& e : entries) channels.push_back(e.channel);
+  std::vector<Summary> sums;
+  for (const auto& [name, runs] : groups)
+    sums.push_back(Summarize(db, name.empty() ? "(unlabelled)" : name, runs, channels, o));
+  Report rep;
+  rep.title = "pcid replication report: the paper's Table 3 (detection results)";
+  rep.run_info = {{"database", db.path()}, {"hypotheses", std::to_string(sums.size())}};
+  rep.tables = {EntriesTable(entries, sums, o), FindingsTable(sums),
+                VerdictTable(entries, sums, o)};
+  return rep;
+}
+
+std::vector<std::string> WriteReplicationReport(const std::string& db_path,
+                                                const ReplicationOptions& options,
+                                                const std::string& dir) {
+  if (!std::filesystem::exists(db_path)) throw std::runtime_error(db_path + ": no such database");
+  db::Database db(db_path);
+  const Report rep = BuildReplicationReport(db, options);
+  std::filesystem::create_directories(dir);
+  std::vector<std::string> paths;
+  for (const char* ext : {".md", ".html"}) {
+    const std::string path =
+        (std::filesystem::path(dir) / (std::string("replication") + ext)).string();
+    std::ofstream out(path);
+    if (!out) throw std::runtime_error(path + ": cannot write");
+    out << (std::string(ext) == ".md" ? RenderMarkdown(rep) : RenderHtml(rep));
+    paths.push_back(path);
+  }
+  return paths;
+}
+
+}  // namespace pcid::reports

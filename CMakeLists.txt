@@ -10,6 +10,7 @@ endif()
 
 option(PCID_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCID_BUILD_BENCH "Build the Google Benchmark programs under bench/" ON)
+option(PCID_BUILD_FUZZ "Build the fuzz targets under fuzz/ and replay their corpus in the tests" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
@@ -38,6 +39,18 @@ set(PCID_CODE_VERSION "${PROJECT_VERSION}+${PCID_GIT_DESCRIBE}")
 add_library(pcid_warnings INTERFACE)
 target_compile_options(pcid_warnings INTERFACE -Wall -Wextra -Werror)
 
+# A second build tree for the tests under AddressSanitizer and UndefinedBehaviorSanitizer
+# (.ci/run builds one): -DPCID_SANITIZE=ON.
+option(PCID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(PCID_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  # GCC's flow analysis under the sanitizers reports maybe-uninitialized warnings that are false
+  # (in <regex> and Eigen); the release tree keeps them as errors.
+  target_compile_options(pcid_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
+
 add_subdirectory(stats)
 add_subdirectory(db)
 add_subdirectory(predictors)
@@ -52,4 +65,7 @@ endif()
 if(PCID_BUILD_BENCH)
   find_package(benchmark QUIET)
   add_subdirectory(bench)
+endif()
+if(PCID_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -15,6 +15,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The most elements of one chunk, and of the rows read of one array: 2 GiB of doubles.
+constexpr std::int64_t kMaxElements = std::int64_t{1} << 28;
+
 std::string ReadFile(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   if (!in) throw DataError(p.string() + ": cannot open file");
@@ -77,13 +80,34 @@ double Decode(const std::uint8_t* p, const ZarrMetadata& m) {
   }
 }
 
+// A JSON integer. (nlohmann's get<std::int64_t>() also converts a float, which is undefined
+// behaviour beyond the integer's range.)
+std::int64_t Integer(const nlohmann::json& j, const std::string& where, const char* what) {
+  if (!j.is_number_integer() ||
+      (j.is_number_unsigned() &&
+       j.get<std::uint64_t>() > std::uint64_t{std::numeric_limits<std::int64_t>::max()})) {
+    throw DataError(where + ": " + what + ": expected a 64-bit integer");
+  }
+  return j.get<std::int64_t>();
+}
+
+std::vector<std::int64_t> Integers(const nlohmann::json& j, const std::string& where,
+                                   const char* what) {
+  if (!j.is_array()) throw DataError(where + ": " + what + " must be an array of integers");
+  std::vector<std::int64_t> out;
+  for (const nlohmann::json& e : j) out.push_back(Integer(e, where, what));
+  return out;
+}
+
 // The fields of .zarray pcid reads; JSON type errors become DataError.
 void ReadMetadataFields(const nlohmann::json& meta, const std::string& where, ZarrMetadata& out) {
   try {
     if (!meta.is_object()) throw DataError(where + ": .zarray is not a JSON object");
-    if (meta.at("zarr_format").get<int>() != 2) throw DataError(where + ": zarr_format is not 2");
-    out.shape = meta.at("shape").get<std::vector<std::int64_t>>();
-    out.chunks = meta.at("chunks").get<std::vector<std::int64_t>>();
+    if (Integer(meta.at("zarr_format"), where, "zarr_format") != 2) {
+      throw DataError(where + ": zarr_format is not 2");
+    }
+    out.shape = Integers(meta.at("shape"), where, "shape");
+    out.chunks = Integers(meta.at("chunks"), where, "chunks");
     out.dtype = meta.at("dtype").get<std::string>();
     const std::string order = meta.at("order").get<std::string>();
     if (order != "C") throw DataError(where + ": order '" + order + "' is not supported (need C)");
@@ -171,15 +195,15 @@ ZarrMetadata ParseZarrMetadata(std::string_view text, const std::string& where) 
   if (out.shape.empty() || out.shape.size() > 2 || out.chunks.size() != out.shape.size()) {
     throw DataError(where + ": need a 1-D or 2-D array with a chunk shape of the same rank");
   }
-  constexpr std::int64_t kMaxChunkElements = std::int64_t{1} << 28;  // 2 GiB of doubles
   for (std::size_t d = 0; d < out.shape.size(); ++d) {
-    if (out.shape[d] < 0 || out.chunks[d] <= 0 || out.chunks[d] > kMaxChunkElements) {
+    if (out.shape[d] < 0 || out.chunks[d] <= 0 || out.chunks[d] > kMaxElements) {
       throw DataError(where + ": bad shape or chunks");
     }
   }
-  if (out.chunks[0] * out.chunk_cols() > kMaxChunkElements) {
+  if (out.chunks[0] * out.chunk_cols() > kMaxElements) {
     throw DataError(where + ": chunk too large");
   }
+  if (out.cols() > kMaxElements) throw DataError(where + ": too many columns");
   ParseDType(out, where);
   return out;
 }
@@ -187,13 +211,12 @@ ZarrMetadata ParseZarrMetadata(std::string_view text, const std::string& where) 
 void DecodeZarrChunk(std::string_view stored, const ZarrMetadata& meta, const std::string& where,
                      std::vector<std::uint8_t>& out) {
   const std::size_t expected = meta.chunk_bytes();
-  out.resize(expected);
   if (!meta.blosc) {
     if (stored.size() != expected) {
       throw DataError(where + ": uncompressed chunk has " + std::to_string(stored.size()) +
                       " bytes, expected " + std::to_string(expected));
     }
-    std::memcpy(out.data(), stored.data(), expected);
+    out.assign(stored.begin(), stored.end());
     return;
   }
   std::size_t nbytes = 0;
@@ -206,6 +229,7 @@ void DecodeZarrChunk(std::string_view stored, const ZarrMetadata& meta, const st
     throw DataError(where + ": chunk decodes to " + std::to_string(nbytes) + " bytes, expected " +
                     std::to_string(expected) + " for chunk shape");
   }
+  out.resize(expected);
   const int got = blosc_decompress_ctx(stored.data(), out.data(), out.size(), 1);
   if (got < 0 || static_cast<std::size_t>(got) != expected) {
     throw DataError(where + ": blosc failed to decompress the chunk (corrupt data, code " +
@@ -227,6 +251,10 @@ ZarrArray ReadZarrArray(const std::string& root, const std::string& dir, std::in
   out.meta = ParseZarrMetadata(meta_text, where);
   const ZarrMetadata& m = out.meta;
   out.rows_read = std::min(m.shape[0], std::max<std::int64_t>(0, max_rows));
+  if (m.cols() > 0 && out.rows_read > kMaxElements / m.cols()) {
+    throw DataError(where + ": " + std::to_string(out.rows_read) + " rows of " +
+                    std::to_string(m.cols()) + " columns are too many values (at most 2^28)");
+  }
   out.values.assign(static_cast<std::size_t>(out.rows_read * m.cols()), 0.0);
   std::vector<std::uint8_t> chunk;
   const std::int64_t row_chunks = (out.rows_read + m.chunks[0] - 1) / m.chunks[0];

@@ -1,7 +1,9 @@
 #include "eval/monitor/models.h"
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -26,11 +28,32 @@ json NetToJson(const NetModel& n) {
   return j;
 }
 
+// A JSON integer within int's range. (nlohmann's get<int>() also converts a float, which is
+// undefined behaviour beyond int's range, and wraps a wider integer.)
+int Int(const json& j, const std::string& field) {
+  bool fits = false;
+  if (j.is_number_unsigned()) {
+    fits = j.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<int>::max());
+  } else if (j.is_number_integer()) {
+    const auto v = j.get<std::int64_t>();
+    fits = v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max();
+  }
+  if (!fits) throw std::invalid_argument(field + ": expected an integer in [-2^31, 2^31 - 1]");
+  return static_cast<int>(j.get<std::int64_t>());
+}
+
+std::vector<int> Ints(const json& j, const std::string& field) {
+  if (!j.is_array()) throw std::invalid_argument(field + ": expected an array of integers");
+  std::vector<int> out;
+  for (const json& e : j) out.push_back(Int(e, field));
+  return out;
+}
+
 predictors::MlpArchitecture ArchitectureFromJson(const json& j, const std::string& field) {
   predictors::MlpArchitecture a;
-  a.inputs = j.at("inputs").get<int>();
-  a.hidden = j.at("hidden").get<std::vector<int>>();
-  a.outputs = j.at("outputs").get<int>();
+  a.inputs = Int(j.at("inputs"), field + ".inputs");
+  a.hidden = Ints(j.at("hidden"), field + ".hidden");
+  a.outputs = Int(j.at("outputs"), field + ".outputs");
   const auto act = predictors::ParseActivation(j.at("activation").get<std::string>());
   if (!act) throw std::invalid_argument(field + ".activation: unknown activation");
   a.activation = *act;
@@ -38,8 +61,20 @@ predictors::MlpArchitecture ArchitectureFromJson(const json& j, const std::strin
   if (a.inputs < 1 || a.outputs < 1 || a.inputs > 1 << 20 || a.outputs > 1 << 20) {
     throw std::invalid_argument(field + ": inputs and outputs must lie in [1, 2^20]");
   }
+  // Mlp counts parameters (and offsets into theta) in int: refuse a network whose count would
+  // overflow it, before constructing it (e.g. hidden [65536, 65536] wraps to a small count).
+  std::int64_t parameters = 0, in = a.inputs;
   for (int h : a.hidden) {
     if (h < 1 || h > 1 << 16) throw std::invalid_argument(field + ".hidden: widths in [1, 65536]");
+    parameters += (in + 1) * h;
+    in = h;
+    if (parameters > std::numeric_limits<int>::max()) {
+      throw std::invalid_argument(field + ": more than 2^31 - 1 parameters");
+    }
+  }
+  parameters += (in + 1) * a.outputs + (a.linear_skip ? std::int64_t{a.inputs} * a.outputs : 0);
+  if (parameters > std::numeric_limits<int>::max()) {
+    throw std::invalid_argument(field + ": more than 2^31 - 1 parameters");
   }
   return a;
 }
@@ -144,7 +179,7 @@ void ReadPlant(const json& p, int version, PlantModel& plant) {
     plant.kv = p.at("kv").get<std::vector<double>>();
   }
   plant.options.control_hz = p.at("control_hz").get<double>();
-  plant.options.substeps = p.at("substeps").get<int>();
+  plant.options.substeps = Int(p.at("substeps"), "plant.substeps");
 }
 
 ModelSet FromJson(const json& j) {
@@ -152,7 +187,7 @@ ModelSet FromJson(const json& j) {
     throw std::invalid_argument("not a pcid model file (no \"format\": \"pcid-model\")");
   }
   int version = 0;
-  Field("version", [&] { version = j.at("version").get<int>(); });
+  Field("version", [&] { version = Int(j.at("version"), "version"); });
   if (version != 1 && version != kModelFormatVersion) {
     throw std::invalid_argument("version: model format version " + std::to_string(version) +
                                 ", this pcid reads versions 1 and " +
@@ -163,8 +198,9 @@ ModelSet FromJson(const json& j) {
   if (version >= 2) {
     Field("shape", [&] {
       const json& s = j.at("shape");
-      m.shape = {s.at("state_dim").get<int>(), s.at("command_dim").get<int>(),
-                 s.at("horizon").get<int>(), s.at("history").get<int>()};
+      m.shape = {Int(s.at("state_dim"), "shape.state_dim"),
+                 Int(s.at("command_dim"), "shape.command_dim"),
+                 Int(s.at("horizon"), "shape.horizon"), Int(s.at("history"), "shape.history")};
     });
   }
   Field("standardizer", [&] {

@@ -1,0 +1,49 @@
+# The Python package `pcid`: the pybind11 extension `_pcid` (Monitor, score, score_batch, run,
+# simulate) and the pure-Python package around it (python/pcid/__init__.py: re-exports, Results).
+#
+# Built into ${PROJECT_BINARY_DIR}/python/pcid/ (extension beside a copy of __init__.py), so that
+#   PYTHONPATH=build/python /usr/bin/python3 -c "import pcid"
+# works after the README's build. `cmake --install` puts the package into
+# ${CMAKE_INSTALL_PREFIX}/${PCID_PYTHON_INSTALL_DIR}/pcid.
+
+# Debian's interpreter has numpy and pandas (python3-numpy, python3-pandas); a pyenv or venv
+# `python3` earlier on PATH usually has neither. Use Debian's unless the user chose one.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3
+      CACHE FILEPATH "Python interpreter the pcid module is built for (needs numpy and pandas)")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module NumPy REQUIRED)
+# Debian's pybind11-dev: /usr/lib/cmake/pybind11 (uses the Python3 found above).
+find_package(pybind11 CONFIG REQUIRED)
+message(STATUS "pcid Python module: ${Python3_EXECUTABLE} (Python ${Python3_VERSION}, NumPy "
+               "${Python3_NumPy_VERSION}, pybind11 ${pybind11_VERSION})")
+
+set(PCID_PYTHON_PACKAGE_DIR ${PROJECT_BINARY_DIR}/python/pcid)
+
+# NO_EXTRAS: no link-time optimization (it would cover this one file only), stripped below.
+pybind11_add_module(_pcid MODULE NO_EXTRAS pcid_module.cc)
+if(NOT CMAKE_BUILD_TYPE MATCHES "^(Debug|RelWithDebInfo)$")
+  pybind11_strip(_pcid)
+endif()
+target_link_libraries(_pcid PRIVATE pcid_app tomlplusplus::tomlplusplus Threads::Threads
+                                    pcid_warnings)
+set_target_properties(_pcid PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PCID_PYTHON_PACKAGE_DIR})
+
+# The package's Python part beside the extension; CMake re-copies it when the source changes.
+configure_file(pcid/__init__.py ${PCID_PYTHON_PACKAGE_DIR}/__init__.py COPYONLY)
+
+set(PCID_PYTHON_INSTALL_DIR "lib/python3/dist-packages"
+    CACHE STRING "Where `cmake --install` puts the pcid package (relative: under the prefix)")
+install(TARGETS _pcid LIBRARY DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
+install(FILES pcid/__init__.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
+
+if(PCID_BUILD_TESTS)
+  add_test(NAME python_tests
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  # The tests import the package from the build tree, compare against the pcid binary and read
+  # tests/fixtures/regression.toml from the source tree.
+  set(pcid_python_test_env PYTHONPATH=${PROJECT_BINARY_DIR}/python PYTHONDONTWRITEBYTECODE=1
+                           PCID_CLI=$<TARGET_FILE:pcid> PCID_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+  set_tests_properties(python_tests PROPERTIES ENVIRONMENT "${pcid_python_test_env}" TIMEOUT 300)
+endif()

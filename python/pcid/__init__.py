@@ -1,0 +1,175 @@
+"""pcid: runtime monitors at the prediction-control interface, from Python.
+
+A learned policy or world model proposes K + 1 states and K commands; a monitor scores the
+proposal against the fitted dynamics before anything is executed (see the README). This package
+binds pcid's C++ core (the extension ``pcid._pcid``) with NumPy conventions -- arrays in, arrays
+out, ``ValueError`` on bad input -- and reads the results database with pandas.
+
+Online scoring::
+
+    import pcid
+    monitor = pcid.Monitor.load("results.run1.model.json")
+    monitor.shape            # ProposalShape(state_dim=2, command_dim=2, horizon=32, history=4)
+    r = monitor.score(states, commands)        # states (K + 1, d_z), commands (K, d_a), data units
+    r["trigger"], r["d_rms"]                   # bool, float: every channel, catalogue order
+    g = [r[c] for c in pcid.DIAGNOSTIC_VECTOR] # (rz1, rz2, rz3, ra1, ra2, d_rms, r_spread, u)
+    batch = monitor.score_batch(S, C, threads=0)   # S (N, K + 1, d_z), C (N, K, d_a)
+    batch["d_max"]                             # (N,) float64; batch["trigger"] (N,) bool
+
+Runs and their results::
+
+    run_id = pcid.run(db="results.sqlite", overrides={"protocol.windows_per_cell": 20})
+    res = pcid.Results("results.sqlite")
+    res.metrics(run_id)                        # pandas DataFrame of the `metrics` table
+
+Contents
+--------
+Monitor            a loaded model set: ``load``, ``shape``, ``channels``, ``keys``, ``score``,
+                   ``score_batch`` (the C++ ``pcid::eval::Monitor``)
+run                the evaluation protocol, as ``pcid run`` (returns the run id)
+config_text        the effective configuration ``run`` would use, as TOML
+default_config     the built-in default configuration (configs/pusht.toml), as TOML
+simulate           episodes of the embedded PushT pusher simulator, as arrays
+catalogue          the channel catalogue (definitions, equations, what each channel supports)
+Results            the results database as pandas DataFrames
+DIAGNOSTIC_VECTOR  the channel names of the diagnostic vector g, in the paper's order
+ProposalShape      the namedtuple of ``Monitor.shape``
+code_version       the pcid code version of this build
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import sqlite3
+import urllib.parse
+from typing import Any, Optional
+
+from ._pcid import (
+    DIAGNOSTIC_VECTOR,
+    Monitor,
+    ProposalShape,
+    catalogue,
+    code_version,
+    config_text,
+    default_config,
+    run,
+    simulate,
+)
+
+__version__ = code_version.split("+", 1)[0]
+
+__all__ = [
+    "DIAGNOSTIC_VECTOR",
+    "Monitor",
+    "ProposalShape",
+    "Results",
+    "catalogue",
+    "code_version",
+    "config_text",
+    "default_config",
+    "run",
+    "simulate",
+]
+
+
+class Results:
+    """A pcid results database (SQLite), read-only, as pandas DataFrames.
+
+    ``Results(db_path)`` opens the file read-only (an SQLite ``file:...?mode=ro`` URI: nothing is
+    ever written, and runs still being written by another process are seen as they commit).
+    Every method returns a ``pandas.DataFrame`` with the columns of the table or view it reads;
+    the columns are documented in the README's section "The results database". ``run_id=None``
+    means every run.
+
+    Use it as a context manager, or call ``close()``, to close the connection.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``db_path`` does not exist.
+    """
+
+    def __init__(self, db_path: str | os.PathLike[str]):
+        path = os.fspath(db_path)
+        if not os.path.isfile(path):
+            raise FileNotFoundError(errno.ENOENT, f"{path}: no such database", path)
+        self.path = path
+        uri = "file:" + urllib.parse.quote(os.path.abspath(path)) + "?mode=ro"
+        self._conn = sqlite3.connect(uri, uri=True, check_same_thread=False)
+
+    # -- plumbing -------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Closes the connection; later calls raise ``sqlite3.ProgrammingError``."""
+        self._conn.close()
+
+    def __enter__(self) -> "Results":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"pcid.Results({self.path!r})"
+
+    def query(self, sql: str, params: tuple | dict = ()) -> "pandas.DataFrame":  # noqa: F821
+        """Any read-only SQL, e.g. the README's example queries, as a DataFrame.
+
+        ``params`` fills ``?`` (a tuple) or ``:name`` (a dict) placeholders.
+        """
+        import pandas
+
+        return pandas.read_sql_query(sql, self._conn, params=params)
+
+    def _select(self, table: str, order: str, **where: Any) -> "pandas.DataFrame":  # noqa: F821
+        clauses = [f"{column} = ?" for column, value in where.items() if value is not None]
+        values = tuple(value for value in where.values() if value is not None)
+        sql = f"SELECT * FROM {table}"
+        if clauses:
+            sql += " WHERE " + " AND ".join(clauses)
+        return self.query(sql + f" ORDER BY {order}", values)
+
+    # -- tables ---------------------------------------------------------------------------------
+
+    def runs(self) -> "pandas.DataFrame":  # noqa: F821
+        """The ``runs`` table, one row per run: run_id, uuid, label, status ('running' /
+        'complete' / 'failed'), protocol, seed, config (TOML), data_source, data_sha256,
+        code_version, started_at, finished_at, error, model_path, host, pid, heartbeat_at."""
+        return self._select("runs", "run_id")
+
+    def scores(
+        self, run_id: Optional[int] = None, channel: Optional[str] = None
+    ) -> "pandas.DataFrame":  # noqa: F821
+        """The ``labeled_scores`` view: every score row joined with its window.
+
+        Columns: run_id, window_id, role, episode, start, family, rho, base_window_id, source,
+        channel, value, label (1 perturbed, 0 nominal test, NaN for the other roles). One row per
+        window per channel; ``channel`` (e.g. "d_rms") keeps one channel.
+        """
+        return self._select("labeled_scores", "run_id, window_id, channel",
+                            run_id=run_id, channel=channel)
+
+    def metrics(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
+        """The ``metrics`` table: run_id, channel, subset ('pooled', 'family:<name>',
+        'cell:<family>:<rho>', 'nominal'), metric ('auc', 'ap', 'n_pos', 'n_neg', 'prevalence',
+        'rate'), value."""
+        return self._select("metrics", "run_id, channel, subset, metric", run_id=run_id)
+
+    def intervals(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
+        """The ``intervals`` table: run_id, channel (or 'a-b' for a paired difference), subset,
+        metric, method ('cluster_bootstrap', 'bca', 'delong', 'wilson'), level, estimate, lower,
+        upper (NaN where undefined), replicates, seed."""
+        return self._select("intervals", "run_id, channel, subset, metric, method",
+                            run_id=run_id)
+
+    def channels(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
+        """The run's channel catalogue (table ``channels``): run_id, channel, position, kind
+        ('score' / 'component' / 'decision'), label, definition, equation, table1_row, supports,
+        does_not_establish, diagnostic_vector, is_binary, paper_auc, paper_ap."""
+        return self._select("channels", "run_id, position", run_id=run_id)
+
+    def params(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
+        """The ``run_params`` table: run_id, name, value, text (standardization, reference
+        scales, plant gains, c_sr, tau, ...)."""
+        return self._select("run_params", "run_id, name", run_id=run_id)

@@ -1,17 +1,24 @@
 #!/usr/bin/env bash
 # The default run on the real PushT replay buffer, measured against pcid's accuracy, detection,
-# speed and memory targets. Usage: bench/pusht_targets.sh [BUILD_DIR] [DATA_DIR]
+# convergence, speed and memory targets.
+# Usage: bench/pusht_targets.sh [BUILD_DIR] [DATA_DIR] [CONFIG]
+#   CONFIG  default: the built-in configs/pusht.toml (bench/paper_arch.sh passes the paper's nets)
+# Environment: PCID_TARGET_WALL, the wall-time bound in seconds (default 30).
 # Prints one line per target with the measured figure and PASS/FAIL; exits 1 if any target fails.
 set -euo pipefail
 build=${1:-build}
 data=${2:-${PCID_DATA_DIR:-$(dirname "$0")/../../shared/data/pusht}}
 zarr="$data/pusht_cchi_v7_replay.zarr"
 [ -d "$zarr" ] || { echo "pusht_targets: $zarr not found (pass DATA_DIR or set PCID_DATA_DIR)"; exit 2; }
+config=${3:-}
+wall_bound=${PCID_TARGET_WALL:-30}
 out=$(mktemp -d)
 db="$out/targets.sqlite"
+args=()
+[ -n "$config" ] && args=(--config "$config")
 
-/usr/bin/time -f "%e %M" -o "$out/time" "$build/eval/pcid" run --data "$zarr" --db "$db" > "$out/run.log" 2>&1 \
-  || { cat "$out/run.log"; exit 1; }
+/usr/bin/time -f "%e %M" -o "$out/time" "$build/eval/pcid" run "${args[@]}" --data "$zarr" \
+  --db "$db" > "$out/run.log" 2>&1 || { cat "$out/run.log"; exit 1; }
 read -r wall rss_kb < "$out/time"
 
 q() { sqlite3 "$db" "$1"; }
@@ -27,7 +34,7 @@ check() {  # name measured op bound
 }
 rel() { awk -v a="$1" -v b="$2" 'BEGIN { d = (a - b) / b; if (d < 0) d = -d; printf "%.3g", d }'; }
 
-echo "pcid default run on $zarr ($(nproc) cores)"
+echo "pcid run (${config:-built-in default config}) on $zarr ($(nproc) cores)"
 check "rollout RMSE_32 ensemble (mean)" "$(param rollout_rmse_mean_ensemble)" "<=" 0.0100
 check "rollout RMSE_32 history (mean)" "$(param rollout_rmse_mean_history)" "<=" 0.0010
 check "rollout RMSE_32 direct (mean)" "$(param rollout_rmse_mean_direct)" "<=" 0.0226
@@ -36,7 +43,8 @@ check "plant k_p relative error" "$(rel "$(param plant_kp)" 100)" "<=" 0.001
 check "plant k_v relative error" "$(rel "$(param plant_kv)" 20)" "<=" 0.001
 check "pooled AUC d_rms" "$(auc d_rms)" ">=" 0.98
 check "pooled AUC d_plant" "$(auc d_plant)" ">=" 0.999
-check "wall time, whole run (s)" "$wall" "<=" 120
+check "fits not ended by a tolerance" "$(q "SELECT COUNT(*) FROM fits WHERE run_id = 1 AND termination != 'CONVERGENCE'")" "<=" 0
+check "wall time, whole run (s)" "$wall" "<=" "$wall_bound"
 check "peak memory (MiB)" "$(awk -v k="$rss_kb" 'BEGIN { printf "%.0f", k / 1024 }')" "<=" 2048
 echo
 echo "rollout std: ensemble $(param rollout_rmse_std_ensemble), history $(param rollout_rmse_std_history), direct $(param rollout_rmse_std_direct)"

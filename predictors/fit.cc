@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "predictors/mlp_cost.h"
+#include "predictors/mlp_float.h"
 #include "stats/random.h"
 
 namespace pcid::predictors {
@@ -184,8 +185,13 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
     ceres::Solve(so, &problem, &s);
     CopySummary(s, summary);
   } else {
-    ceres::GradientProblem problem(new MlpLeastSquaresFunction(
-        &mlp, &x, &t, weights.size() ? &weights : nullptr, options.l2, options.batch_size));
+    const Eigen::VectorXd* w = weights.size() ? &weights : nullptr;
+    ceres::FirstOrderFunction* f =
+        options.single_precision
+            ? static_cast<ceres::FirstOrderFunction*>(new FloatLeastSquares(
+                  &mlp, x, t, w, options.l2, options.batch_size, options.num_threads))
+            : new MlpLeastSquaresFunction(&mlp, &x, &t, w, options.l2, options.batch_size);
+    ceres::GradientProblem problem(f);
     const ceres::GradientProblemSolver::Options so = LineSearchOptions(options, &callback);
     ceres::GradientProblemSolver::Summary s;
     ceres::Solve(so, problem, theta.data(), &s);

@@ -25,19 +25,33 @@ struct FitOptions {
   ceres::LineSearchDirectionType line_search_direction_type = ceres::LBFGS;
   // Trust region only: DENSE_NORMAL_CHOLESKY, DENSE_QR or CGNR (iterative, conjugate gradients).
   ceres::LinearSolverType linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  int max_iterations = 50;
+  // A cap: a fit should end by the tolerances below (termination CONVERGENCE), and the stored
+  // termination says which happened.
+  int max_iterations = 500;
   int batch_size = 256;  // samples per residual block (LM) or per gradient batch (L-BFGS)
   int num_threads = 1;   // Ceres threads inside one fit; 1 keeps the fit bit-reproducible
-  double function_tolerance = 1e-12;
-  double gradient_tolerance = 1e-16;
-  double parameter_tolerance = 1e-12;
-  double l2 = 0.0;  // weight decay: adds (l2 / 2) ||theta||^2
+  // Ceres' own defaults: the fit ends when an iteration changes the cost by less than
+  // function_tolerance times the cost, the max-norm of the gradient falls below
+  // gradient_tolerance, or a step changes theta by less than parameter_tolerance relative.
+  double function_tolerance = 1e-6;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;
+  // Weight decay: adds (l2 / 2) ||theta||^2 to the cost (1/2 the sum of squared residuals, not
+  // their mean). Without it the hidden units' weights have flat directions, the minimum is not
+  // isolated and a fit drifts instead of converging.
+  double l2 = 0.0;
   // Start from the least-squares linear map: S and b_L solve the (ridge-regularized) linear
   // regression of t on x, so the hidden units start by fitting what the linear path leaves.
   bool linear_init = true;
   double ridge = 1e-9;              // ridge on the linear initialization (relative to trace)
   double output_init_scale = 0.01;  // scale of the initial output-layer weights
   int lbfgs_rank = 20;
+  // Line search only: evaluate the objective and its gradient in single precision
+  // (FloatLeastSquares, predictors/mlp_float.h) with the batches shared by num_threads threads,
+  // summed in double in batch order so that the fit does not depend on the thread count. About
+  // twice as fast for large networks; the objective then differs from the double one by float
+  // rounding. For the paper's networks (configs/pusht_paper_arch.toml).
+  bool single_precision = false;
   // Start from the theta passed in (it must have num_parameters() entries) instead of a random
   // initialization; linear_init is then ignored.
   bool warm_start = false;

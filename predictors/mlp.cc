@@ -12,6 +12,14 @@ using Eigen::MatrixXd;
 
 namespace {
 constexpr Eigen::Index kSmallBatch = 64;
+constexpr Eigen::Index kSmallWeights = 128 * 128;
+
+// A small batch (online scoring: one window) through a small weight matrix skips GEMM packing via
+// a coefficient-wise product; large layers (the paper's 256- and 384-wide networks) keep GEMM's
+// blocking even for one window. Forward and Predict make the same choice, so their bits agree.
+bool UseLazyProduct(Eigen::Index batch, Eigen::Index rows, Eigen::Index cols) {
+  return batch <= kSmallBatch && rows * cols <= kSmallWeights;
+}
 }  // namespace
 
 std::optional<Activation> ParseActivation(std::string_view name) {
@@ -81,7 +89,7 @@ void Mlp::OutputLayer(const double* theta, const Eigen::Ref<const MatrixXd>& x,
   const Layer& out = layers_.back();
   Map<const MatrixXd> W(theta + out.w_offset, out.out, out.in);
   Map<const Eigen::VectorXd> b(theta + out.b_offset, out.out);
-  if (n <= kSmallBatch) {
+  if (UseLazyProduct(n, out.out, out.in)) {
     y.noalias() = W.lazyProduct(last);
   } else {
     y.noalias() = W * last;
@@ -89,7 +97,7 @@ void Mlp::OutputLayer(const double* theta, const Eigen::Ref<const MatrixXd>& x,
   y.colwise() += b;
   if (skip_offset_ >= 0) {
     Map<const MatrixXd> S(theta + skip_offset_, arch_.outputs, arch_.inputs);
-    if (n <= kSmallBatch) {
+    if (UseLazyProduct(n, arch_.outputs, arch_.inputs)) {
       y.noalias() += S.lazyProduct(x);
     } else {
       y.noalias() += S * x;
@@ -108,7 +116,7 @@ void Mlp::Predict(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eige
     Map<const Eigen::VectorXd> b(theta + ly.b_offset, ly.out);
     MatrixXd& h = ws.post[l + 1];
     h.resize(ly.out, n);
-    if (n <= kSmallBatch) {  // as Forward: pre-activation, then the activation in place
+    if (UseLazyProduct(n, ly.out, ly.in)) {  // as Forward: pre-activation, then activation
       if (l == 0) {
         ws.delta.noalias() = W.lazyProduct(x);
       } else {
@@ -139,8 +147,7 @@ void Mlp::Forward(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eige
     const Layer& ly = layers_[l];
     Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
     Map<const Eigen::VectorXd> b(theta + ly.b_offset, ly.out);
-    // Small batches (online scoring: one window) skip GEMM packing via a coefficient-wise product.
-    if (n <= kSmallBatch) {
+    if (UseLazyProduct(n, ly.out, ly.in)) {
       ws.delta.noalias() = W.lazyProduct(ws.post[l]);  // pre-activation a_{l+1}
     } else {
       ws.delta.noalias() = W * ws.post[l];

@@ -204,6 +204,7 @@ void AddPredictor(std::vector<Key>& keys, const std::string& s, F get) {
   PCID_FIT_KEY(ridge);
   PCID_FIT_KEY(output_init_scale);
   PCID_FIT_KEY(lbfgs_rank);
+  PCID_FIT_KEY(single_precision);
 #undef PCID_FIT_KEY
 }
 

@@ -124,15 +124,21 @@ struct RunOptions {
   ScaleOptions scores;
   SamplingOptions protocol;
   std::int64_t ensemble_members = 5;  // M
-  PredictorOptions ensemble = [] {    // f_m(z~_i, a~_i) -> Delta z~
+  // Every fit ends by Ceres' tolerances (FitOptions), with weight decay so that its minimum is
+  // isolated: then a 1e-7 relative change of the input moves window-level scores by about 1e-3
+  // at the 99th percentile (bench/sensitivity.sh), where capped fits moved them by tens of
+  // percent.
+  PredictorOptions ensemble = [] {  // f_m(z~_i, a~_i) -> Delta z~
     PredictorOptions p;
-    p.hidden = {16};
+    p.hidden = {8};
+    p.fit.l2 = 1e-4;
     return p;
   }();
   int history_length = 4;          // H
   PredictorOptions history = [] {  // (z~_{i-H+1..i}, a~_{i-H..i-1}, a~_i) -> Delta z~
     PredictorOptions p;
     p.hidden = {16};
+    p.fit.l2 = 1e-4;
     return p;
   }();
   PredictorOptions direct = [] {  // (z~_0, a~_{0..K-1}) -> z~_{1..K} - z~_0
@@ -140,7 +146,9 @@ struct RunOptions {
     p.samples = 4096;
     p.hidden = {32};
     p.fit.minimizer_type = ceres::LINE_SEARCH;
-    p.fit.max_iterations = 300;
+    p.fit.max_iterations = 3000;
+    p.fit.function_tolerance = 1e-5;  // L-BFGS creeps at 1e-6 for thousands of iterations
+    p.fit.l2 = 1e-3;
     return p;
   }();
   PlantOptions plant;

@@ -111,7 +111,9 @@ FitRecord FitNet(const NetTask& task, const RunOptions& o, const PreparedData& d
   task.data(data.TrainingPool(), data.shape, task.options->samples, data_rng, x, t);
   task.out->mlp = predictors::Mlp(Architecture(*task.options, task.inputs, task.outputs));
   predictors::FitOptions fo = task.options->fit;
-  fo.num_threads = 1;
+  // A fit runs on one thread; a single-precision one shares its batches over the run's threads,
+  // with a result that does not depend on their number.
+  fo.num_threads = fo.single_precision ? o.num_threads : 1;
   FitRecord rec{task.name, task.member, {}};
   rec.summary =
       predictors::FitMlp(task.out->mlp, x, t, task.weights, fo,

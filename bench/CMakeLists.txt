@@ -1,5 +1,6 @@
 # Benchmarks: paper-scale measurements kept out of the timed test suite.
-#   online_scoring_bench   Google Benchmark of Monitor::Score (one proposal, all channels)
+#   online_scoring_bench   Google Benchmark of Monitor::Score (one proposal, all channels): the
+#                          default PushT model set and a 7-D state, 7-D command, K = 16 one
 #   pusht_targets.sh       the default run on real PushT, checked against the issue targets
 if(benchmark_FOUND)
   add_executable(online_scoring_bench online_scoring_bench.cc)

@@ -4,6 +4,12 @@
 //
 // The model set comes from PCID_BENCH_MODEL (a file written by `pcid run`) or, when unset, from a
 // default run on the embedded simulator written to a temporary database first.
+//
+// BM_MonitorScore7D: the same on a 7-D state, 7-D command, K = 16 model set (PCID_BENCH_MODEL_7D,
+// or fitted first on the simulator's 7-D PD goal-controller variant). The fitted model has the
+// default config's networks, ensemble size and channels; its fits are capped at a few iterations
+// on few samples, which changes the weights but not the work per proposal. The consistency splits
+// are the default ones halved to fit K = 16.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -53,6 +59,67 @@ void BM_MonitorScore(benchmark::State& state) {
   state.counters["members"] = static_cast<double>(models.ensemble.size());
 }
 BENCHMARK(BM_MonitorScore)->Unit(benchmark::kMicrosecond);
+
+ModelSet LoadOrFit7D() {
+  if (const char* path = std::getenv("PCID_BENCH_MODEL_7D"); path && *path) {
+    return LoadModelSet(path);
+  }
+  Config c = DefaultConfig();
+  const auto dir = std::filesystem::temp_directory_path() / "pcid-bench";
+  std::filesystem::create_directories(dir);
+  c.db = (dir / "bench7d.sqlite").string();
+  c.model_out = (dir / "bench7d.model.json").string();
+  std::filesystem::remove(c.db);
+  c.simulator.dims = 7;
+  c.simulator.episodes = 60;
+  c.protocol.horizon = 16;
+  c.consistency.splits = {{2, 2}, {4, 4}, {8, 8}, {4, 12}, {12, 4}};
+  for (PredictorOptions* p : {&c.ensemble, &c.history, &c.direct, &c.variable_horizon}) {
+    p->samples = 1024;
+    p->fit.max_iterations = 5;
+  }
+  c.protocol.calibration_windows = 200;
+  c.protocol.nominal_windows = 200;
+  c.protocol.windows_per_cell = 20;
+  c.channels.spread_calibration_windows = 200;
+  c.rollout_windows = 20;
+  c.intervals.replicates = 20;
+  std::ostringstream log;
+  ExecuteRun(c, log);
+  return LoadModelSet(c.model_out);
+}
+
+void BM_MonitorScore7D(benchmark::State& state) {
+  static const ModelSet models = LoadOrFit7D();
+  Monitor monitor(models);
+  const ProposalShape& s = models.shape;
+  // A smooth proposal in data units around the workspace centre, goals near the path.
+  Proposal p(s);
+  pcid::stats::Rng rng(1);
+  Eigen::RowVectorXd x = Eigen::RowVectorXd::Constant(s.state_dim, 256.0);
+  Eigen::RowVectorXd step(s.state_dim);
+  for (int j = 0; j < s.state_dim; ++j) step[j] = j % 2 ? -2.0 : 3.0;
+  for (int i = 0; i <= s.horizon; ++i) {
+    p.states.row(i) = x;
+    if (i < s.horizon) {
+      for (int j = 0; j < s.command_dim; ++j) p.commands(i, j) = x[j] + 8 * rng.Normal();
+    }
+    x += step;
+  }
+  double sink = 0;
+  for (auto _ : state) {
+    const MonitorResult r = monitor.Score(p);
+    sink += r.scores[ChannelId::kDMax];
+    benchmark::DoNotOptimize(sink);
+  }
+  state.counters["members"] = static_cast<double>(models.ensemble.size());
+  state.counters["d_z"] = s.state_dim;
+  state.counters["d_a"] = s.command_dim;
+  state.counters["K"] = s.horizon;
+  state.counters["plant"] = models.plant.enabled;
+  state.counters["consist"] = models.consistency.enabled;
+}
+BENCHMARK(BM_MonitorScore7D)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -328,7 +328,7 @@ std::vector<std::string> ResultsStore::Channels(std::int64_t run_id) {
 std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::string& channel,
                                            const std::vector<std::string>& roles) {
   std::string sql =
-      "SELECT w.window_id, w.role, w.episode, w.family, w.rho, s.value FROM windows w "
+      "SELECT w.window_id, w.role, w.episode, w.family, w.rho, s.value, w.source FROM windows w "
       "JOIN scores s USING (window_id) WHERE w.run_id = ? AND s.channel = ? AND w.role IN (";
   for (std::size_t i = 0; i < roles.size(); ++i) sql += (i ? ",?" : "?");
   sql += ") ORDER BY w.window_id";
@@ -344,6 +344,7 @@ std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::strin
     if (!st.ColumnIsNull(3)) r.family = st.ColumnText(3);
     if (!st.ColumnIsNull(4)) r.rho = st.ColumnDouble(4);
     r.value = st.ColumnDouble(5);
+    if (!st.ColumnIsNull(6)) r.source = st.ColumnText(6);
     out.push_back(std::move(r));
   }
   return out;

@@ -103,6 +103,7 @@ struct ScoreRow {
   std::optional<std::string> family;
   std::optional<double> rho;
   double value = 0.0;
+  std::optional<std::string> source;  // the predictor of a 'predicted' window
 };
 
 class ResultsStore {

@@ -18,6 +18,10 @@ std::string CellSubset(std::string_view family, double rho) {
   return std::string(subset::kCellPrefix) + std::string(family) + ":" + ShortestDouble(rho);
 }
 
+std::string PredictedSubset(std::string_view source) {
+  return std::string(subset::kPredictedPrefix) + std::string(source);
+}
+
 std::string ShortestDouble(double v) {
   char buf[32];
   const auto res = std::to_chars(buf, buf + sizeof buf, v);
@@ -262,6 +266,8 @@ void SetVersion(Database& db) {
 }
 
 }  // namespace
+
+int StoredSchemaVersion(Database& db) { return StoredVersion(db); }
 
 void CreateOrUpgradeSchema(Database& db) {
   if (StoredVersion(db) == kSchemaVersion) return;

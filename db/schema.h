@@ -71,18 +71,46 @@ inline constexpr std::array<std::string_view, 5> kStages = {
     stage::kPrepare, stage::kFit, stage::kScore, stage::kMetrics, stage::kIntervals};
 
 // Subsets of the labeled rows a metric is computed on: every row ("pooled"), the nominal rows
-// alone (the trigger's false-alarm rate), one family's positives or one (family, rho) cell's,
-// each with every nominal row.
+// alone (the trigger's false-alarm rate, and the audit's reference rows), one family's positives
+// or one (family, rho) cell's, each with every nominal row; and one predictor's predicted windows
+// (the predicted-dynamics audit).
 namespace subset {
 inline constexpr std::string_view kPooled = "pooled";
 inline constexpr std::string_view kNominal = "nominal";
 inline constexpr std::string_view kFamilyPrefix = "family:";
 inline constexpr std::string_view kCellPrefix = "cell:";
+// The predicted-dynamics audit: one predictor's 'predicted' windows (windows.source).
+inline constexpr std::string_view kPredictedPrefix = "predicted:";
 }  // namespace subset
+// Metric names beyond 'auc', 'ap', the counts and 'rate' (see the README's metrics table).
+namespace metric {
+// The operating-point metrics of the out-of-distribution literature (stats/metrics.h), perturbed
+// rows positive: FPR at the first ROC point with TPR >= 0.95 (no interpolation), the largest TPR
+// at FPR <= 0.05, AP with nominal rows retrieved and scores negated, AP itself, and the minimum
+// over thresholds of (FPR + FNR) / 2.
+inline constexpr std::string_view kFprAt95Tpr = "fpr_at_95tpr";
+inline constexpr std::string_view kTprAt5Fpr = "tpr_at_5fpr";
+inline constexpr std::string_view kAuprIn = "aupr_in";
+inline constexpr std::string_view kAuprOut = "aupr_out";
+inline constexpr std::string_view kDetectionError = "detection_error";
+// The predicted-dynamics audit, on subsets 'nominal' and 'predicted:<source>': the fraction of
+// rows whose score exceeds the channel's tau (tau_<channel>, the calibration quantile), the
+// median and the linear 0.95 quantile of the scores, and the row count.
+inline constexpr std::string_view kAboveTau = "above_tau";
+inline constexpr std::string_view kMedian = "median";
+inline constexpr std::string_view kQ95 = "q95";
+inline constexpr std::string_view kRows = "n_rows";
+}  // namespace metric
+inline constexpr std::array<std::string_view, 5> kOperatingPointMetrics = {
+    metric::kFprAt95Tpr, metric::kTprAt5Fpr, metric::kAuprIn, metric::kAuprOut,
+    metric::kDetectionError};
+
 // "family:<name>"
 std::string FamilySubset(std::string_view family);
 // "cell:<family>:<rho>" with rho printed in its shortest round-trip form.
 std::string CellSubset(std::string_view family, double rho);
+// "predicted:<source>"
+std::string PredictedSubset(std::string_view source);
 // The shortest decimal text that parses back to the same double.
 std::string ShortestDouble(double v);
 
@@ -90,6 +118,9 @@ std::string ShortestDouble(double v);
 // transaction). Throws DbError for a file written by a newer pcid.
 class Database;
 void CreateOrUpgradeSchema(Database& db);
+// The schema version a file records, without upgrading it: 0 for a file with no pcid schema.
+// Throws DbError for an unreadable version.
+int StoredSchemaVersion(Database& db);
 
 // A random RFC 4122 version-4 UUID, e.g. "0b7c...-4...-a...-...".
 std::string NewUuid();

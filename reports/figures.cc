@@ -220,8 +220,9 @@ Figure RolloutBars(db::Database& db, const RunFacts& facts) {
     double mean, sd;
   };
   std::vector<Bar> bars;
-  for (const char* p : {"ensemble", "history", "direct"}) {
+  for (const char* p : {"ensemble", "history", "direct", "variable_horizon"}) {
     const db::RolloutSummary r = db::RolloutStats(db, facts.run_id, p);
+    if (r.count == 0) continue;
     bars.push_back({p, r.mean, std::isnan(r.std) ? 0.0 : r.std});
   }
   double lo = 1e300, hi = 0;
@@ -231,7 +232,7 @@ Figure RolloutBars(db::Database& db, const RunFacts& facts) {
   if (!(lo < hi)) lo = 1e-6, hi = 1;
   lo = std::pow(10.0, std::floor(std::log10(lo)) - 1);
   hi = std::pow(10.0, std::ceil(std::log10(hi)));
-  Frame f{90, 20, 360, 260, 0, 3, lo, hi, false, true};
+  Frame f{90, 20, 120.0 * double(bars.size()), 260, 0, double(bars.size()), lo, hi, false, true};
   Axes(o, f, "", "RMSE_" + std::to_string(facts.horizon) + " (standardized, log scale)", 0, 4);
   for (std::size_t i = 0; i < bars.size(); ++i) {
     const double cx = f.X(double(i) + 0.5);
@@ -243,11 +244,70 @@ Figure RolloutBars(db::Database& db, const RunFacts& facts) {
         << "' x2='" << cx << "' y2='" << f.Y(bars[i].mean + bars[i].sd) << "' stroke='black'/>";
     }
     o << "<text x='" << cx << "' y='" << f.y0 + f.h + 30 << "' font-size='12' "
-      << "text-anchor='middle'>" << bars[i].name << " " << Num(bars[i].mean) << "</text>";
+      << "text-anchor='middle'>" << bars[i].name << "</text><text x='" << cx << "' y='"
+      << f.y0 + f.h + 44 << "' font-size='11' text-anchor='middle'>" << Num(bars[i].mean)
+      << "</text>";
   }
-  return {"rollouts", "Rollout RMSE by predictor", Svg(480, 330, o.str()),
+  return {"rollouts", "Rollout RMSE by predictor", Svg(120 + f.w, 330, o.str()),
           "Mean " + std::to_string(facts.horizon) +
               "-step rollout RMSE with one standard deviation (as the paper's Figure 3)."};
+}
+
+// The predicted-dynamics audit: per score channel, the fraction of the nominal test rows (grey)
+// and of each predictor's forecasts above the channel's tau, with their cluster-bootstrap
+// intervals, all from the metrics and intervals tables.
+Figure AuditBars(db::Database& db, const RunFacts& facts) {
+  const std::string prefix(db::subset::kPredictedPrefix), above(db::metric::kAboveTau);
+  std::vector<std::string> channels, groups = {std::string(db::subset::kNominal)};
+  for (const db::ChannelRow& c : facts.channels) {
+    if (c.kind != "score") continue;
+    const std::map<std::string, double> v = db::MetricBySubset(db, facts.run_id, c.channel, above);
+    if (v.size() < 2) continue;
+    channels.push_back(c.channel);
+    for (const auto& [subset, x] : v) {
+      if (subset.rfind(prefix, 0) == 0 &&
+          std::find(groups.begin(), groups.end(), subset) == groups.end()) {
+        groups.push_back(subset);
+      }
+    }
+  }
+  const double bar = 12, gap = 18, group_w = bar * double(groups.size()) + gap;
+  const double width = std::max(1.0, group_w * double(channels.size()));
+  Frame f{70, 20, width, 240, 0, width, 0.0, 1.0};
+  std::ostringstream o;
+  Axes(o, f, "", "fraction above tau", 0, 5);
+  for (std::size_t k = 0; k < channels.size(); ++k) {
+    const std::map<std::string, double> v =
+        db::MetricBySubset(db, facts.run_id, channels[k], above);
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      const auto it = v.find(groups[g]);
+      if (it == v.end() || std::isnan(it->second)) continue;
+      const double x = f.X(double(k) * group_w + gap / 2 + double(g) * bar);
+      o << "<rect x='" << x << "' y='" << f.Y(it->second) << "' width='" << bar - 1 << "' height='"
+        << f.Y(0) - f.Y(it->second) << "' fill='" << (g == 0 ? "#888" : kColors[(g - 1) % 8])
+        << "' fill-opacity='0.75'/>";
+      const db::IntervalValue iv = db::Interval(db, facts.run_id, channels[k], groups[g], above,
+                                                std::string(db::method::kClusterBootstrap));
+      if (std::isfinite(iv.lower) && std::isfinite(iv.upper)) {
+        o << "<line x1='" << x + bar / 2 << "' y1='" << f.Y(iv.lower) << "' x2='" << x + bar / 2
+          << "' y2='" << f.Y(iv.upper) << "' stroke='black'/>";
+      }
+    }
+    o << "<text x='" << f.X(double(k) * group_w + group_w / 2) << "' y='" << f.y0 + f.h + 16
+      << "' font-size='11' text-anchor='middle'>" << channels[k] << "</text>";
+  }
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    o << "<text x='" << f.x0 + f.w + 12 << "' y='" << 30 + 16 * g << "' font-size='11' fill='"
+      << (g == 0 ? "#666" : kColors[(g - 1) % 8]) << "'>"
+      << (g == 0 ? groups[g] : groups[g].substr(prefix.size())) << "</text>";
+  }
+  return {"audit", "Predicted-dynamics audit: forecasts above each channel's tau",
+          Svg(f.x0 + f.w + 150, 300, o.str()),
+          "Fraction of the nominal test rows (grey) and of each predictor's " +
+              std::to_string(facts.horizon) +
+              "-step forecasts, paired with the recorded commands, whose score exceeds the "
+              "channel's tau, with " +
+              facts.interval_phrase + "."};
 }
 
 }  // namespace
@@ -255,7 +315,7 @@ Figure RolloutBars(db::Database& db, const RunFacts& facts) {
 std::vector<Figure> BuildFigures(db::Database& db, const RunFacts& facts) {
   const double tau = db::Param(db, facts.run_id, "tau").value_or(1.0);
   return {Distributions(db, facts, tau), Detection(db, facts), Roc(db, facts),
-          RolloutBars(db, facts)};
+          RolloutBars(db, facts), AuditBars(db, facts)};
 }
 
 }  // namespace pcid::reports

@@ -11,7 +11,7 @@ namespace pcid::reports {
 
 // Score distributions per family with the threshold (as the paper's Figure 4), detection
 // fraction by family and rho (Figure 5), ROC curves of the run's score channels, rollout-RMSE
-// bars (Figure 3).
+// bars (Figure 3), and the predicted-dynamics audit's fractions above tau per predictor.
 std::vector<Figure> BuildFigures(db::Database& db, const RunFacts& facts);
 
 }  // namespace pcid::reports

@@ -1,8 +1,10 @@
 #include "reports/report.h"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -41,42 +43,91 @@ std::vector<db::ChannelRow> Scores(const RunFacts& f) {
   return out;
 }
 
+// The operating-point metrics (db/schema.h metric::) as Table 3 prints them, beside AUC and AP.
+const std::pair<std::string_view, const char*> kOperatingPointColumns[] = {
+    {db::metric::kFprAt95Tpr, "FPR@95TPR"},
+    {db::metric::kTprAt5Fpr, "TPR@5FPR"},
+    {db::metric::kAuprIn, "AUPR-In"},
+    {db::metric::kAuprOut, "AUPR-Out"},
+    {db::metric::kDetectionError, "Detection error"}};
+
 Table DetectionTable(db::Database& db, const RunFacts& f) {
   Table t{"table3_detection",
           "Detection of perturbed rows (paper Table 3), with intervals",
           {"Score", "ROC AUC", "AP", "AUC, DeLong (iid)", "AUC, BCa", "paper AUC", "paper AP"},
           {},
           ""};
+  for (const auto& [metric, header] : kOperatingPointColumns) t.header.push_back(header);
   const std::string pooled(db::subset::kPooled);
   for (const db::ChannelRow& c : Scores(f)) {
-    t.rows.push_back({Cell::Text(c.label), Stored(db, f, c.channel, pooled, "auc"),
-                      Stored(db, f, c.channel, pooled, "ap"),
-                      Stored(db, f, c.channel, pooled, "auc", db::method::kDeLong),
-                      Stored(db, f, c.channel, pooled, "auc", db::method::kBca),
-                      c.paper_auc ? Cell::Number(*c.paper_auc) : Cell::Text("-"),
-                      c.paper_ap ? Cell::Number(*c.paper_ap) : Cell::Text("-")});
+    std::vector<Cell> row = {Cell::Text(c.label),
+                             Stored(db, f, c.channel, pooled, "auc"),
+                             Stored(db, f, c.channel, pooled, "ap"),
+                             Stored(db, f, c.channel, pooled, "auc", db::method::kDeLong),
+                             Stored(db, f, c.channel, pooled, "auc", db::method::kBca),
+                             c.paper_auc ? Cell::Number(*c.paper_auc) : Cell::Text("-"),
+                             c.paper_ap ? Cell::Number(*c.paper_ap) : Cell::Text("-")};
+    for (const auto& [metric, header] : kOperatingPointColumns) {
+      row.push_back(Stored(db, f, c.channel, pooled, std::string(metric)));
+    }
+    t.rows.push_back(std::move(row));
   }
   t.note = "AUC and AP with " + f.interval_phrase +
            ". AP prevalence reference: " + Fixed(f.prevalence, 3) + " (" +
            std::to_string(f.positives) + " perturbed rows, " + std::to_string(f.negatives) +
            " nominal rows). The DeLong interval treats rows as independent; the gap to the "
            "cluster bootstrap is the effect of windows sharing episodes. Paper columns: the "
-           "point estimates of the paper's Table 3.";
+           "point estimates of the paper's Table 3. Operating-point metrics, perturbed rows "
+           "positive, with percentile intervals over the same replicates: FPR@95TPR is the FPR "
+           "at the first ROC point whose TPR >= 0.95 (no interpolation, as OpenOOD; the "
+           "ood-metrics package interpolates), TPR@5FPR the largest TPR at FPR <= 0.05, AUPR-In "
+           "the AP of the nominal rows with scores negated, AUPR-Out the AP, detection error the "
+           "minimum over thresholds of (FPR + FNR) / 2; tied scores form one ROC point.";
   return t;
+}
+
+// The paper's Table 1 rows, in its order: pcid instantiates each of them, then adds its own rows
+// (the physical plant, the composite trigger) as the stored catalogue names them.
+constexpr std::array<std::string_view, 4> kPaperTable1Rows = {
+    "Engineering constraint", "Empirical difference scale", "Transition residual / ensemble spread",
+    "Direct/composed consistency"};
+
+// The stored catalogue's Table 1 rows in report order: the paper's four, then every other row in
+// the order of its first channel.
+std::vector<std::string> Table1Order(const RunFacts& f) {
+  std::vector<std::string> rows(kPaperTable1Rows.begin(), kPaperTable1Rows.end());
+  for (const db::ChannelRow& c : f.channels) {
+    if (std::find(rows.begin(), rows.end(), c.table1_row) == rows.end()) {
+      rows.push_back(c.table1_row);
+    }
+  }
+  return rows;
 }
 
 Table SemanticsTable(const RunFacts& f) {
   Table t{"semantics",
           "What each channel supports and does not establish (paper Table 1)",
-          {"Channel", "Signal (Table 1 row)", "Definition", "Equation", "Supports",
+          {"Signal (Table 1 row)", "Channel", "Definition", "Equation", "Supports",
            "Does not establish"},
           {},
-          "Signal rows marked (pcid) extend the paper's Table 1; the PushT study of the paper "
-          "instantiates only the empirical-difference and learned-transition rows."};
-  for (const db::ChannelRow& c : f.channels) {
-    t.rows.push_back({Cell::Text(c.channel), Cell::Text(c.table1_row), Cell::Text(c.definition),
-                      Cell::Text(c.equation.empty() ? "-" : c.equation), Cell::Text(c.supports),
-                      Cell::Text(c.does_not_establish)});
+          "Every row of the paper's Table 1 with the channels this run instantiates (the PushT "
+          "study of the paper instantiates only the empirical-difference and learned-transition "
+          "rows); signal rows and channels marked (pcid) extend it. The text is the channel "
+          "catalogue stored with the run."};
+  for (const std::string& signal : Table1Order(f)) {
+    bool any = false;
+    for (const db::ChannelRow& c : f.channels) {
+      if (c.table1_row != signal) continue;
+      any = true;
+      t.rows.push_back({Cell::Text(signal), Cell::Text(c.channel), Cell::Text(c.definition),
+                        Cell::Text(c.equation.empty() ? "-" : c.equation), Cell::Text(c.supports),
+                        Cell::Text(c.does_not_establish)});
+    }
+    if (!any) {
+      t.rows.push_back({Cell::Text(signal), Cell::Text("-"),
+                        Cell::Text("not instantiated in this run"), Cell::Text("-"),
+                        Cell::Text("-"), Cell::Text("-")});
+    }
   }
   return t;
 }
@@ -106,13 +157,19 @@ Table RolloutTable(db::Database& db, const RunFacts& f) {
           {},
           "Ensemble: the member mean fed back (eq. 22). History: the H recent states, H preceding "
           "commands and the current command, rolled forward (eq. 21). Direct: all K states in "
-          "one call (eq. 21). Paper columns: its Section 5 (K = 32)."};
-  for (const auto& [p, paper] : PaperRollouts()) {
+          "one call (eq. 21). Variable-horizon (pcid): phi_l(z~_0, a~_{0:l-1}) for l = 1..K from "
+          "one call of the horizon-causal network behind the direct/composed check d_consist, "
+          "the l-step output seeing the first l commands only. Paper columns: its Section 5 "
+          "(K = 32)."};
+  for (const std::string p : {"ensemble", "history", "direct", "variable_horizon"}) {
     const db::RolloutSummary r = db::RolloutStats(db, f.run_id, p);
     if (r.count == 0) continue;
+    const auto paper = PaperRollouts().find(p);
+    const bool has_paper = paper != PaperRollouts().end();
     t.rows.push_back({Cell::Text(p), Cell::Number(r.mean, -1), Cell::Number(r.std, -1),
-                      Cell::Number(double(r.count), 0), Cell::Number(paper.first, 4),
-                      Cell::Number(paper.second, 4)});
+                      Cell::Number(double(r.count), 0),
+                      has_paper ? Cell::Number(paper->second.first, 4) : Cell::Text("-"),
+                      has_paper ? Cell::Number(paper->second.second, 4) : Cell::Text("-")});
   }
   return t;
 }
@@ -219,6 +276,84 @@ Table PlantTable(db::Database& db, const RunFacts& f) {
   return t;
 }
 
+// The predicted-dynamics audit's predictors: every 'predicted:<source>' subset with an above-tau
+// fraction stored, in name order.
+std::vector<std::string> AuditSources(db::Database& db, const RunFacts& f) {
+  std::set<std::string> out;
+  const std::string prefix(db::subset::kPredictedPrefix);
+  for (const db::ChannelRow& c : Scores(f)) {
+    for (const auto& [subset, v] :
+         db::MetricBySubset(db, f.run_id, c.channel, std::string(db::metric::kAboveTau))) {
+      if (subset.rfind(prefix, 0) == 0) out.insert(subset.substr(prefix.size()));
+    }
+  }
+  return {out.begin(), out.end()};
+}
+
+std::string AuditNote(db::Database& db, const RunFacts& f) {
+  std::string note =
+      "The title's question, asked of pcid's own predictors: each predictor's " +
+      std::to_string(f.horizon) +
+      "-step rollouts of the rollout test windows, paired with the recorded commands, are scored "
+      "as proposals (windows.role = 'predicted', windows.source = the predictor) with every "
+      "channel and the run's calibration. Above tau: the fraction of rows whose score exceeds "
+      "tau_<channel>, the calibration windows' operating point at the trigger's level, with " +
+      f.interval_phrase + "; the nominal test rows are the reference.";
+  for (const db::ChannelRow& c : f.channels) {
+    if (c.channel != "d_plant") continue;
+    const std::string above(db::metric::kAboveTau);
+    for (const std::string& source : AuditSources(db, f)) {
+      const std::optional<double> x =
+          db::Metric(db, f.run_id, c.channel, db::PredictedSubset(source), above);
+      if (!x) continue;
+      note += ' ';
+      note += Fixed(100 * *x, 1);
+      note += " % of the " + source + " predictor's forecasts break the identified plant law by ";
+      note += "more than tau_d_plant.";
+    }
+    if (const auto nominal =
+            db::Metric(db, f.run_id, c.channel, std::string(db::subset::kNominal), above)) {
+      note += " (Nominal test rows: " + Fixed(100 * *nominal, 1) + " %.)";
+    }
+    note += " The plant check d_plant supports: " + c.supports +
+            ". It does not establish: " + c.does_not_establish + ".";
+  }
+  return note;
+}
+
+Table AuditTable(db::Database& db, const RunFacts& f) {
+  Table t{"audit",
+          "Predicted-dynamics audit: can the predictors' forecasts exist under the identified "
+          "plant and the channels' references?",
+          {"Predictor", "Channel", "tau", "above tau", "nominal above tau", "median",
+           "nominal median", "q95", "nominal q95", "rows"},
+          {},
+          AuditNote(db, f)};
+  const std::string nominal(db::subset::kNominal);
+  const auto metric = [&](const std::string& ch, const std::string& subset, std::string_view m) {
+    return db::Metric(db, f.run_id, ch, subset, std::string(m)).value_or(std::nan(""));
+  };
+  for (const std::string& source : AuditSources(db, f)) {
+    const std::string subset = db::PredictedSubset(source);
+    for (const db::ChannelRow& c : Scores(f)) {
+      if (!db::Metric(db, f.run_id, c.channel, subset, std::string(db::metric::kAboveTau))) {
+        continue;
+      }
+      const std::string above(db::metric::kAboveTau);
+      t.rows.push_back({Cell::Text(source), Cell::Text(c.channel),
+                        Cell::Number(db::Param(db, f.run_id, "tau_" + c.channel).value_or(NAN), -1),
+                        Stored(db, f, c.channel, subset, above),
+                        Stored(db, f, c.channel, nominal, above),
+                        Cell::Number(metric(c.channel, subset, db::metric::kMedian), -1),
+                        Cell::Number(metric(c.channel, nominal, db::metric::kMedian), -1),
+                        Cell::Number(metric(c.channel, subset, db::metric::kQ95), -1),
+                        Cell::Number(metric(c.channel, nominal, db::metric::kQ95), -1),
+                        Cell::Number(metric(c.channel, subset, db::metric::kRows), 0)});
+    }
+  }
+  return t;
+}
+
 }  // namespace
 
 std::int64_t ResolveRun(db::Database& db, std::int64_t run_id) {
@@ -275,8 +410,9 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
                   {"code version", f.run.code_version},
                   {"started", f.run.started_at},
                   {"finished", f.run.finished_at}};
-  rep.tables = {DetectionTable(db, f), SemanticsTable(f), PairedTable(db, f),  RolloutTable(db, f),
-                FamilyTable(db, f),    CellTable(db, f),  TriggerTable(db, f), PlantTable(db, f)};
+  rep.tables = {DetectionTable(db, f), SemanticsTable(f),  PairedTable(db, f),
+                RolloutTable(db, f),   FamilyTable(db, f), CellTable(db, f),
+                TriggerTable(db, f),   PlantTable(db, f),  AuditTable(db, f)};
   if (figures) rep.figures = BuildFigures(db, f);
   return rep;
 }

@@ -73,9 +73,10 @@ struct RunFacts {
 };
 RunFacts ReadRunFacts(db::Database& db, std::int64_t run_id);
 
-// Builds the report of one run: the paper's Table 3 with episode-bootstrap intervals, each
-// channel's meaning (Table 1), paired differences, rollout RMSE, per-family AUC, detection by
-// family and rho, the trigger's operating point, the plant fit; with `figures`, the SVG figures.
+// Builds the report of one run: the paper's Table 3 with episode-bootstrap intervals and the
+// operating-point metrics, each channel's meaning under every row of Table 1, paired
+// differences, rollout RMSE, per-family AUC, detection by family and rho, the trigger's
+// operating point, the plant fit, the predicted-dynamics audit; with `figures`, the SVG figures.
 Report BuildReport(db::Database& db, std::int64_t run_id, bool figures);
 
 std::string RenderMarkdown(const Report& report);

@@ -23,6 +23,8 @@ pcid_test(protocol_test protocol_test.cc test_util.cc)
 add_dependencies(protocol_test pcid)
 pcid_test(predictors_test predictors_test.cc)
 pcid_test(monitor_test monitor_test.cc test_util.cc)
+# c_limit, the horizon-causal network and d_consist on hand-made cases.
+pcid_test(audit_test audit_test.cc)
 pcid_test(intervals_test intervals_test.cc)
 # The scikit-learn comparison runs tests/sklearn_roc_reference.py with this interpreter (one with
 # numpy and scikit-learn, e.g. Debian's python3-sklearn); it skips when either is missing.
@@ -41,3 +43,6 @@ pcid_test(citations_test citations_test.cc paper_refs.cc)
 pcid_test(replicate_test replicate_test.cc test_util.cc)
 pcid_test(compat_test compat_test.cc)
 pcid_test(float_fit_test float_fit_test.cc)
+# A 3-D simulated robot run end to end from zarr and from HDF5 holding the same frames.
+pcid_test(any_robot_test any_robot_test.cc test_util.cc)
+target_link_libraries(any_robot_test PRIVATE HDF5::HDF5)  # the test writes its HDF5 file

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "eval/app/run_command.h"
@@ -141,6 +142,24 @@ TEST(Config, RoundTripHoldsForEveryValidValue) {
     c.simulator.max_frames = c.simulator.min_frames + rng.UniformInt(0, 100);
     c.intervals.level = 0.5 + 0.49 * rng.Uniform();
     c.trigger.score = rng.Uniform() < 0.5 ? "d_rms" : "r_spread";
+    // d_consist's splits [h, k] must fit the drawn horizon (h + k <= K): 1 to 4 distinct ones.
+    c.consistency.splits.clear();
+    for (int q = 0, n = int(rng.UniformInt(1, 4)); q < n; ++q) {
+      const int h = int(rng.UniformInt(1, c.protocol.horizon - 1));
+      const std::vector<int> split = {h, int(rng.UniformInt(1, c.protocol.horizon - h))};
+      if (std::find(c.consistency.splits.begin(), c.consistency.splits.end(), split) ==
+          c.consistency.splits.end()) {
+        c.consistency.splits.push_back(split);
+      }
+    }
+    c.consistency.margin = 1.0 + rng.Uniform();
+    c.consistency.quantile = 0.5 + 0.5 * rng.Uniform();
+    c.variable_horizon.hidden = {int(rng.UniformInt(1, 64))};
+    c.variable_horizon.fit.l2 = rng.Uniform() * 1e-2;
+    c.limits.state_lower = {-rng.Uniform() * 100};
+    c.limits.state_upper = {1 + rng.Uniform() * 1000};
+    c.limits.max_step = rng.Uniform() < 0.5 ? 0.0 : rng.Uniform() * 50;
+    if (rng.Uniform() < 0.3) c.limits.command_lower = c.limits.command_upper = {};
     ValidateConfig(c, "trial");
     const Config back = ParseConfig(ToToml(c), "round trip");
     ASSERT_EQ(back, c) << "trial " << trial << "\n" << ToToml(c);

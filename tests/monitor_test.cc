@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -56,6 +57,20 @@ std::shared_ptr<const ModelSet> Shared(ModelSet m) {
   return std::make_shared<const ModelSet>(std::move(m));
 }
 
+// Scores equal channel by channel: an active channel's value exactly, an inactive one's (d_plant
+// with the plant off, d_consist without a variable-horizon predictor) NaN in both, which is how a
+// window records a channel its model set does not score.
+void ExpectSameScores(const WindowScores& a, const WindowScores& b, const ModelSet& models) {
+  const std::vector<ChannelId> active = ActiveChannels(models);
+  for (const ChannelInfo& c : ChannelCatalogue()) {
+    if (std::find(active.begin(), active.end(), c.id) != active.end()) {
+      EXPECT_EQ(a[c.id], b[c.id]) << c.name;
+    } else {
+      EXPECT_TRUE(std::isnan(a[c.id]) && std::isnan(b[c.id])) << c.name;
+    }
+  }
+}
+
 TEST(ChannelScorer, EnsembleStatisticsOnAHandComputedCase) {
   ChannelScorer scorer(Shared(HandModels()));
   Window w(ProposalShape{});
@@ -87,7 +102,10 @@ TEST(ChannelScorer, EnsembleStatisticsOnAHandComputedCase) {
   WindowScores derived = b;
   SetSpreadReference(2.0, derived);
   SetTrigger(ChannelId::kDRms, 0.25, derived);
-  EXPECT_EQ(derived.value, s.value);
+  // No variable-horizon predictor: d_consist is not scored and stays NaN; every other channel
+  // derived from the base scores equals Score's.
+  EXPECT_TRUE(std::isnan(s[ChannelId::kDConsist]));
+  ExpectSameScores(derived, s, scorer.models());
 }
 
 TEST(ChannelScorer, PlantResidualVanishesOnPlantTrajectoriesOnly) {
@@ -146,11 +164,11 @@ TEST(Monitor, CopiesShareTheModelsAndOutliveTheOriginal) {
   original.reset();
   ASSERT_FALSE(models.expired());  // the copy keeps them
   for (int repeat = 0; repeat < 3; ++repeat) {
-    EXPECT_EQ(copy->Score(p).scores.value, expected.value);
+    ExpectSameScores(copy->Score(p).scores, expected, copy->models());
   }
   Monitor assigned = *copy;
   assigned = Monitor(HandModels());
-  EXPECT_EQ(assigned.Score(p).scores.value, expected.value);
+  ExpectSameScores(assigned.Score(p).scores, expected, assigned.models());
   copy.reset();
   EXPECT_TRUE(models.expired());  // and the last owner frees them
 }
@@ -162,10 +180,15 @@ TEST(Monitor, ScoresAnyShapeAndRejectsWrongOnes) {
   const MonitorResult r = m3.Score(p3);
   EXPECT_TRUE(std::isfinite(r.scores[ChannelId::kDRms]));
   EXPECT_TRUE(std::isfinite(r.scores[ChannelId::kDPlant]));
-  // Commands of another dimension than the states are not position goals: no plant channel.
+  // Commands of another dimension than the states are not position goals: no plant channel; and
+  // the hand models have no variable-horizon predictor: no d_consist. Every other channel is on.
   const ProposalShape s72{7, 2, 16, 4};
   Monitor m72(HandModels(s72));
-  EXPECT_EQ(ActiveChannels(m72.models()).size(), kNumChannels - 1);
+  const std::vector<ChannelId> active = ActiveChannels(m72.models());
+  EXPECT_EQ(active.size(), kNumChannels - 2);
+  EXPECT_EQ(std::count(active.begin(), active.end(), ChannelId::kDPlant), 0);
+  EXPECT_EQ(std::count(active.begin(), active.end(), ChannelId::kDConsist), 0);
+  EXPECT_EQ(std::count(active.begin(), active.end(), ChannelId::kCLimit), 1);
   EXPECT_TRUE(std::isfinite(m72.Score(SomeProposal(s72)).scores[ChannelId::kU]));
   // Wrong shapes and non-finite values are errors, not undefined behaviour.
   const Proposal p2 = SomeProposal(ProposalShape{});

@@ -26,7 +26,7 @@ namespace {
 Config FastConfig(const std::string& db) {
   Config c = DefaultConfig();
   c.db = db;
-  for (PredictorOptions* p : {&c.ensemble, &c.history, &c.direct}) {
+  for (PredictorOptions* p : {&c.ensemble, &c.history, &c.direct, &c.variable_horizon}) {
     p->samples = 512;
     p->hidden = {8};
     p->fit.max_iterations = 5;
@@ -67,10 +67,41 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
       30);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'spread_calibration'"), 600);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'rollout'"), 50);
-  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM rollouts" + r), 150);
+  // Four predictors roll out every rollout window: ensemble, history, direct, variable_horizon.
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM rollouts" + r), 50 * 4);
+  // The audit: each rollout is a proposal of its own (role 'predicted', source its predictor).
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'predicted'"), 50 * 4);
+  EXPECT_EQ(Count(d, "SELECT COUNT(DISTINCT source) FROM windows" + r +
+                         " AND role = 'predicted' AND source IN ('ensemble', 'history', "
+                         "'direct', 'variable_horizon')"),
+            4);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r +
+                         " AND (role = 'predicted') != "
+                         "(source IS NOT NULL)"),
+            0);
+  // Every scored window, the predicted ones included, has every channel (plant and d_consist on).
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores JOIN windows USING (window_id)" + r),
-            (600 + 600 + 700 + 5250) * kNumChannels);
-  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r), 5 + 3);
+            (600 + 600 + 700 + 5250 + 50 * 4) * kNumChannels);
+  // c_limit and d_consist on every scored window (every role but the unscored rollout windows),
+  // and every predicted window with every channel.
+  for (const char* ch : {"c_limit", "d_consist"}) {
+    EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows w WHERE w.run_id = " + std::to_string(run) +
+                           " AND w.role != 'rollout' AND NOT EXISTS (SELECT 1 FROM scores s "
+                           "WHERE s.window_id = w.window_id AND s.channel = '" +
+                           ch + "' AND s.value IS NOT NULL)"),
+              0)
+        << ch;
+  }
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM (SELECT w.window_id FROM windows w JOIN scores s "
+                  "USING (window_id) WHERE w.run_id = " +
+                      std::to_string(run) +
+                      " AND w.role = 'predicted' GROUP BY w.window_id HAVING COUNT(*) = " +
+                      std::to_string(kNumChannels) + ")"),
+            50 * 4);
+  // 5 ensemble members, history, direct, variable_horizon and the plant law.
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r), 5 + 4);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r + " AND predictor = 'variable_horizon'"), 1);
   // The trigger fires on calibration windows exactly B - k times at most (ties can lower it).
   EXPECT_LE(Count(d, "SELECT SUM(value) FROM labeled_scores" + r +
                          " AND role = 'calibration' AND channel = 'trigger'"),
@@ -223,6 +254,52 @@ TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
     EXPECT_EQ(metric("family:shift", "auc"), stats::RocAuc(shift_pos, neg));
     EXPECT_DOUBLE_EQ(metric("pooled", "prevalence"), 5250.0 / 5950.0);
     EXPECT_EQ(metric("cell:shift:2.5", "n_pos"), 175);
+    // The operating-point metrics, pooled and per family, are the stats functions' over the
+    // same rows.
+    const std::pair<const std::string, const std::vector<double>*> subsets[] = {
+        {"pooled", &pos}, {"family:shift", &shift_pos}};
+    for (const auto& [subset, p] : subsets) {
+      EXPECT_EQ(metric(subset, "fpr_at_95tpr"), stats::FprAtTpr(*p, neg, 0.95)) << subset;
+      EXPECT_EQ(metric(subset, "tpr_at_5fpr"), stats::TprAtFpr(*p, neg, 0.05)) << subset;
+      EXPECT_EQ(metric(subset, "aupr_in"), stats::AuprIn(*p, neg)) << subset;
+      EXPECT_EQ(metric(subset, "aupr_out"), stats::AveragePrecision(*p, neg)) << subset;
+      EXPECT_EQ(metric(subset, "detection_error"), stats::DetectionError(*p, neg)) << subset;
+    }
+  }
+  // And per cell, for every channel the cell has, with an interval around each estimate.
+  EXPECT_EQ(Count(store.db(), "SELECT COUNT(*) FROM metrics WHERE run_id = " + std::to_string(run) +
+                                  " AND subset LIKE 'cell:%' AND metric = 'detection_error'"),
+            Count(store.db(), "SELECT COUNT(*) FROM metrics WHERE run_id = " + std::to_string(run) +
+                                  " AND subset LIKE 'cell:%' AND metric = 'auc'"));
+  EXPECT_EQ(
+      Count(store.db(), "SELECT COUNT(*) FROM intervals WHERE run_id = " + std::to_string(run) +
+                            " AND method = 'cluster_bootstrap' AND metric IN "
+                            "('fpr_at_95tpr', 'tpr_at_5fpr', 'aupr_in', 'aupr_out', "
+                            "'detection_error') AND NOT (lower <= estimate AND estimate "
+                            "<= upper)"),
+      0);
+  // The audit's metrics: per predictor, the fraction of its predicted rows above tau_<channel>,
+  // their median and count, from the stored rows.
+  for (const char* source : {"ensemble", "history", "direct", "variable_horizon"}) {
+    const double tau = *store.Param(run, "tau_d_plant");
+    std::vector<double> v;
+    db::Statement st = store.db().Prepare(
+        "SELECT s.value FROM scores s JOIN windows w USING (window_id) WHERE w.run_id = ? AND "
+        "w.role = 'predicted' AND w.source = ? AND s.channel = 'd_plant'");
+    st.Bind(1, run).Bind(2, source);
+    while (st.Step()) v.push_back(st.ColumnDouble(0));
+    ASSERT_EQ(v.size(), 50u) << source;
+    double above = 0;
+    for (double x : v) above += x > tau;
+    db::Statement q = store.db().Prepare(
+        "SELECT metric, value FROM metrics WHERE run_id = ? AND channel = 'd_plant' AND subset = "
+        "?");
+    q.Bind(1, run).Bind(2, db::PredictedSubset(source));
+    std::map<std::string, double> m;
+    while (q.Step()) m[q.ColumnText(0)] = q.ColumnDouble(1);
+    EXPECT_EQ(m.at("above_tau"), above / 50.0) << source;
+    EXPECT_EQ(m.at("median"), stats::QuantileLinear(v, 0.5)) << source;
+    EXPECT_EQ(m.at("n_rows"), 50.0) << source;
   }
   // The goal edits leave positions untouched, so on the shift family the state channel ranks
   // perturbed rows like nominal ones (AUC near chance) while the command channel detects them.

@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "eval/app/run_command.h"
@@ -20,7 +22,7 @@ eval::Config Fast(const std::string& db) {
   eval::Config c = eval::DefaultConfig();
   c.db = db;
   c.simulator.episodes = 60;
-  for (eval::PredictorOptions* p : {&c.ensemble, &c.history, &c.direct}) {
+  for (eval::PredictorOptions* p : {&c.ensemble, &c.history, &c.direct, &c.variable_horizon}) {
     p->samples = 512;
     p->hidden = {8};
     p->fit.max_iterations = 5;
@@ -117,7 +119,9 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
   db::Database d(db_path);
   const std::string r = std::to_string(run_);
   const auto table3 = ReadCsv(*dir_ + "/csv/table3_detection.csv");
-  ASSERT_EQ(table3.size(), 7u);
+  // One row per score channel: u, d_rms, r_spread, r_state, d_max, r_cmd, d_plant, c_limit and
+  // d_consist.
+  ASSERT_EQ(table3.size(), 9u);
   const std::map<std::string, std::string> label_to_channel = {
       {"Transition RMSE d_rms", "d_rms"},
       {"Heterogeneous maximum d_max", "d_max"},
@@ -142,6 +146,14 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
     st.Bind(1, run_).Bind(2, ch);
     while (st.Step()) (st.ColumnInt(0) ? pos : neg).push_back(st.ColumnDouble(1));
     EXPECT_NEAR(std::stod(row.at("AP")), stats::AveragePrecision(pos, neg), 1e-12) << ch;
+    // The operating-point metrics beside them, from the same rows.
+    EXPECT_NEAR(std::stod(row.at("FPR@95TPR")), stats::FprAtTpr(pos, neg, 0.95), 1e-12) << ch;
+    EXPECT_NEAR(std::stod(row.at("TPR@5FPR")), stats::TprAtFpr(pos, neg, 0.05), 1e-12) << ch;
+    EXPECT_NEAR(std::stod(row.at("AUPR-In")), stats::AuprIn(pos, neg), 1e-12) << ch;
+    EXPECT_NEAR(std::stod(row.at("AUPR-Out")), stats::AveragePrecision(pos, neg), 1e-12) << ch;
+    EXPECT_NEAR(std::stod(row.at("Detection error")), stats::DetectionError(pos, neg), 1e-12) << ch;
+    EXPECT_LE(std::stod(row.at("FPR@95TPR lower")), std::stod(row.at("FPR@95TPR")));
+    EXPECT_GE(std::stod(row.at("FPR@95TPR upper")), std::stod(row.at("FPR@95TPR")));
     // Interval bounds are the stored ones.
     EXPECT_EQ(std::stod(row.at("ROC AUC lower")),
               Sql(d, "SELECT lower FROM intervals WHERE run_id = " + r + " AND channel = '" + ch +
@@ -151,7 +163,8 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
     EXPECT_GT(std::stod(row.at("ROC AUC upper")), std::stod(row.at("ROC AUC")));
   }
   const auto rollouts = ReadCsv(*dir_ + "/csv/rollout_rmse.csv");
-  ASSERT_EQ(rollouts.size(), 3u);
+  ASSERT_EQ(rollouts.size(), 4u);  // ensemble, history, direct, variable_horizon
+  EXPECT_EQ(rollouts.back().at("Predictor"), "variable_horizon");
   for (const auto& row : rollouts) {
     EXPECT_NEAR(std::stod(row.at("mean")),
                 Sql(d, "SELECT AVG(rmse) FROM rollouts WHERE run_id = " + r + " AND predictor = '" +
@@ -205,6 +218,92 @@ TEST_F(ReportsTest, MarkdownAndLatexCarryTheTablesAndSemantics) {
   EXPECT_THROW(reports::WriteReport(db_path, run_, "pdf", *dir_ + "/x"), std::invalid_argument);
 }
 
+// Table 1 lists every row of the paper's Table 1, in its order, with the channels pcid
+// instantiates for it and their stored supports / does-not-establish text, then pcid's rows.
+TEST_F(ReportsTest, Table1HasEveryPaperRowAndEveryChannel) {
+  const std::string db_path = *dir_ + "/r.sqlite";
+  reports::WriteReport(db_path, run_, "csv", *dir_ + "/csv-t1");
+  db::Database d(db_path);
+  const auto rows = ReadCsv(*dir_ + "/csv-t1/semantics.csv");
+  std::vector<std::string> signals;
+  for (const auto& row : rows) {
+    if (signals.empty() || signals.back() != row.at("Signal (Table 1 row)")) {
+      signals.push_back(row.at("Signal (Table 1 row)"));
+    }
+  }
+  const std::vector<std::string> paper = {"Engineering constraint", "Empirical difference scale",
+                                          "Transition residual / ensemble spread",
+                                          "Direct/composed consistency"};
+  ASSERT_GE(signals.size(), paper.size() + 1);
+  EXPECT_EQ(std::vector<std::string>(signals.begin(), signals.begin() + 4), paper);
+  EXPECT_NE(std::find(signals.begin(), signals.end(), "Physical plant (pcid)"), signals.end());
+  EXPECT_EQ(double(rows.size()),
+            Sql(d, "SELECT COUNT(*) FROM channels WHERE run_id = " + std::to_string(run_)));
+  for (const auto& row : rows) {
+    const std::string ch = row.at("Channel");
+    EXPECT_EQ(Sql(d, "SELECT COUNT(*) FROM channels WHERE run_id = " + std::to_string(run_) +
+                         " AND channel = '" + ch + "' AND table1_row = '" +
+                         row.at("Signal (Table 1 row)") + "'"),
+              1.0)
+        << ch;
+    EXPECT_FALSE(row.at("Supports").empty()) << ch;
+    EXPECT_FALSE(row.at("Does not establish").empty()) << ch;
+  }
+  const auto is = [&](const std::string& ch, const std::string& signal) {
+    return std::any_of(rows.begin(), rows.end(), [&](const auto& r) {
+      return r.at("Channel") == ch && r.at("Signal (Table 1 row)") == signal;
+    });
+  };
+  EXPECT_TRUE(is("c_limit", "Engineering constraint"));
+  EXPECT_TRUE(is("d_consist", "Direct/composed consistency"));
+  EXPECT_TRUE(is("d_plant", "Physical plant (pcid)"));
+}
+
+// The audit table's numbers are SQL over the predicted and nominal score rows: per predictor and
+// channel, the fraction above the stored tau, the median, and the row count; the interval is the
+// stored one.
+TEST_F(ReportsTest, AuditNumbersEqualSqlOverThePredictedRows) {
+  const std::string db_path = *dir_ + "/r.sqlite";
+  reports::WriteReport(db_path, run_, "csv", *dir_ + "/csv-audit");
+  db::Database d(db_path);
+  const std::string r = std::to_string(run_);
+  const auto rows = ReadCsv(*dir_ + "/csv-audit/audit.csv");
+  // Four predictors times the nine score channels.
+  ASSERT_EQ(rows.size(), 4u * 9u);
+  std::set<std::string> predictors;
+  for (const auto& row : rows) {
+    const std::string ch = row.at("Channel"), src = row.at("Predictor");
+    predictors.insert(src);
+    const std::string tau =
+        "(SELECT value FROM run_params WHERE run_id = " + r + " AND name = 'tau_" + ch + "')";
+    const std::string of = " FROM scores s JOIN windows w USING (window_id) WHERE w.run_id = " + r +
+                           " AND s.channel = '" + ch + "' AND w.role = 'predicted' AND " +
+                           "w.source = '" + src + "'";
+    EXPECT_NEAR(std::stod(row.at("above tau")), Sql(d, "SELECT AVG(s.value > " + tau + ")" + of),
+                1e-12)
+        << src << " " << ch;
+    EXPECT_EQ(std::stod(row.at("rows")), Sql(d, "SELECT COUNT(*)" + of)) << src << " " << ch;
+    EXPECT_NEAR(std::stod(row.at("nominal above tau")),
+                Sql(d, "SELECT AVG(value > " + tau + ") FROM labeled_scores WHERE run_id = " + r +
+                           " AND channel = '" + ch + "' AND role = 'nominal'"),
+                1e-12)
+        << ch;
+    std::vector<double> v;
+    db::Statement st = d.Prepare("SELECT s.value" + of);
+    while (st.Step()) v.push_back(st.ColumnDouble(0));
+    const double median = stats::QuantileLinear(v, 0.5);
+    EXPECT_NEAR(std::stod(row.at("median")), median, 1e-12 * std::max(1.0, std::abs(median)));
+    EXPECT_EQ(std::stod(row.at("above tau lower")),
+              Sql(d, "SELECT lower FROM intervals WHERE run_id = " + r + " AND channel = '" + ch +
+                         "' AND subset = 'predicted:" + src +
+                         "' AND metric = 'above_tau' AND method = 'cluster_bootstrap'"));
+    EXPECT_LE(std::stod(row.at("above tau lower")), std::stod(row.at("above tau")));
+    EXPECT_GE(std::stod(row.at("above tau upper")), std::stod(row.at("above tau")));
+  }
+  EXPECT_EQ(predictors,
+            (std::set<std::string>{"direct", "ensemble", "history", "variable_horizon"}));
+}
+
 TEST_F(ReportsTest, HtmlRendersInHeadlessChromium) {
   const std::string chromium = "/usr/bin/chromium";
   if (!std::filesystem::exists(chromium)) {
@@ -227,7 +326,7 @@ TEST_F(ReportsTest, HtmlRendersInHeadlessChromium) {
   std::ifstream in(dom);
   const std::string rendered((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(rendered.find("data-rendered=\"ok\""), std::string::npos) << rendered.substr(0, 400);
-  EXPECT_NE(rendered.find("data-figures=\"4/4\""), std::string::npos);
+  EXPECT_NE(rendered.find("data-figures=\"5/5\""), std::string::npos);
   EXPECT_EQ(rendered.find("data-error=\""), std::string::npos);  // set by window.onerror
   ASSERT_EQ(std::system(("timeout 120 " + chromium + flags +
                          "--window-size=1200,2400 --screenshot=" + shot + " file://" + html[0] +

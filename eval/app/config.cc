@@ -66,6 +66,14 @@ void Write(const T& value, const std::string& name, toml::table& t) {
     t.insert_or_assign(name, static_cast<std::int64_t>(value));  // seeds are <= 2^63 - 1
   } else if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
     t.insert_or_assign(name, static_cast<std::int64_t>(value));
+  } else if constexpr (std::is_same_v<T, std::vector<std::vector<int>>>) {
+    toml::array outer;  // e.g. consistency.splits = [[8, 8], [16, 16]]
+    for (const std::vector<int>& row : value) {
+      toml::array inner;
+      for (int x : row) inner.push_back(static_cast<std::int64_t>(x));
+      outer.push_back(std::move(inner));
+    }
+    t.insert_or_assign(name, std::move(outer));
   } else if constexpr (std::is_same_v<T, std::vector<int>> ||
                        std::is_same_v<T, std::vector<double>> ||
                        std::is_same_v<T, std::vector<std::string>>) {
@@ -288,6 +296,23 @@ void AddPredictorKeys(std::vector<Key>& keys) {
       keys, "history", [](auto& c) -> auto& { return c.history; });
   AddPredictor(
       keys, "direct", [](auto& c) -> auto& { return c.direct; });
+  AddPredictor(
+      keys, "variable_horizon", [](auto& c) -> auto& { return c.variable_horizon; });
+}
+
+void AddConsistencyKeys(std::vector<Key>& keys) {
+  PCID_KEY("consistency", "enabled", consistency.enabled);
+  PCID_KEY("consistency", "splits", consistency.splits);
+  PCID_KEY("consistency", "margin", consistency.margin);
+  PCID_KEY("consistency", "quantile", consistency.quantile);
+}
+
+void AddLimitKeys(std::vector<Key>& keys) {
+  PCID_KEY("limits", "state_lower", limits.state_lower);
+  PCID_KEY("limits", "state_upper", limits.state_upper);
+  PCID_KEY("limits", "command_lower", limits.command_lower);
+  PCID_KEY("limits", "command_upper", limits.command_upper);
+  PCID_KEY("limits", "max_step", limits.max_step);
 }
 
 void AddPlantKeys(std::vector<Key>& keys) {
@@ -336,7 +361,9 @@ std::vector<Key> BuildKeys() {
   AddScoresKeys(keys);
   AddProtocolKeys(keys);
   AddPredictorKeys(keys);
+  AddConsistencyKeys(keys);
   AddPlantKeys(keys);
+  AddLimitKeys(keys);
   AddChannelKeys(keys);
   AddTriggerKeys(keys);
   AddRolloutKeys(keys);

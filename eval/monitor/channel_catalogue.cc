@@ -7,6 +7,8 @@ namespace {
 
 constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
 
+constexpr std::string_view kConstraint = "Engineering constraint";
+constexpr std::string_view kConsistency = "Direct/composed consistency";
 constexpr std::string_view kEmpirical = "Empirical difference scale";
 constexpr std::string_view kTransition = "Transition residual / ensemble spread";
 constexpr std::string_view kPlant = "Physical plant (pcid)";
@@ -22,6 +24,12 @@ constexpr std::string_view kTransitionNot =
     "velocity";
 
 }  // namespace
+
+const std::array<std::string_view, 6>& Table1Rows() {
+  static const std::array<std::string_view, 6> k = {kConstraint,  kEmpirical, kTransition,
+                                                    kConsistency, kPlant,     kComposite};
+  return k;
+}
 
 const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
   static const std::array<ChannelInfo, kNumChannels> k = {{
@@ -61,6 +69,23 @@ const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
        "anything about the T-block, contact or task success; that the law holds off the data it "
        "was identified on; safety",
        false, false, kNone, kNone},
+      {ChannelId::kCLimit, ChannelKind::kScore, "c_limit", "Engineering constraint c_limit (pcid)",
+       "max over states, commands and steps of the declared limits' violations in data units, "
+       "each normalised by its limit's scale: max(0, lo - x, x - hi) / (hi - lo) per coordinate, "
+       "max(0, ||z_{i+1} - z_i|| - D) / D per step; 0 when no declared limit is violated",
+       "", kConstraint,
+       "a specified state or command violates that constraint under the chosen model and state "
+       "estimate",
+       "complete safety, correct state estimation, or inevitable task failure", false, false, kNone,
+       kNone},
+      {ChannelId::kDConsist, ChannelKind::kScore, "d_consist",
+       "Direct/composed consistency d_consist (pcid)",
+       "max_{(h,k)} max_s ||phi_{h+k}(z~_s, a~_{s:s+h+k-1}) - phi_k(phi_h(z~_s, a~_{s:s+h-1}), "
+       "a~_{s+h:s+h+k-1})|| / eps_{h,k}, phi the variable-horizon direct predictor, eps_{h,k} = "
+       "margin Q_q(V_{h,k}) + eps over the spread-calibration windows",
+       "eq. 1", kConsistency,
+       "direct and composed calls of the same variable-horizon predictor disagree",
+       "violation of a physical law or an unsafe task outcome", false, false, kNone, kNone},
       {ChannelId::kTrigger, ChannelKind::kDecision, "trigger", "Trigger (selected score > tau)",
        "1 if the selected score exceeds tau = d_(k) over the B calibration windows, k = 1 + "
        "ceil(0.95 (B - 1))",

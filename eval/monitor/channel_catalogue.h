@@ -23,6 +23,8 @@ enum class ChannelId : int {
   kDMax,
   kRCmd,
   kDPlant,
+  kCLimit,
+  kDConsist,
   kTrigger,
   kRz1,
   kRz2,
@@ -32,7 +34,7 @@ enum class ChannelId : int {
   kRPair,
   kTriggerS1,
 };
-inline constexpr std::size_t kNumChannels = 15;
+inline constexpr std::size_t kNumChannels = 17;
 
 // How reports treat a channel: a score of its own (summary tables), a component of one (the
 // diagnostic-vector entries rz1..ra2 and r_pair), or a decision (the binary trigger).
@@ -46,7 +48,7 @@ struct ChannelInfo {
   std::string_view label;       // as reports print it
   std::string_view definition;  // the formula, in plain text
   std::string_view equation;    // the paper's equation(s), e.g. "eq. 13" for d_rms; "" for pcid's
-  std::string_view table1_row;  // the paper's Table 1 row, or pcid's extension row
+  std::string_view table1_row;  // the paper's Table 1 row (kTable1Rows), or pcid's extension row
   std::string_view supports;
   std::string_view does_not_establish;
   bool diagnostic_vector;  // one of the eight entries of g(q) (paper section 3.3)
@@ -54,6 +56,11 @@ struct ChannelInfo {
   double paper_auc;        // the paper's Table 3 point estimate, NaN if not reported
   double paper_ap;
 };
+
+// The signal rows channels belong to, in report order: the paper's Table 1 rows (engineering
+// constraint, empirical difference scale, transition residual / ensemble spread, direct/composed
+// consistency), then pcid's physical plant row and the composite trigger.
+const std::array<std::string_view, 6>& Table1Rows();
 
 const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue();
 const ChannelInfo& Info(ChannelId id);

@@ -15,6 +15,10 @@ void SetSpreadReference(double c_sr, WindowScores& s) {
   s[ChannelId::kTriggerS1] = s[ChannelId::kDMax] > 1.0 ? 1.0 : 0.0;
 }
 
+void SetConsistencyReference(const std::vector<double>& tolerance, WindowScores& s) {
+  s[ChannelId::kDConsist] = ConsistencyScore(s.max_delta.data(), tolerance);
+}
+
 void SetTrigger(ChannelId channel, double tau, WindowScores& s) {
   s[ChannelId::kTrigger] = s[channel] > tau ? 1.0 : 0.0;
 }
@@ -23,6 +27,7 @@ std::vector<ChannelId> ActiveChannels(const ModelSet& models) {
   std::vector<ChannelId> out;
   for (const ChannelInfo& c : ChannelCatalogue()) {
     if (c.id == ChannelId::kDPlant && !models.plant.enabled) continue;
+    if (c.id == ChannelId::kDConsist && !models.consistency.enabled) continue;
     out.push_back(c.id);
   }
   return out;
@@ -55,6 +60,9 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
   var_.resize(dz, K);
   preds_.assign(m_->ensemble.size(), Eigen::MatrixXd(dz, K));
   e_sr_.resize(K);
+  z_raw_.resize(shape.states(), dz);
+  a_raw_.resize(K, shape.command_dim);
+  if (m_->consistency.enabled) consistency_.emplace(*m_);
 }
 
 void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
@@ -101,6 +109,16 @@ double ChannelScorer::PlantResidual(const Window& w) const {
   return std::sqrt(worst);
 }
 
+// The window back in data units (the Standardizer's inverse), then limits.h.
+double ChannelScorer::LimitViolation(const Window& w) {
+  const Standardizer& s = m_->standardizer;
+  z_raw_ = ((w.z.array().rowwise() * (s.z_std.array() + s.epsilon)).rowwise() + s.z_mean.array())
+               .matrix();
+  a_raw_ = ((w.a.array().rowwise() * (s.a_std.array() + s.epsilon)).rowwise() + s.a_mean.array())
+               .matrix();
+  return LimitScore(m_->limits, z_raw_, a_raw_);
+}
+
 WindowScores ChannelScorer::ScoreBase(const Window& w) {
   WindowScores out;
   out.value.fill(std::numeric_limits<double>::quiet_NaN());
@@ -115,12 +133,15 @@ WindowScores ChannelScorer::ScoreBase(const Window& w) {
   out[ChannelId::kRPair] = e.r_pair;
   ScoreEnsemble(w, out);
   if (m_->plant.enabled) out[ChannelId::kDPlant] = PlantResidual(w);
+  out[ChannelId::kCLimit] = LimitViolation(w);
+  if (consistency_) consistency_->Evaluate(w, out.max_delta.data());
   return out;
 }
 
 WindowScores ChannelScorer::Score(const Window& w) {
   WindowScores out = ScoreBase(w);
   SetSpreadReference(m_->c_sr, out);
+  if (consistency_) SetConsistencyReference(m_->consistency.tolerance, out);
   SetTrigger(trigger_channel_, m_->tau, out);
   return out;
 }

@@ -1,5 +1,6 @@
 // Every score channel of a proposal window, r_state to the trigger (paper section 3, eqs. 6-18),
-// plus the plant channel.
+// plus the plant channel, the engineering-constraint channel and the direct/composed consistency
+// channel: every row of the paper's Table 1.
 // What each channel supports and what it does not establish (the paper's Table 1) is in the
 // channel catalogue (channel_catalogue.h), next to its definition; in short:
 //
@@ -25,14 +26,25 @@
 //              channels). Does not establish: anything about the T-block, contact or task
 //              success; that the law holds off its data; safety.
 //
+//   c_limit    the largest violation of the declared limits in data units, each normalised by
+//              its limit's scale, 0 when none (limits.h). Supports: a specified state or command
+//              violates that constraint under the chosen model and state estimate. Does not
+//              establish: complete safety, correct state estimation, or inevitable task failure.
+//
+//   d_consist  max_{(h,k)} max_s Delta_{h,k,s} / eps_{h,k}, Delta the direct/composed residual
+//              of the variable-horizon predictor along the proposal (eq. 1; consistency.h).
+//              Supports: direct and composed calls of the same variable-horizon predictor
+//              disagree. Does not establish: violation of a physical law or an unsafe task outcome.
+//
 //   d_max      max{r_state, r_cmd, r_spread}                                              (eq. 16)
 //   trigger    1 if the selected score exceeds tau = d_(k) over the calibration windows, k = 1 +
 //              ceil(0.95 (B - 1)) (eqs. 17-18); a calibration-sample operating point, not a
 //              conformal guarantee.
 //
-// Scoring runs in two steps, because r_spread, d_max and the trigger depend on calibration that is
-// itself computed from scores: ChannelScorer::ScoreBase computes every channel that needs no
-// calibration (and max_i e^sr_i); SetSpreadReference and SetTrigger then derive the rest.
+// Scoring runs in two steps, because r_spread, d_consist, d_max and the trigger depend on
+// calibration that is itself computed from scores: ChannelScorer::ScoreBase computes every channel
+// that needs no calibration (and max_i e^sr_i, max_s Delta_{h,k,s} per split);
+// SetSpreadReference, SetConsistencyReference and SetTrigger then derive the rest.
 #pragma once
 
 #include <Eigen/Core>
@@ -43,6 +55,7 @@
 #include <vector>
 
 #include "eval/monitor/channel_catalogue.h"
+#include "eval/monitor/consistency.h"
 #include "eval/monitor/empirical.h"
 #include "eval/monitor/models.h"
 #include "eval/monitor/window.h"
@@ -52,6 +65,8 @@ namespace pcid::eval {
 struct WindowScores {
   std::array<double, kNumChannels> value{};
   double max_e_sr = 0.0;  // max_i e^sr_i before division by c_sr
+  // max_s Delta_{h,k,s} per split before division by eps_{h,k} (consistency.h)
+  std::array<double, kMaxConsistencySplits> max_delta{};
 
   double operator[](ChannelId id) const { return value[Index(id)]; }
   double& operator[](ChannelId id) { return value[Index(id)]; }
@@ -60,11 +75,13 @@ struct WindowScores {
 // r_spread = max_e_sr / c_sr (eq. 14), d_max = max{r_state, r_cmd, r_spread} (eq. 16), and the
 // legacy fixed-threshold trigger_s1 = 1 if d_max > 1 (the archived script's S = 1).
 void SetSpreadReference(double c_sr, WindowScores& scores);
+// d_consist = max_q max_delta[q] / tolerance[q] (consistency.h).
+void SetConsistencyReference(const std::vector<double>& tolerance, WindowScores& scores);
 // trigger = 1 if scores[channel] > tau else 0 (eq. 18).
 void SetTrigger(ChannelId channel, double tau, WindowScores& scores);
 
 // The channels a model set scores, in catalogue order: every channel, but d_plant only when the
-// plant is on.
+// plant is on and d_consist only with a variable-horizon predictor.
 std::vector<ChannelId> ActiveChannels(const ModelSet& models);
 
 // Scores standardized windows with one model set, which it shares (copies of a scorer share the
@@ -74,17 +91,21 @@ class ChannelScorer {
  public:
   explicit ChannelScorer(std::shared_ptr<const ModelSet> models);
 
-  // Every channel needing no calibration; r_spread, d_max and trigger are NaN.
+  // Every channel needing no calibration; r_spread, d_consist, d_max and trigger are NaN.
   WindowScores ScoreBase(const Window& w);
-  // Every channel, with the model set's c_sr and tau.
+  // Every channel, with the model set's c_sr, consistency tolerances and tau.
   WindowScores Score(const Window& w);
   // e^sr_i, i = 0..K-1, of the last scored window (eq. 11).
   const Eigen::Array<double, 1, Eigen::Dynamic>& e_sr() const { return e_sr_; }
+  // Delta_{h,k,s} of the last scored window, split q (consistency.h); only with a
+  // variable-horizon predictor.
+  const Eigen::ArrayXd& delta(std::size_t q) const { return consistency_->values(q); }
   const ModelSet& models() const { return *m_; }
 
  private:
   void ScoreEnsemble(const Window& w, WindowScores& out);
   double PlantResidual(const Window& w) const;
+  double LimitViolation(const Window& w);
 
   std::shared_ptr<const ModelSet> m_;
   ChannelId trigger_channel_;
@@ -97,6 +118,8 @@ class ChannelScorer {
   std::vector<Eigen::MatrixXd> preds_;
   Eigen::Array<double, 1, Eigen::Dynamic> e_sr_;
   predictors::Mlp::Workspace ws_;
+  Eigen::MatrixXd z_raw_, a_raw_;  // the window in data units, for c_limit
+  std::optional<ConsistencyEvaluator> consistency_;
 };
 
 }  // namespace pcid::eval

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "eval/monitor/channel_catalogue.h"
+#include "predictors/causal_mlp.h"
 
 namespace pcid::eval {
 namespace {
@@ -124,6 +125,25 @@ bool FiniteRow(const Eigen::RowVectorXd& v, int size, bool positive) {
   return !positive || (v.array() >= 0).all();
 }
 
+json LimitsToJson(const ConstraintLimits& l) {
+  return json{{"state_lower", l.state_lower},
+              {"state_upper", l.state_upper},
+              {"command_lower", l.command_lower},
+              {"command_upper", l.command_upper},
+              {"max_step", l.max_step}};
+}
+
+json ConsistencyToJson(const ConsistencyModel& c) {
+  json j{{"enabled", c.enabled}};
+  if (!c.enabled) return j;
+  json splits = json::array();
+  for (const ConsistencySplit& s : c.splits) splits.push_back({s.h, s.k});
+  j["network"] = NetToJson(c.net);
+  j["splits"] = splits;
+  j["tolerance"] = c.tolerance;
+  return j;
+}
+
 json ToJson(const ModelSet& m) {
   json ensemble = json::array();
   for (const NetModel& n : m.ensemble) ensemble.push_back(NetToJson(n));
@@ -154,6 +174,8 @@ json ToJson(const ModelSet& m) {
         {"kv", m.plant.kv},
         {"control_hz", m.plant.options.control_hz},
         {"substeps", m.plant.options.substeps}}},
+      {"limits", LimitsToJson(m.limits)},
+      {"variable_horizon", ConsistencyToJson(m.consistency)},
       {"channels", {{"lambda", m.lambda}, {"c_sr", m.c_sr}}},
       {"trigger", {{"score", m.trigger_score}, {"tau", m.tau}}}};
 }
@@ -182,15 +204,39 @@ void ReadPlant(const json& p, int version, PlantModel& plant) {
   plant.options.substeps = Int(p.at("substeps"), "plant.substeps");
 }
 
+void ReadLimits(const json& j, ConstraintLimits& l) {
+  l.state_lower = j.at("state_lower").get<std::vector<double>>();
+  l.state_upper = j.at("state_upper").get<std::vector<double>>();
+  l.command_lower = j.at("command_lower").get<std::vector<double>>();
+  l.command_upper = j.at("command_upper").get<std::vector<double>>();
+  l.max_step = j.at("max_step").get<double>();
+}
+
+void ReadConsistency(const json& j, ConsistencyModel& c) {
+  c.enabled = j.at("enabled").get<bool>();
+  if (!c.enabled) return;
+  c.net = NetFromJson(j.at("network"), "variable_horizon.network");
+  const json& splits = j.at("splits");
+  if (!splits.is_array()) throw std::invalid_argument("variable_horizon.splits: expected [[h, k]]");
+  for (const json& s : splits) {
+    if (!s.is_array() || s.size() != 2) {
+      throw std::invalid_argument("variable_horizon.splits: each split is [h, k]");
+    }
+    c.splits.push_back(
+        {Int(s[0], "variable_horizon.splits"), Int(s[1], "variable_horizon.splits")});
+  }
+  c.tolerance = j.at("tolerance").get<std::vector<double>>();
+}
+
 ModelSet FromJson(const json& j) {
   if (!j.is_object() || j.value("format", "") != "pcid-model") {
     throw std::invalid_argument("not a pcid model file (no \"format\": \"pcid-model\")");
   }
   int version = 0;
   Field("version", [&] { version = Int(j.at("version"), "version"); });
-  if (version != 1 && version != kModelFormatVersion) {
+  if (version < 1 || version > kModelFormatVersion) {
     throw std::invalid_argument("version: model format version " + std::to_string(version) +
-                                ", this pcid reads versions 1 and " +
+                                ", this pcid reads versions 1 to " +
                                 std::to_string(kModelFormatVersion));
   }
   ModelSet m;
@@ -227,6 +273,10 @@ ModelSet FromJson(const json& j) {
   Field("history", [&] { m.history = NetFromJson(j.at("history"), "history"); });
   Field("direct", [&] { m.direct = NetFromJson(j.at("direct"), "direct"); });
   Field("plant", [&] { ReadPlant(j.at("plant"), version, m.plant); });
+  if (version >= 3) {  // versions 1 and 2: no declared limits, no variable-horizon predictor
+    Field("limits", [&] { ReadLimits(j.at("limits"), m.limits); });
+    Field("variable_horizon", [&] { ReadConsistency(j.at("variable_horizon"), m.consistency); });
+  }
   Field("channels", [&] {
     m.lambda = j.at("channels").at("lambda").get<double>();
     m.c_sr = j.at("channels").at("c_sr").get<double>();
@@ -318,12 +368,58 @@ bool PlantIsValid(const ModelSet& m, std::string* error) {
   return true;
 }
 
+bool SplitsAreValid(const ModelSet& m, std::string* error) {
+  const std::vector<ConsistencySplit>& splits = m.consistency.splits;
+  if (splits.empty() || splits.size() > std::size_t(kMaxConsistencySplits)) {
+    return Fail(error, "variable_horizon.splits: between 1 and " +
+                           std::to_string(kMaxConsistencySplits) + " splits");
+  }
+  for (std::size_t q = 0; q < splits.size(); ++q) {
+    const ConsistencySplit& s = splits[q];
+    if (s.h < 1 || s.k < 1 || s.h > m.shape.horizon - s.k) {
+      return Fail(error, "variable_horizon.splits: every [h, k] needs h, k >= 1 and h + k <= K = " +
+                             std::to_string(m.shape.horizon));
+    }
+    for (std::size_t r = 0; r < q; ++r) {
+      if (splits[r] == s) return Fail(error, "variable_horizon.splits: splits must be distinct");
+    }
+  }
+  return true;
+}
+
+bool ConsistencyIsValid(const ModelSet& m, std::string* error, bool calibrated) {
+  const ConsistencyModel& c = m.consistency;
+  if (!c.enabled) return true;
+  const ProposalShape& shape = m.shape;
+  if (!NetFits(c.net, shape.direct_inputs(), shape.direct_outputs(), "variable_horizon.network",
+               error)) {
+    return false;
+  }
+  if (!predictors::IsHorizonCausal(c.net.mlp, c.net.theta,
+                                   {shape.state_dim, shape.command_dim, shape.horizon})) {
+    return Fail(error,
+                "variable_horizon.network: not horizon-causal (a weight the causal mask holds at "
+                "zero is nonzero: the l-step output would see commands after a~_{l-1})");
+  }
+  if (!SplitsAreValid(m, error)) return false;
+  if (!calibrated) return true;
+  if (c.tolerance.size() != c.splits.size()) {
+    return Fail(error, "variable_horizon.tolerance: one tolerance per split");
+  }
+  for (double e : c.tolerance) {
+    if (!(e > 0) || !std::isfinite(e))
+      return Fail(error, "variable_horizon.tolerance: finite, > 0");
+  }
+  return true;
+}
+
 bool ChannelsAreValid(const ModelSet& m, std::string* error, bool calibrated) {
   if (!(m.lambda > 0) || !std::isfinite(m.lambda)) {
     return Fail(error, "channels.lambda: finite, > 0");
   }
   const std::optional<ChannelId> trig = ChannelByName(m.trigger_score);
-  if (!trig || *trig == ChannelId::kTrigger || (*trig == ChannelId::kDPlant && !m.plant.enabled)) {
+  if (!trig || *trig == ChannelId::kTrigger || (*trig == ChannelId::kDPlant && !m.plant.enabled) ||
+      (*trig == ChannelId::kDConsist && !m.consistency.enabled)) {
     return Fail(error, "trigger.score: unknown channel \"" + m.trigger_score + "\"");
   }
   if (!calibrated) return true;
@@ -337,8 +433,10 @@ bool ChannelsAreValid(const ModelSet& m, std::string* error, bool calibrated) {
 bool ModelSet::IsValid(std::string* error, bool calibrated) const {
   std::string why;
   if (!shape.IsValid(&why)) return Fail(error, "shape: " + why);
+  if (!limits.IsValid(shape.state_dim, shape.command_dim, &why)) return Fail(error, why);
   return StandardizationIsValid(*this, error) && NetworksAreValid(*this, error) &&
-         PlantIsValid(*this, error) && ChannelsAreValid(*this, error, calibrated);
+         PlantIsValid(*this, error) && ConsistencyIsValid(*this, error, calibrated) &&
+         ChannelsAreValid(*this, error, calibrated);
 }
 
 void SaveModelSet(const ModelSet& m, const std::string& path) {

@@ -1,7 +1,9 @@
 // The fitted model set a monitor needs: the proposal shape, standardization, reference scales,
-// the ensemble, the history and direct predictors, the plant law, the spread reference c_sr and
-// the trigger threshold. Saved as versioned JSON (doubles written to round-trip exactly), so
-// monitoring never refits, and validated whole on load: a file that loads can be scored.
+// the ensemble, the history and direct predictors, the plant law, the declared engineering
+// limits, the variable-horizon direct predictor with its consistency splits and tolerances, the
+// spread reference c_sr and the trigger threshold. Saved as versioned JSON (doubles written to
+// round-trip exactly), so monitoring never refits, and validated whole on load: a file that loads
+// can be scored.
 #pragma once
 
 #include <limits>
@@ -9,6 +11,7 @@
 #include <vector>
 
 #include "eval/monitor/empirical.h"
+#include "eval/monitor/limits.h"
 #include "eval/monitor/standardize.h"
 #include "eval/monitor/window.h"
 #include "predictors/mlp.h"
@@ -16,8 +19,12 @@
 
 namespace pcid::eval {
 
-// 1: PushT only (d_z = d_a = 2, K = 32, H = 4, shared plant gains); 2: any shape.
-inline constexpr int kModelFormatVersion = 2;
+// 1: PushT only (d_z = d_a = 2, K = 32, H = 4, shared plant gains); 2: any shape; 3: adds the
+// declared limits of c_limit and the variable-horizon direct predictor of d_consist. Files of
+// versions 1 and 2 still load: no declared limits (c_limit = 0) and no d_consist channel.
+inline constexpr int kModelFormatVersion = 3;
+// The most direct/composed splits (h, k) a model set may declare.
+inline constexpr int kMaxConsistencySplits = 16;
 
 struct NetModel {
   predictors::Mlp mlp{predictors::MlpArchitecture{1, {}, 1}};
@@ -36,6 +43,24 @@ struct PlantModel {
   double Kv(int c) const { return kv.size() == 1 ? kv[0] : kv[std::size_t(c)]; }
 };
 
+// One split of the direct/composed check (eq. 1): phi_{h+k} against phi_k after phi_h, h, k >= 1,
+// h + k <= K.
+struct ConsistencySplit {
+  int h = 0, k = 0;
+  bool operator==(const ConsistencySplit&) const = default;
+};
+
+// The variable-horizon direct predictor phi_l (eq. 1): a horizon-causal network
+// (predictors/causal_mlp.h) mapping (z~_0, a~_{0..K-1}) to z~_{1..K} - z~_0, block l - 1 depending
+// on z~_0 and a~_{0:l-1} only; the declared splits and, after calibration, one tolerance
+// eps_{h,k} per split (eval/monitor/consistency.h). Off (no d_consist channel) when not fitted.
+struct ConsistencyModel {
+  bool enabled = false;
+  NetModel net;
+  std::vector<ConsistencySplit> splits;
+  std::vector<double> tolerance;  // eps_{h,k}, one per split
+};
+
 struct ModelSet {
   ProposalShape shape;
   Standardizer standardizer;
@@ -44,6 +69,8 @@ struct ModelSet {
   NetModel history;
   NetModel direct;
   PlantModel plant;
+  ConstraintLimits limits;  // c_limit's declared limits, in data units
+  ConsistencyModel consistency;
   double lambda = 0.03;  // spread floor of e^sr (eq. 11)
   // Calibration, fixed by the protocol after fitting: the spread reference (eq. 12) and the
   // trigger's score and threshold (eq. 17).
@@ -52,9 +79,10 @@ struct ModelSet {
   double tau = std::numeric_limits<double>::quiet_NaN();
   std::string code_version;
 
-  // Every shape against `shape`, a known trigger channel, finite scales and standardization;
-  // with `calibrated`, also finite c_sr > 0 and tau. False with the reason (naming the field) in
-  // *error otherwise.
+  // Every shape against `shape`, a known trigger channel, finite scales and standardization,
+  // usable limits, a horizon-causal variable-horizon network with valid splits; with
+  // `calibrated`, also finite c_sr > 0, tau and consistency tolerances > 0. False with the reason
+  // (naming the field) in *error otherwise.
   bool IsValid(std::string* error, bool calibrated = true) const;
 };
 

@@ -1,6 +1,7 @@
 #include "eval/monitor/rollout.h"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace pcid::eval {
 
@@ -12,12 +13,32 @@ std::string_view PredictorName(Predictor p) {
       return "history";
     case Predictor::kDirect:
       return "direct";
+    case Predictor::kVariableHorizon:
+      return "variable_horizon";
   }
   return "?";
 }
 
+std::vector<Predictor> RolloutPredictors(const ModelSet& models) {
+  std::vector<Predictor> out;
+  for (Predictor p : kRolloutPredictors) {
+    if (p != Predictor::kVariableHorizon || models.consistency.enabled) out.push_back(p);
+  }
+  return out;
+}
+
 double& RolloutErrors::operator[](Predictor p) {
-  return p == Predictor::kEnsemble ? ensemble : p == Predictor::kHistory ? history : direct;
+  switch (p) {
+    case Predictor::kEnsemble:
+      return ensemble;
+    case Predictor::kHistory:
+      return history;
+    case Predictor::kDirect:
+      return direct;
+    case Predictor::kVariableHorizon:
+      break;
+  }
+  return variable_horizon;
 }
 
 void HistoryInput(const Eigen::Ref<const Eigen::MatrixXd>& z,
@@ -39,7 +60,8 @@ void DirectInput(const Eigen::Ref<const Eigen::MatrixXd>& z,
   for (int i = 0; i < K; ++i) out.segment(dz + da * i, da) = a.row(s + i).transpose();
 }
 
-RolloutEvaluator::RolloutEvaluator(std::shared_ptr<const ModelSet> models) : m_(std::move(models)) {
+RolloutEvaluator::RolloutEvaluator(std::shared_ptr<const ModelSet> models)
+    : m_(std::move(models)), predictors_(RolloutPredictors(*m_)) {
   const ProposalShape& s = m_->shape;
   pred_.resize(s.states(), s.state_dim);
   z_all_.resize(s.states() + s.history - 1, s.state_dim);
@@ -101,6 +123,20 @@ void RolloutEvaluator::PredictDirect(const Window& w) {
   }
 }
 
+// phi_l(z~_0, a~_{0:l-1}) = z~_0 + block l - 1 of the horizon-causal network, l = 1..K.
+void RolloutEvaluator::PredictVariableHorizon(const Window& w) {
+  const int dz = m_->shape.state_dim, K = w.horizon();
+  const NetModel& net = m_->consistency.net;
+  x_.resize(m_->shape.direct_inputs(), 1);
+  y_.resize(m_->shape.direct_outputs(), 1);
+  DirectInput(w.z, w.a, 0, K, x_.col(0));
+  net.mlp.Predict(net.theta.data(), x_, y_, ws_);
+  pred_.row(0) = w.z.row(0);
+  for (int k = 0; k < K; ++k) {
+    pred_.row(k + 1) = w.z.row(0) + y_.col(0).segment(dz * k, dz).transpose();
+  }
+}
+
 const Eigen::MatrixXd& RolloutEvaluator::Predict(const RolloutWindow& w, Predictor p) {
   switch (p) {
     case Predictor::kEnsemble:
@@ -112,13 +148,19 @@ const Eigen::MatrixXd& RolloutEvaluator::Predict(const RolloutWindow& w, Predict
     case Predictor::kDirect:
       PredictDirect(w.window);
       break;
+    case Predictor::kVariableHorizon:
+      if (!m_->consistency.enabled) {
+        throw std::invalid_argument("RolloutEvaluator: no variable-horizon predictor");
+      }
+      PredictVariableHorizon(w.window);
+      break;
   }
   return pred_;
 }
 
 RolloutErrors RolloutEvaluator::Evaluate(const RolloutWindow& w) {
   RolloutErrors out;
-  for (Predictor p : kRolloutPredictors) out[p] = Rmse(Predict(w, p), w.window);
+  for (Predictor p : predictors_) out[p] = Rmse(Predict(w, p), w.window);
   return out;
 }
 

@@ -9,24 +9,34 @@
 //             the state history; the H - 1 states and H commands before z~_0 come from the
 //             recorded episode, so rollout windows start at frame H or later (eq. 21)
 //   direct    z~_{1..K} = z~_0 + g(z~_0, a~_{0..K-1}), one call (eq. 21)
+//   variable_horizon  z~_l = phi_l(z~_0, a~_{0:l-1}), l = 1..K, one call of the horizon-causal
+//             network (the direct/composed family of eq. 1; models.h ConsistencyModel): its
+//             RMSE_K is that of its K-step output set, beside the fixed-horizon direct
+//             predictor's
 //
 // A predictive-error measure; not a workspace distance or a task-success metric.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
+#include <limits>
 #include <memory>
 #include <string_view>
+#include <vector>
 
 #include "eval/monitor/models.h"
 #include "eval/monitor/window.h"
 
 namespace pcid::eval {
 
-enum class Predictor { kEnsemble, kHistory, kDirect };
-inline constexpr std::array<Predictor, 3> kRolloutPredictors = {
-    Predictor::kEnsemble, Predictor::kHistory, Predictor::kDirect};
-std::string_view PredictorName(Predictor p);  // "ensemble" | "history" | "direct"
+enum class Predictor { kEnsemble, kHistory, kDirect, kVariableHorizon };
+inline constexpr std::array<Predictor, 4> kRolloutPredictors = {
+    Predictor::kEnsemble, Predictor::kHistory, Predictor::kDirect, Predictor::kVariableHorizon};
+// "ensemble" | "history" | "direct" | "variable_horizon"
+std::string_view PredictorName(Predictor p);
+// The predictors a model set rolls out: every one, but the variable-horizon predictor only when
+// it is fitted.
+std::vector<Predictor> RolloutPredictors(const ModelSet& models);
 
 // The predictors' input vectors (appendix A). `zi` and `ai` are the rows of z~_i and a~_i in z and
 // a; the history input needs rows zi - H + 1 .. zi of z and ai - H .. ai of a.
@@ -47,6 +57,7 @@ struct RolloutWindow {
 
 struct RolloutErrors {
   double ensemble = 0.0, history = 0.0, direct = 0.0;
+  double variable_horizon = std::numeric_limits<double>::quiet_NaN();  // NaN when not fitted
   double& operator[](Predictor p);
 };
 
@@ -63,8 +74,10 @@ class RolloutEvaluator {
   void PredictEnsemble(const Window& w);
   void PredictHistory(const RolloutWindow& w);
   void PredictDirect(const Window& w);
+  void PredictVariableHorizon(const Window& w);
 
   std::shared_ptr<const ModelSet> m_;
+  std::vector<Predictor> predictors_;
   predictors::Mlp::Workspace ws_;
   Eigen::MatrixXd x_, y_, pred_, z_all_, a_all_;
   Eigen::RowVectorXd mean_;

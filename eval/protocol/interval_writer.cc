@@ -137,6 +137,8 @@ struct SubsetScores {
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> split;  // pos, neg
   std::map<std::string, std::size_t> index;
   std::vector<std::vector<double>> auc, ap;  // [channel][replicate]
+  // Every metric of every replicate (AUC and AP equal to auc, ap above, bit for bit).
+  std::vector<std::vector<stats::RankedScores::Metrics>> all;
 };
 
 SubsetScores ScoreSubset(const LabeledRows& rows, const Subset& sub,
@@ -166,8 +168,43 @@ SubsetScores ScoreSubset(const LabeledRows& rows, const Subset& sub,
   bo.replicates = o.replicates;
   bo.seed = o.seed;
   bo.num_threads = o.num_threads;
-  stats::ClusterBootstrap(ptrs, bo, s.auc, s.ap);
+  stats::ClusterBootstrap(ptrs, bo, s.all);  // levels: TPR 0.95, FPR 0.05
+  s.auc.assign(s.all.size(), std::vector<double>(s.all.empty() ? 0 : s.all[0].size()));
+  s.ap = s.auc;
+  for (std::size_t k = 0; k < s.all.size(); ++k) {
+    for (std::size_t r = 0; r < s.all[k].size(); ++r) {
+      s.auc[k][r] = s.all[k][r].auc;
+      s.ap[k][r] = s.all[k][r].ap;
+    }
+  }
   return s;
+}
+
+// The operating-point metrics' percentile intervals from the subset's replicates (BCa is not
+// written for them: their jackknife values jump between ROC points).
+void WriteOperatingPointIntervals(const std::string& channel, const std::string& subset,
+                                  const SubsetScores& s, std::size_t k, IntervalRows& out) {
+  const auto& [p, n] = s.split.at(channel);
+  const struct {
+    std::string_view metric;
+    double estimate;
+    double stats::RankedScores::Metrics::*field;
+  } rows[] = {
+      {db::metric::kFprAt95Tpr, stats::FprAtTpr(p, n, 0.95),
+       &stats::RankedScores::Metrics::fpr_at_95tpr},
+      {db::metric::kTprAt5Fpr, stats::TprAtFpr(p, n, 0.05),
+       &stats::RankedScores::Metrics::tpr_at_5fpr},
+      {db::metric::kAuprIn, stats::AuprIn(p, n), &stats::RankedScores::Metrics::aupr_in},
+      {db::metric::kAuprOut, stats::AveragePrecision(p, n), &stats::RankedScores::Metrics::ap},
+      {db::metric::kDetectionError, stats::DetectionError(p, n),
+       &stats::RankedScores::Metrics::detection_error},
+  };
+  std::vector<double> reps(s.all[k].size());
+  for (const auto& row : rows) {
+    for (std::size_t r = 0; r < reps.size(); ++r) reps[r] = s.all[k][r].*row.field;
+    out.Put(channel, subset, std::string(row.metric), db::method::kClusterBootstrap, row.estimate,
+            stats::PercentileInterval(reps, out.options().level));
+  }
 }
 
 void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
@@ -187,6 +224,7 @@ void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
             stats::BcaInterval(s.auc[k], a, jack_auc, level));
     out.Put(ch, subset, "ap", db::method::kBca, b, stats::BcaInterval(s.ap[k], b, jack_ap, level));
     out.Put(ch, subset, "auc", db::method::kDeLong, a, stats::DeLong(p, n, level).interval);
+    WriteOperatingPointIntervals(ch, subset, s, k, out);
   }
 }
 
@@ -233,7 +271,7 @@ struct ClusterCounts {
 };
 
 void WriteRate(const std::string& channel, const std::string& subset, const ClusterCounts& c,
-               std::int32_t clusters, IntervalRows& out) {
+               std::int32_t clusters, IntervalRows& out, const std::string& metric = "rate") {
   const IntervalWriterOptions& o = out.options();
   std::vector<double> reps(static_cast<std::size_t>(o.replicates)), counts;
   for (std::int64_t r = 0; r < o.replicates; ++r) {
@@ -246,9 +284,9 @@ void WriteRate(const std::string& channel, const std::string& subset, const Clus
     reps[std::size_t(r)] = den > 0 ? num / den : std::nan("");
   }
   const double est = c.n > 0 ? c.k / c.n : std::nan("");
-  out.Put(channel, subset, "rate", db::method::kWilson, est,
+  out.Put(channel, subset, metric, db::method::kWilson, est,
           stats::WilsonInterval(c.k, c.n, o.level));
-  out.Put(channel, subset, "rate", db::method::kClusterBootstrap, est,
+  out.Put(channel, subset, metric, db::method::kClusterBootstrap, est,
           stats::PercentileInterval(reps, o.level));
 }
 
@@ -270,6 +308,39 @@ void WriteDecisionRates(const LabeledRows& rows, const Subset& sub, IntervalRows
   }
 }
 
+// The audit's fractions: per channel, the rows of subset 'nominal' and of each
+// 'predicted:<source>' above the channel's tau (for binary channels: that trigger), counted per
+// test episode; cluster-bootstrap (the same replicates as every other interval) and Wilson
+// intervals.
+void WriteAuditIntervals(db::ResultsStore& store, std::int64_t run_id, IntervalRows& out) {
+  const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(store.db(), run_id);
+  const auto clusters = static_cast<std::int32_t>(cluster_of.size());
+  const std::vector<std::string> roles = {std::string(db::role::kNominal),
+                                          std::string(db::role::kPredicted)};
+  for (const std::string& channel : store.Channels(run_id)) {
+    const std::optional<ChannelId> id = ChannelByName(channel);
+    const bool binary = id && Info(*id).binary;
+    const std::optional<double> tau = store.Param(run_id, "tau_" + channel);
+    if (!binary && !tau) continue;
+    std::map<std::string, ClusterCounts> counts;
+    for (const db::ScoreRow& r : store.Scores(run_id, channel, roles)) {
+      const std::string subset = r.role == db::role::kNominal
+                                     ? std::string(db::subset::kNominal)
+                                     : db::PredictedSubset(r.source.value_or(""));
+      const auto it = cluster_of.find(r.episode);
+      if (it == cluster_of.end()) continue;  // audit windows come from test episodes
+      counts.try_emplace(subset, clusters)
+          .first->second.Add(it->second, binary ? r.value : (r.value > *tau ? 1.0 : 0.0));
+    }
+    if (counts.size() < 2) continue;  // no predicted windows
+    for (const auto& [subset, c] : counts) {
+      if (binary && subset == db::subset::kNominal) continue;  // the false-alarm rate, above
+      WriteRate(channel, subset, c, clusters, out,
+                binary ? std::string("rate") : std::string(db::metric::kAboveTau));
+    }
+  }
+}
+
 }  // namespace
 
 void WriteIntervals(db::ResultsStore& store, std::int64_t run_id, const IntervalWriterOptions& o) {
@@ -282,6 +353,7 @@ void WriteIntervals(db::ResultsStore& store, std::int64_t run_id, const Interval
     WritePairedDifferences(sub.name, s, out);
     WriteDecisionRates(rows, sub, out);
   }
+  WriteAuditIntervals(store, run_id, out);
 }
 
 }  // namespace pcid::eval

@@ -23,18 +23,72 @@ double Sum(const std::vector<double>& v) {
   return s;
 }
 
+void Put(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
+         const std::string& subset, std::string_view metric, double value) {
+  store.InsertMetric(run_id, channel, subset, std::string(metric), value);
+}
+
 void WriteSubset(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
                  const std::string& subset, const std::vector<double>& positives,
                  const std::vector<double>& negatives) {
   const double np = static_cast<double>(positives.size());
   const double nn = static_cast<double>(negatives.size());
+  const double ap = stats::AveragePrecision(positives, negatives);
   store.InsertMetric(run_id, channel, subset, "auc", stats::RocAuc(positives, negatives));
-  store.InsertMetric(run_id, channel, subset, "ap", stats::AveragePrecision(positives, negatives));
+  store.InsertMetric(run_id, channel, subset, "ap", ap);
   store.InsertMetric(run_id, channel, subset, "n_pos", np);
   store.InsertMetric(run_id, channel, subset, "n_neg", nn);
   store.InsertMetric(run_id, channel, subset, "prevalence", np / (np + nn));
   if (IsBinary(channel)) {  // detection rate on this subset's positives
     store.InsertMetric(run_id, channel, subset, "rate", Sum(positives) / np);
+  }
+  // The operating-point metrics (stats/metrics.h: ROC points at tie groups, no interpolation).
+  Put(store, run_id, channel, subset, db::metric::kFprAt95Tpr,
+      stats::FprAtTpr(positives, negatives, 0.95));
+  Put(store, run_id, channel, subset, db::metric::kTprAt5Fpr,
+      stats::TprAtFpr(positives, negatives, 0.05));
+  Put(store, run_id, channel, subset, db::metric::kAuprIn, stats::AuprIn(positives, negatives));
+  Put(store, run_id, channel, subset, db::metric::kAuprOut, ap);
+  Put(store, run_id, channel, subset, db::metric::kDetectionError,
+      stats::DetectionError(positives, negatives));
+}
+
+// The audit's rows of one channel: the nominal test rows and each predictor's predicted rows.
+std::map<std::string, std::vector<double>> AuditGroups(db::ResultsStore& store, std::int64_t run,
+                                                       const std::string& channel) {
+  const std::vector<std::string> roles = {std::string(db::role::kNominal),
+                                          std::string(db::role::kPredicted)};
+  std::map<std::string, std::vector<double>> groups;
+  for (const db::ScoreRow& r : store.Scores(run, channel, roles)) {
+    groups[r.role == db::role::kNominal ? std::string(db::subset::kNominal)
+                                        : db::PredictedSubset(r.source.value_or(""))]
+        .push_back(r.value);
+  }
+  return groups;
+}
+
+// Per channel and audit subset: the fraction above the channel's tau, the median, the 0.95
+// quantile and the row count; for binary channels the rate on each predictor's rows.
+void WriteAuditMetrics(db::ResultsStore& store, std::int64_t run_id) {
+  for (const std::string& channel : store.Channels(run_id)) {
+    const std::map<std::string, std::vector<double>> groups = AuditGroups(store, run_id, channel);
+    if (groups.size() < 2) continue;  // no predicted windows (or no nominal ones)
+    const bool binary = IsBinary(channel);
+    const std::optional<double> tau = store.Param(run_id, "tau_" + channel);
+    for (const auto& [subset, v] : groups) {
+      if (binary) {
+        if (subset != db::subset::kNominal)
+          store.InsertMetric(run_id, channel, subset, "rate", Sum(v) / double(v.size()));
+        continue;
+      }
+      if (!tau) continue;
+      double above = 0;
+      for (double x : v) above += x > *tau ? 1.0 : 0.0;
+      Put(store, run_id, channel, subset, db::metric::kAboveTau, above / double(v.size()));
+      Put(store, run_id, channel, subset, db::metric::kMedian, stats::QuantileLinear(v, 0.5));
+      Put(store, run_id, channel, subset, db::metric::kQ95, stats::QuantileLinear(v, 0.95));
+      Put(store, run_id, channel, subset, db::metric::kRows, double(v.size()));
+    }
   }
 }
 
@@ -65,6 +119,7 @@ void WriteMetrics(db::ResultsStore& store, std::int64_t run_id) {
                          Sum(negatives) / double(negatives.size()));
     }
   }
+  WriteAuditMetrics(store, run_id);
 }
 
 }  // namespace pcid::eval

@@ -107,6 +107,28 @@ bool PlantOptions::IsValid(std::string* error) const {
   return true;
 }
 
+bool ConsistencyOptions::IsValid(int horizon, std::string* error) const {
+  if (!(margin > 0) || !std::isfinite(margin)) return Fail(error, "consistency.margin must be > 0");
+  if (!(quantile > 0 && quantile <= 1)) {
+    return Fail(error, "consistency.quantile must be in (0, 1]");
+  }
+  if (!enabled) return true;
+  if (splits.empty() || splits.size() > 16) {
+    return Fail(error, "consistency.splits: between 1 and 16 splits [h, k]");
+  }
+  std::set<std::vector<int>> seen;
+  for (const std::vector<int>& s : splits) {
+    if (s.size() != 2 || s[0] < 1 || s[1] < 1 || s[0] > horizon - s[1]) {
+      return Fail(error,
+                  "consistency.splits: every split is [h, k] with h, k >= 1 and h + k <= "
+                  "protocol.horizon (" +
+                      std::to_string(horizon) + ")");
+    }
+    if (!seen.insert(s).second) return Fail(error, "consistency.splits: splits must be distinct");
+  }
+  return true;
+}
+
 bool TriggerOptions::IsValid(std::string* error) const {
   const std::optional<ChannelId> id = ChannelByName(score);
   if (!id || *id == ChannelId::kTrigger) {
@@ -157,15 +179,25 @@ bool RunOptions::IsValid(std::string* error) const {
     return Fail(error, "history.length must lie in [1, 64]");
   }
   const std::pair<const char*, const PredictorOptions*> predictors[] = {
-      {"ensemble", &ensemble}, {"history", &history}, {"direct", &direct}};
+      {"ensemble", &ensemble},
+      {"history", &history},
+      {"direct", &direct},
+      {"variable_horizon", &variable_horizon}};
   for (const auto& [name, p] : predictors) {
     std::string why;
     if (!p->IsValid(&why)) return Fail(error, std::string(name) + "." + why);
   }
   if (!plant.IsValid(error) || !channels.IsValid(error) || !trigger.IsValid(error) ||
-      !intervals.IsValid(error) || !compat.IsValid(error)) {
+      !intervals.IsValid(error) || !compat.IsValid(error) ||
+      !consistency.IsValid(protocol.horizon, error)) {
     return false;
   }
+  if (trigger.score == "d_consist" && !consistency.enabled) {
+    return Fail(error, "trigger.score: d_consist needs consistency.enabled = true");
+  }
+  // Per-coordinate lists are checked against d_z and d_a once the data are read.
+  const auto dims = [](const std::vector<double>& v) { return v.size() > 1 ? int(v.size()) : 1; };
+  if (!limits.IsValid(dims(limits.state_lower), dims(limits.command_lower), error)) return false;
   if (rollout_windows < 1) return Fail(error, "rollout.windows must be >= 1");
   return true;
 }

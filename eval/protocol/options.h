@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/monitor/limits.h"
 #include "eval/monitor/window.h"
 #include "predictors/fit.h"
 #include "predictors/plant_fit.h"
@@ -73,6 +74,20 @@ struct PlantOptions {
   predictors::PlantFitOptions fit;
   bool IsValid(std::string* error) const;
   bool operator==(const PlantOptions&) const = default;
+};
+
+// The direct/composed consistency channel d_consist (eq. 1): the declared splits (h, k) of the
+// variable-horizon direct predictor and how each split's tolerance is calibrated,
+//   eps_{h,k} = margin Q^lin_quantile(V_{h,k}) + scores.epsilon,
+// V_{h,k} every Delta_{h,k,s} of the spread-calibration windows (as c_sr, eq. 12).
+struct ConsistencyOptions {
+  bool enabled = true;  // fit the variable-horizon predictor and score d_consist
+  std::vector<std::vector<int>> splits = {{4, 4}, {8, 8}, {16, 16}, {8, 24}, {24, 8}};
+  double margin = 1.20;
+  double quantile = 0.995;
+  // Splits [h, k] with h, k >= 1, h + k <= horizon, distinct, at most 16.
+  bool IsValid(int horizon, std::string* error) const;
+  bool operator==(const ConsistencyOptions&) const = default;
 };
 
 struct TriggerOptions {
@@ -151,7 +166,34 @@ struct RunOptions {
     p.fit.l2 = 1e-3;
     return p;
   }();
+  // phi_l(z~_0, a~_{0:l-1}) -> z~_l - z~_0, l = 1..K: the horizon-causal direct predictor of
+  // d_consist (eq. 1), fitted like the direct one but with equal horizon weights. Every fit
+  // option is set here, not inherited from FitOptions' defaults.
+  PredictorOptions variable_horizon = [] {
+    PredictorOptions p;
+    p.samples = 4096;
+    p.hidden = {32};
+    p.fit.minimizer_type = ceres::LINE_SEARCH;
+    p.fit.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    p.fit.line_search_direction_type = ceres::LBFGS;
+    p.fit.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    p.fit.max_iterations = 3000;  // a cap: the fit ends by the tolerances (CONVERGENCE)
+    p.fit.batch_size = 256;
+    p.fit.function_tolerance = 1e-5;  // as the direct predictor's: L-BFGS creeps below it
+    p.fit.gradient_tolerance = 1e-10;
+    p.fit.parameter_tolerance = 1e-8;
+    p.fit.l2 = 1e-3;
+    p.fit.linear_init = true;
+    p.fit.ridge = 1e-9;
+    p.fit.output_init_scale = 0.01;
+    p.fit.lbfgs_rank = 20;
+    return p;
+  }();
+  ConsistencyOptions consistency;
   PlantOptions plant;
+  // c_limit's declared limits in data units: PushT's 512 x 512 workspace for the pusher position
+  // and the position goal, no per-step displacement limit.
+  ConstraintLimits limits = {{0.0}, {512.0}, {0.0}, {512.0}, 0.0};
   ChannelOptions channels;
   TriggerOptions trigger;
   std::int64_t rollout_windows = 700;  // test windows for rollout RMSE_K

@@ -110,6 +110,7 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
   }
   ModelSet shape_only;
   shape_only.plant.enabled = off.empty();
+  shape_only.consistency.enabled = o.consistency.enabled;
   WriteChannelCatalogue(io, shape_only);
 }
 
@@ -219,6 +220,11 @@ db::WindowRow ToRow(std::int64_t run, const Window& w, std::string_view role) {
   return row;
 }
 
+// run_params name of split (h, k)'s tolerance eps_{h,k}.
+std::string ConsistencyParam(const ConsistencySplit& s) {
+  return "consistency_eps_" + std::to_string(s.h) + "_" + std::to_string(s.k);
+}
+
 std::int64_t WriteScoredWindows(const RunIo& io, const ModelSet& models,
                                 const std::vector<PendingWindow>& pending,
                                 const std::vector<WindowScores>& scores) {
@@ -230,6 +236,7 @@ std::int64_t WriteScoredWindows(const RunIo& io, const ModelSet& models,
     db::WindowRow row = ToRow(io.run_id, pw.window, pw.role);
     row.family = pw.family;
     row.rho = pw.rho;
+    row.source = pw.source;
     if (pw.base_index >= 0) row.base_window_id = ids[static_cast<std::size_t>(pw.base_index)];
     ids[i] = io.store.InsertWindow(row);
     for (ChannelId ch : channels) {
@@ -240,16 +247,17 @@ std::int64_t WriteScoredWindows(const RunIo& io, const ModelSet& models,
   return rows;
 }
 
-void WriteRollouts(const RunIo& io, const std::vector<RolloutWindow>& windows,
-                   std::vector<RolloutErrors>& errors) {
+void WriteRollouts(const RunIo& io, const ModelSet& models,
+                   const std::vector<RolloutWindow>& windows, std::vector<RolloutErrors>& errors) {
+  const std::vector<Predictor> predictors = RolloutPredictors(models);
   for (std::size_t i = 0; i < windows.size(); ++i) {
     const std::int64_t id =
         io.store.InsertWindow(ToRow(io.run_id, windows[i].window, db::role::kRollout));
-    for (Predictor p : kRolloutPredictors) {
+    for (Predictor p : predictors) {
       io.store.InsertRollout(io.run_id, std::string(PredictorName(p)), id, errors[i][p]);
     }
   }
-  for (Predictor p : kRolloutPredictors) {
+  for (Predictor p : predictors) {
     const std::string name(PredictorName(p));
     const db::RolloutSummary r = db::RolloutStats(io.store.db(), io.run_id, name);
     if (r.count > 1) {
@@ -274,34 +282,58 @@ void WriteCalibration(const RunIo& io, const ModelSet& models, const Calibration
   }
   store.SetParam(io.run_id, "tau", c.tau.at(*ChannelByName(models.trigger_score)));
   store.SetTextParam(io.run_id, "trigger_score", models.trigger_score);
+  for (std::size_t q = 0; q < c.consistency.size(); ++q) {
+    store.SetParam(io.run_id, ConsistencyParam(models.consistency.splits[q]), c.consistency[q]);
+  }
 }
 
-// Samples, scores and calibrates, then writes everything in one transaction. Returns the rows
-// written; sets c_sr and tau in `models`.
+// The calibration a committed score stage stored, back into the model set.
+void ReadCalibration(const RunIo& io, ModelSet& models) {
+  models.c_sr = *io.store.Param(io.run_id, "c_sr");
+  models.tau = *io.store.Param(io.run_id, "tau");
+  models.consistency.tolerance.clear();
+  for (const ConsistencySplit& s : models.consistency.splits) {
+    const std::optional<double> eps = io.store.Param(io.run_id, ConsistencyParam(s));
+    if (!eps) {
+      throw std::runtime_error("run " + std::to_string(io.run_id) + ": no stored " +
+                               ConsistencyParam(s) + " to resume with");
+    }
+    models.consistency.tolerance.push_back(*eps);
+  }
+}
+
+// Samples, scores and calibrates, rolls the predictors out and scores their rollouts (the audit),
+// then writes everything in one transaction: the scored windows, the rollout windows, the
+// predicted windows (in that order, so window ids do not depend on the audit) and the
+// calibration. Sets c_sr, the consistency tolerances and tau in `models`.
 void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, const RunIo& io,
                 const std::set<std::string>& done, RunSummary& summary) {
   if (Done(done, db::stage::kScore)) {  // calibrated earlier: read it back
-    models.c_sr = *io.store.Param(io.run_id, "c_sr");
-    models.tau = *io.store.Param(io.run_id, "tau");
+    ReadCalibration(io, models);
     return;
   }
   const std::vector<PendingWindow> pending = SampleScoredWindows(o, p);
   const auto shared = std::make_shared<const ModelSet>(models);
-  std::vector<double> e_sr;
+  CalibrationValues values;
   std::vector<WindowScores> scores =
-      ScoreWindows(shared, pending, o.num_threads, io.progress, e_sr);
-  const Calibration c = Calibrate(o, models, pending, e_sr, scores);
+      ScoreWindows(shared, pending, o.num_threads, io.progress, values);
+  const Calibration c = Calibrate(o, models, pending, values, scores);
   models.c_sr = c.c_sr;
+  models.consistency.tolerance = c.consistency;
   models.tau = c.tau.at(*ChannelByName(models.trigger_score));
   const std::vector<RolloutWindow> rollout_windows = SampleRolloutWindows(o, p);
-  std::vector<RolloutErrors> errors = EvaluateRollouts(shared, rollout_windows, o.num_threads);
+  RolloutResults rollouts = EvaluateRollouts(shared, rollout_windows, o.num_threads);
+  const std::vector<WindowScores> predicted =
+      ScoreCalibrated(std::make_shared<const ModelSet>(models), rollouts.predicted, o.num_threads);
   ThrowIfInterrupted();
   CommitStage(io, db::stage::kScore, [&] {
     summary.score_rows = WriteScoredWindows(io, models, pending, scores);
-    WriteRollouts(io, rollout_windows, errors);
+    WriteRollouts(io, models, rollout_windows, rollouts.errors);
+    summary.score_rows += WriteScoredWindows(io, models, rollouts.predicted, predicted);
     WriteCalibration(io, models, c, o.trigger.level);
   });
-  summary.windows = static_cast<std::int64_t>(pending.size() + rollout_windows.size());
+  summary.windows = static_cast<std::int64_t>(pending.size() + rollout_windows.size() +
+                                              rollouts.predicted.size());
 }
 
 // ---- metrics and intervals ------------------------------------------------------------------

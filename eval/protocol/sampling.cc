@@ -24,7 +24,7 @@ void SampleRole(const std::vector<const Episode*>& pool, const ProposalShape& sh
                 std::vector<PendingWindow>& out) {
   Rng rng(DeriveSeed(seed, {Tag(tag)}));
   for (std::int64_t i = 0; i < count; ++i) {
-    out.push_back({SampleWindow(pool, shape, rng), std::string(role), {}, {}, -1});
+    out.push_back({SampleWindow(pool, shape, rng), std::string(role), {}, {}, -1, {}});
   }
 }
 

@@ -38,7 +38,8 @@ struct PendingWindow {
   std::string role;  // db/schema.h role::
   std::optional<std::string> family;
   std::optional<double> rho;
-  std::int64_t base_index = -1;  // index into the pending list of the base window (rerun)
+  std::int64_t base_index = -1;       // index into the pending list of the base window (rerun)
+  std::optional<std::string> source;  // role 'predicted': the predictor whose rollout it is
 };
 
 // Every scored window of the run, in the order they are written: calibration, nominal, (rerun:

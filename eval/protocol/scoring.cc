@@ -14,18 +14,48 @@ namespace {
 constexpr std::int64_t kChunk = 256;
 }  // namespace
 
+namespace {
+
+// Where each spread-calibration window's values go (-1: not one); their count into *n.
+std::vector<std::int64_t> SpreadSlots(const std::vector<PendingWindow>& windows, std::int64_t* n) {
+  std::vector<std::int64_t> slot(windows.size(), -1);
+  *n = 0;
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    if (windows[i].role == db::role::kSpreadCalibration) slot[i] = (*n)++;
+  }
+  return slot;
+}
+
+// A spread-calibration window's e^sr_i and Delta_{h,k,s} into its slot.
+void KeepCalibrationValues(const ChannelScorer& scorer, std::size_t slot, CalibrationValues& v) {
+  const Eigen::Index K = scorer.e_sr().size();
+  for (Eigen::Index t = 0; t < K; ++t)
+    v.e_sr[slot * std::size_t(K) + std::size_t(t)] = scorer.e_sr()[t];
+  for (std::size_t q = 0; q < v.delta.size(); ++q) {
+    const Eigen::ArrayXd& d = scorer.delta(q);
+    for (Eigen::Index s = 0; s < d.size(); ++s) {
+      v.delta[q][slot * std::size_t(d.size()) + std::size_t(s)] = d[s];
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<WindowScores> ScoreWindows(const std::shared_ptr<const ModelSet>& models,
                                        const std::vector<PendingWindow>& windows, int threads,
-                                       const ProgressFn& progress, std::vector<double>& e_sr) {
+                                       const ProgressFn& progress, CalibrationValues& values) {
   const auto total = static_cast<std::int64_t>(windows.size());
-  const std::size_t K = static_cast<std::size_t>(models->shape.horizon);
-  // Where each spread-calibration window's e^sr values go.
-  std::vector<std::int64_t> e_sr_slot(windows.size(), -1);
+  const ProposalShape& shape = models->shape;
   std::int64_t n_spread = 0;
-  for (std::size_t i = 0; i < windows.size(); ++i) {
-    if (windows[i].role == db::role::kSpreadCalibration) e_sr_slot[i] = n_spread++;
+  const std::vector<std::int64_t> slot = SpreadSlots(windows, &n_spread);
+  values.e_sr.assign(static_cast<std::size_t>(n_spread * shape.horizon), 0.0);
+  values.delta.clear();
+  if (models->consistency.enabled) {
+    for (const ConsistencySplit& sp : models->consistency.splits) {
+      values.delta.emplace_back(
+          static_cast<std::size_t>(n_spread * (shape.horizon - sp.h - sp.k + 1)), 0.0);
+    }
   }
-  e_sr.assign(static_cast<std::size_t>(n_spread) * K, 0.0);
   std::vector<WindowScores> scores(windows.size());
   std::atomic<std::int64_t> scored{0};
   std::mutex progress_mutex;  // progress lines come from worker threads
@@ -36,15 +66,25 @@ std::vector<WindowScores> ScoreWindows(const std::shared_ptr<const ModelSet>& mo
     for (std::int64_t i = c * kChunk; i < end; ++i) {
       const auto n = static_cast<std::size_t>(i);
       scores[n] = scorer.ScoreBase(windows[n].window);
-      if (e_sr_slot[n] >= 0) {
-        for (std::size_t t = 0; t < K; ++t) {
-          e_sr[static_cast<std::size_t>(e_sr_slot[n]) * K + t] = scorer.e_sr()[Eigen::Index(t)];
-        }
-      }
+      if (slot[n] >= 0) KeepCalibrationValues(scorer, static_cast<std::size_t>(slot[n]), values);
     }
     if (!progress) return;
     std::lock_guard<std::mutex> lock(progress_mutex);  // count and report in order
     progress("score windows", scored += end - c * kChunk, total);
+  });
+  return scores;
+}
+
+std::vector<WindowScores> ScoreCalibrated(const std::shared_ptr<const ModelSet>& models,
+                                          const std::vector<PendingWindow>& windows, int threads) {
+  const auto total = static_cast<std::int64_t>(windows.size());
+  std::vector<WindowScores> scores(windows.size());
+  ParallelFor((total + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
+    ThrowIfInterrupted();
+    ChannelScorer scorer(models);
+    for (std::int64_t i = c * kChunk; i < std::min(total, (c + 1) * kChunk); ++i) {
+      scores[std::size_t(i)] = scorer.Score(windows[std::size_t(i)].window);
+    }
   });
   return scores;
 }
@@ -57,12 +97,21 @@ std::int64_t ThresholdIndex(std::int64_t b, double level) {
 }
 
 Calibration Calibrate(const RunOptions& o, const ModelSet& models,
-                      const std::vector<PendingWindow>& windows, const std::vector<double>& e_sr,
+                      const std::vector<PendingWindow>& windows, const CalibrationValues& values,
                       std::vector<WindowScores>& scores) {
   Calibration c;
-  c.c_sr = o.channels.spread_margin * stats::QuantileLinear(e_sr, o.channels.spread_quantile) +
-           o.scores.epsilon;
+  c.c_sr =
+      o.channels.spread_margin * stats::QuantileLinear(values.e_sr, o.channels.spread_quantile) +
+      o.scores.epsilon;
   for (WindowScores& s : scores) SetSpreadReference(c.c_sr, s);
+  for (const std::vector<double>& delta : values.delta) {  // eps_{h,k}, as c_sr (eq. 12)
+    c.consistency.push_back(o.consistency.margin *
+                                stats::QuantileLinear(delta, o.consistency.quantile) +
+                            o.scores.epsilon);
+  }
+  if (models.consistency.enabled) {
+    for (WindowScores& s : scores) SetConsistencyReference(c.consistency, s);
+  }
   c.B = o.protocol.calibration_windows;
   c.k = ThresholdIndex(c.B, o.trigger.level);
   for (ChannelId ch : ActiveChannels(models)) {
@@ -78,18 +127,29 @@ Calibration Calibrate(const RunOptions& o, const ModelSet& models,
   return c;
 }
 
-std::vector<RolloutErrors> EvaluateRollouts(const std::shared_ptr<const ModelSet>& models,
-                                            const std::vector<RolloutWindow>& windows,
-                                            int threads) {
-  std::vector<RolloutErrors> errors(windows.size());
+RolloutResults EvaluateRollouts(const std::shared_ptr<const ModelSet>& models,
+                                const std::vector<RolloutWindow>& windows, int threads) {
+  const std::vector<Predictor> predictors = RolloutPredictors(*models);
   const auto n = static_cast<std::int64_t>(windows.size());
+  RolloutResults out;
+  out.errors.resize(windows.size());
+  out.predicted.resize(windows.size() * predictors.size());
   ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
     RolloutEvaluator ev(models);
     for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
-      errors[std::size_t(i)] = ev.Evaluate(windows[std::size_t(i)]);
+      const RolloutWindow& rw = windows[std::size_t(i)];
+      for (std::size_t k = 0; k < predictors.size(); ++k) {
+        const Eigen::MatrixXd& pred = ev.Predict(rw, predictors[k]);
+        out.errors[std::size_t(i)][predictors[k]] = RolloutEvaluator::Rmse(pred, rw.window);
+        PendingWindow& pw = out.predicted[k * windows.size() + std::size_t(i)];
+        pw.window = rw.window;
+        pw.window.z = pred;
+        pw.role = std::string(db::role::kPredicted);
+        pw.source = std::string(PredictorName(predictors[k]));
+      }
     }
   });
-  return errors;
+  return out;
 }
 
 }  // namespace pcid::eval

@@ -1,11 +1,19 @@
 // The score stage's computations, in memory: every channel of every sampled window, the
-// calibration that the derived channels need (c_sr and tau, paper eqs. 12 and 17), and the
-// rollouts.
+// calibration that the derived channels need (c_sr, the direct/composed tolerances and tau,
+// paper eqs. 12, 1 and 17), the rollouts, and the predicted-dynamics audit's proposals.
 //
-//   c_sr  = spread_margin Q^lin_spread_quantile(V_sr) + eps, V_sr every e^sr_i of the B_sr
-//           spread-calibration windows (eq. 12)
-//   tau_d = d_(k) over the B calibration windows, k = 1 + ceil(level (B - 1)) (eq. 17), for every
-//           channel d; the trigger uses the selected score's
+//   c_sr      = spread_margin Q^lin_spread_quantile(V_sr) + eps, V_sr every e^sr_i of the B_sr
+//               spread-calibration windows (eq. 12)
+//   eps_{h,k} = consistency.margin Q^lin_consistency.quantile(V_{h,k}) + eps, V_{h,k} every
+//               direct/composed Delta_{h,k,s} of the same spread-calibration windows (eq. 1;
+//               consistency.h)
+//   tau_d     = d_(k) over the B calibration windows, k = 1 + ceil(level (B - 1)) (eq. 17), for
+//               every channel d; the trigger uses the selected score's
+//
+// The audit: every rollout of every fitted predictor (rollout.h), paired with the window's recorded
+// commands, is a proposal of its own (role 'predicted', source = the predictor), scored with every
+// channel once calibration is fixed: can the predictors' predicted dynamics exist under the
+// identified plant law (d_plant), and how do the empirical channels see them?
 #pragma once
 
 #include <map>
@@ -21,24 +29,44 @@ namespace pcid::eval {
 
 struct Calibration {
   double c_sr = 0.0;
+  std::vector<double> consistency;  // eps_{h,k}, one per split (empty without d_consist)
   std::map<ChannelId, double> tau;  // every active channel but the trigger
   std::int64_t k = 0, B = 0;
 };
 
-// ScoreBase of every window, in parallel; e^sr of the spread-calibration windows into e_sr (K per
-// window, in window order).
+// What the spread-calibration windows contribute to calibration, in window order.
+struct CalibrationValues {
+  std::vector<double> e_sr;  // K per window (eq. 11)
+  // Per split: the K - h - k + 1 direct/composed Delta_{h,k,s} of each window (eq. 1).
+  std::vector<std::vector<double>> delta;
+};
+
+// ScoreBase of every window, in parallel, and the spread-calibration windows' values.
 std::vector<WindowScores> ScoreWindows(const std::shared_ptr<const ModelSet>& models,
                                        const std::vector<PendingWindow>& windows, int threads,
-                                       const ProgressFn& progress, std::vector<double>& e_sr);
+                                       const ProgressFn& progress, CalibrationValues& values);
 
-// c_sr from the e^sr values and tau from the calibration windows' scores; applies both to every
-// window's derived channels (r_spread, d_max, trigger).
+// c_sr and the consistency tolerances from the calibration values, tau from the calibration
+// windows' scores; applies them to every window's derived channels (r_spread, d_consist, d_max,
+// trigger).
 Calibration Calibrate(const RunOptions& options, const ModelSet& models,
-                      const std::vector<PendingWindow>& windows, const std::vector<double>& e_sr,
+                      const std::vector<PendingWindow>& windows, const CalibrationValues& values,
                       std::vector<WindowScores>& scores);
 
-// RMSE_K of every rollout predictor on every rollout window, in parallel.
-std::vector<RolloutErrors> EvaluateRollouts(const std::shared_ptr<const ModelSet>& models,
-                                            const std::vector<RolloutWindow>& windows, int threads);
+// Every channel of every window with a calibrated model set (ChannelScorer::Score), in parallel.
+std::vector<WindowScores> ScoreCalibrated(const std::shared_ptr<const ModelSet>& models,
+                                          const std::vector<PendingWindow>& windows, int threads);
+
+struct RolloutResults {
+  std::vector<RolloutErrors> errors;  // per rollout window
+  // The audit's proposals, predictor by predictor (rollout.h order), window by window: the
+  // predicted states (z~_0 the recorded one) with the recorded commands.
+  std::vector<PendingWindow> predicted;
+};
+
+// RMSE_K of every rollout predictor on every rollout window, and the predictions as proposals,
+// in parallel.
+RolloutResults EvaluateRollouts(const std::shared_ptr<const ModelSet>& models,
+                                const std::vector<RolloutWindow>& windows, int threads);
 
 }  // namespace pcid::eval

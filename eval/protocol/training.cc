@@ -1,10 +1,12 @@
 #include "eval/protocol/training.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "eval/monitor/rollout.h"
 #include "eval/protocol/interrupt.h"
 #include "eval/protocol/parallel.h"
+#include "predictors/causal_fit.h"
 #include "stats/random.h"
 
 namespace pcid::eval {
@@ -92,13 +94,14 @@ Eigen::VectorXd DirectWeights(const ProposalShape& s) {
 }
 
 struct NetTask {
-  std::string name;  // 'ensemble' | 'history' | 'direct'
+  std::string name;  // 'ensemble' | 'history' | 'direct' | 'variable_horizon'
   int member = 0;
   const PredictorOptions* options = nullptr;
   int inputs = 0, outputs = 0;
   Eigen::VectorXd weights;
   DataFn data;
   NetModel* out = nullptr;
+  bool horizon_causal = false;  // the variable-horizon predictor (predictors/causal_fit.h)
 };
 
 // Draws a network's training data and fits it with Ceres.
@@ -115,13 +118,21 @@ FitRecord FitNet(const NetTask& task, const RunOptions& o, const PreparedData& d
   // with a result that does not depend on their number.
   fo.num_threads = fo.single_precision ? o.num_threads : 1;
   FitRecord rec{task.name, task.member, {}};
-  rec.summary =
-      predictors::FitMlp(task.out->mlp, x, t, task.weights, fo,
-                         DeriveSeed(o.seed, {Tag("train-init"), Tag(task.name.c_str()), member}),
-                         task.out->theta, [&](int it, double cost) {
-                           if (progress) progress->Iteration(slot, it, cost);
-                           return !Interrupted();  // stop the fit on Ctrl-C
-                         });
+  const std::uint64_t init =
+      DeriveSeed(o.seed, {Tag("train-init"), Tag(task.name.c_str()), member});
+  const predictors::IterationFn on_iteration = [&](int it, double cost) {
+    if (progress) progress->Iteration(slot, it, cost);
+    return !Interrupted();  // stop the fit on Ctrl-C
+  };
+  if (task.horizon_causal) {
+    const predictors::HorizonLayout layout{data.shape.state_dim, data.shape.command_dim,
+                                           data.shape.horizon};
+    rec.summary = predictors::FitHorizonCausalMlp(task.out->mlp, layout, x, t, task.weights, fo,
+                                                  init, task.out->theta, on_iteration);
+  } else {
+    rec.summary = predictors::FitMlp(task.out->mlp, x, t, task.weights, fo, init, task.out->theta,
+                                     on_iteration);
+  }
   ThrowIfInterrupted();
   if (progress) progress->Finish(slot, rec);
   return rec;
@@ -209,6 +220,17 @@ std::vector<NetTask> NetTasks(const RunOptions& o, const ProposalShape& s, Model
       {"history", 0, &o.history, s.history_inputs(), s.state_dim, {}, HistoryData, &m.history});
   tasks.push_back({"direct", 0, &o.direct, s.direct_inputs(), s.direct_outputs(), DirectWeights(s),
                    DirectData, &m.direct});
+  if (o.consistency.enabled) {  // the same windows' pairs, every horizon weighted equally
+    tasks.push_back({"variable_horizon",
+                     0,
+                     &o.variable_horizon,
+                     s.direct_inputs(),
+                     s.direct_outputs(),
+                     {},
+                     DirectData,
+                     &m.consistency.net,
+                     true});
+  }
   return tasks;
 }
 
@@ -226,6 +248,16 @@ TrainingResult TrainModels(const RunOptions& o, const PreparedData& data, const 
   m.plant.options = o.plant.fit.plant;
   m.plant.off_reason = PlantOffReason(data.shape, o.plant);
   m.plant.enabled = m.plant.off_reason.empty();
+  m.limits = o.limits;
+  std::string error;
+  if (!m.limits.IsValid(data.shape.state_dim, data.shape.command_dim, &error)) {
+    throw std::invalid_argument(error + " (d_z = " + std::to_string(data.shape.state_dim) +
+                                ", d_a = " + std::to_string(data.shape.command_dim) + ")");
+  }
+  m.consistency.enabled = o.consistency.enabled;
+  for (const std::vector<int>& split : o.consistency.splits) {
+    if (o.consistency.enabled) m.consistency.splits.push_back({split[0], split[1]});
+  }
 
   std::vector<NetTask> tasks = NetTasks(o, data.shape, m);
   const int members = static_cast<int>(o.ensemble_members);

@@ -88,14 +88,16 @@ bool Statement::ColumnIsNull(int col) const {
   return sqlite3_column_type(stmt_, col) == SQLITE_NULL;
 }
 
-Database::Database(const std::string& path) : path_(path) {
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
-      SQLITE_OK) {
+Database::Database(const std::string& path, OpenMode mode) : path_(path) {
+  const bool read_only = mode == OpenMode::kReadOnly;
+  const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     throw DbError("cannot open database '" + path + "': " + msg);
   }
   sqlite3_busy_timeout(db_, 60000);
+  if (read_only) return;
   Exec("PRAGMA journal_mode=WAL");
   Exec("PRAGMA foreign_keys=ON");
   Exec("PRAGMA synchronous=NORMAL");

@@ -58,11 +58,15 @@ class Statement {
   std::string sql_;
 };
 
+// kReadOnly opens an existing file without creating it and changes nothing in it (merge inputs,
+// status checks); kReadWrite creates the file if needed.
+enum class OpenMode { kReadWrite, kReadOnly };
+
 class Database {
  public:
   // Opens (creating if needed) the file, turns on WAL journaling and foreign keys, sets a busy
-  // timeout so several pcid processes can share one file.
-  explicit Database(const std::string& path);
+  // timeout so several pcid processes can share one file. Read-only: no journaling change.
+  explicit Database(const std::string& path, OpenMode mode = OpenMode::kReadWrite);
   ~Database();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;

@@ -42,6 +42,14 @@ pcid_test(schema_test schema_test.cc test_util.cc)
 pcid_test(citations_test citations_test.cc paper_refs.cc)
 pcid_test(replicate_test replicate_test.cc test_util.cc)
 pcid_test(compat_test compat_test.cc)
+pcid_test(sweep_test sweep_test.cc test_util.cc)
+add_dependencies(sweep_test pcid)
+# A sweep through a real single-node Slurm started by the test (scripts/slurm-local.sh): job
+# array, a killed task resubmitted, merge, rows equal to `pcid run --seeds`. Skipped (exit 77)
+# where Slurm cannot start; `scripts/install-deps.sh --slurm` installs slurm-wlm and munge.
+add_test(NAME slurm_sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_test.sh
+                                  $<TARGET_FILE:pcid>)
+set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 pcid_test(float_fit_test float_fit_test.cc)
 # A 3-D simulated robot run end to end from zarr and from HDF5 holding the same frames.
 pcid_test(any_robot_test any_robot_test.cc test_util.cc)

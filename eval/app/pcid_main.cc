@@ -235,10 +235,14 @@ int ReportMain(const std::vector<std::string>& args) {
   po::options_description opts(
       "pcid report --db FILE [--run ID] [--format md|latex|csv|html] [--out DIR]\n\n"
       "Writes the paper's tables for one run -- detection with 95 % episode-bootstrap intervals\n"
-      "(Table 3), paired differences, rollout RMSE, per-family AUC, detection by family and\n"
-      "rho, the trigger's operating point, the plant fit, each channel's meaning -- read from\n"
-      "the database alone. html adds SVG figures in one self-contained page; csv writes one\n"
-      "file per table with full-precision numbers.\n\nOptions");
+      "(Table 3) and the operating points beside AUC and AP (fpr_at_95tpr, tpr_at_5fpr,\n"
+      "aupr_in, aupr_out, detection_error), paired differences, rollout RMSE, per-family AUC,\n"
+      "detection by family and rho, the trigger's operating point, the plant fit, each\n"
+      "channel's meaning (Table 1: what it supports, what it does not establish) and the\n"
+      "predicted-dynamics audit (each predictor's rollouts scored as proposals against the\n"
+      "nominal rows and each tau) -- read from the database alone. html adds SVG figures in\n"
+      "one self-contained page; csv writes one file per table with full-precision numbers.\n\n"
+      "Options");
   std::string db = "results.sqlite", format = "md", out = "report";
   std::int64_t run = 0;
   opts.add_options()("help,h", "show this help")("db", po::value(&db), "results database")(

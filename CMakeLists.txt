@@ -48,6 +48,11 @@ if(PCID_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan Eigen stops trusting malloc's 16-byte alignment (__SANITIZE_ADDRESS__) and pads
+  # every allocation itself, while Debian's libceres was built trusting it: a matrix allocated in
+  # libceres and freed inline in our code (ceres::GradientChecker::ProbeResults) then reads
+  # before the block. glibc's and ASan's malloc both align to 16 bytes, so say so to Eigen.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   # GCC's flow analysis under the sanitizers reports maybe-uninitialized warnings that are false
   # (in <regex> and Eigen); the release tree keeps them as errors.
   target_compile_options(pcid_warnings INTERFACE -Wno-maybe-uninitialized)

@@ -18,33 +18,7 @@
 namespace pcid {
 namespace {
 
-const char* kBase = R"(
-seed = 0
-num_threads = 1
-[simulator]
-episodes = 30
-min_frames = 45
-max_frames = 80
-[protocol]
-calibration_windows = 50
-nominal_windows = 60
-windows_per_cell = 6
-[ensemble]
-samples = 512
-max_iterations = 6
-[history]
-samples = 512
-max_iterations = 6
-[direct]
-samples = 256
-max_iterations = 20
-[channels]
-spread_calibration_windows = 50
-[rollout]
-windows = 30
-[intervals]
-replicates = 50
-)";
+const std::string kBase = testing::SmallRunConfig("seed = 0\nnum_threads = 1\n");
 
 eval::Config Base(const std::string& dir) {
   testing::WriteText(dir + "/base.toml", kBase);

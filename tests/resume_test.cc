@@ -17,32 +17,7 @@ namespace pcid {
 namespace {
 
 // A small run: a few seconds from start to finish.
-const char* kConfig = R"(
-seed = 5
-[simulator]
-episodes = 30
-min_frames = 45
-max_frames = 80
-[protocol]
-calibration_windows = 50
-nominal_windows = 60
-windows_per_cell = 6
-[ensemble]
-samples = 512
-max_iterations = 6
-[history]
-samples = 512
-max_iterations = 6
-[direct]
-samples = 256
-max_iterations = 20
-[channels]
-spread_calibration_windows = 50
-[rollout]
-windows = 30
-[intervals]
-replicates = 50
-)";
+const std::string kConfig = testing::SmallRunConfig("seed = 5\n");
 
 struct Result {
   int exit_code = -1;

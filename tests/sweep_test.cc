@@ -38,34 +38,8 @@ namespace {
 namespace fs = std::filesystem;
 
 // A small run (the style of resume_test.cc), rerun protocol so that base_window_id is set.
-const char* kBase = R"(
-seed = 5
-num_threads = 1
-[simulator]
-episodes = 30
-min_frames = 45
-max_frames = 80
-[protocol]
-name = "rerun"
-calibration_windows = 50
-nominal_windows = 60
-windows_per_cell = 6
-[ensemble]
-samples = 512
-max_iterations = 6
-[history]
-samples = 512
-max_iterations = 6
-[direct]
-samples = 256
-max_iterations = 20
-[channels]
-spread_calibration_windows = 50
-[rollout]
-windows = 30
-[intervals]
-replicates = 50
-)";
+const std::string kBase =
+    testing::SmallRunConfig("seed = 5\nnum_threads = 1\n", "name = \"rerun\"\n");
 
 // Three runs: hypothesis "text" for seeds 0 and 1, "scales" for seed 0 alone.
 const char* kSweep = R"(

@@ -109,4 +109,32 @@ std::string RealDataDir() {
   return "";
 }
 
+std::string SmallRunConfig(const std::string& top_level, const std::string& protocol) {
+  return top_level + R"([simulator]
+episodes = 30
+min_frames = 45
+max_frames = 80
+[protocol]
+)" + protocol +
+         R"(calibration_windows = 50
+nominal_windows = 60
+windows_per_cell = 6
+[ensemble]
+samples = 512
+max_iterations = 6
+[history]
+samples = 512
+max_iterations = 6
+[direct]
+samples = 256
+max_iterations = 20
+[channels]
+spread_calibration_windows = 50
+[rollout]
+windows = 30
+[intervals]
+replicates = 50
+)";
+}
+
 }  // namespace pcid::testing

@@ -28,6 +28,11 @@ std::string RealDataDir();
 
 void WriteText(const std::string& path, const std::string& text);
 
+// A small full run on the embedded simulator (30 episodes, a few windows per cell, capped fits,
+// 50 bootstrap replicates) as config text: `top_level` is TOML keys before the first table (e.g.
+// "seed = 5\n"), `protocol` extra keys of its [protocol] table (e.g. "name = \"rerun\"\n").
+std::string SmallRunConfig(const std::string& top_level, const std::string& protocol = "");
+
 }  // namespace pcid::testing
 
 #define PCID_REQUIRE_REAL_DATA(dir)                                                \

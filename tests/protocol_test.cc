@@ -220,11 +220,8 @@ TEST(Protocol, SavedModelsReproduceStoredScoresExactly) {
   EXPECT_THROW(LoadModelSet(db), std::runtime_error);  // not a model file
 }
 
-TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
-  const std::string db = testing::MakeTempDir("pcid-metrics") + "/r.sqlite";
-  std::ostringstream log;
-  const std::int64_t run = ExecuteRun(SmallConfig(db), log);
-  db::ResultsStore store(db);
+// The stages of MetricsEqualStatsOverTheStoredRows, each over one run's stored rows.
+void ExpectChannelMetricsAreStatsOverTheRows(db::ResultsStore& store, std::int64_t run) {
   for (const char* channel : {"rz3", "r_cmd"}) {
     std::vector<double> neg, pos, shift_pos;
     db::Statement st = store.db().Prepare(
@@ -266,6 +263,10 @@ TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
       EXPECT_EQ(metric(subset, "detection_error"), stats::DetectionError(*p, neg)) << subset;
     }
   }
+}
+
+void ExpectEveryCellHasOperatingPointsInsideTheirIntervals(db::ResultsStore& store,
+                                                           std::int64_t run) {
   // And per cell, for every channel the cell has, with an interval around each estimate.
   EXPECT_EQ(Count(store.db(), "SELECT COUNT(*) FROM metrics WHERE run_id = " + std::to_string(run) +
                                   " AND subset LIKE 'cell:%' AND metric = 'detection_error'"),
@@ -278,6 +279,9 @@ TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
                             "'detection_error') AND NOT (lower <= estimate AND estimate "
                             "<= upper)"),
       0);
+}
+
+void ExpectAuditMetricsAreStatsOverThePredictedRows(db::ResultsStore& store, std::int64_t run) {
   // The audit's metrics: per predictor, the fraction of its predicted rows above tau_<channel>,
   // their median and count, from the stored rows.
   for (const char* source : {"ensemble", "history", "direct", "variable_horizon"}) {
@@ -301,6 +305,9 @@ TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
     EXPECT_EQ(m.at("median"), stats::QuantileLinear(v, 0.5)) << source;
     EXPECT_EQ(m.at("n_rows"), 50.0) << source;
   }
+}
+
+void ExpectShiftEditsGoalsOnly(db::ResultsStore& store, std::int64_t run, const std::string& db) {
   // The goal edits leave positions untouched, so on the shift family the state channel ranks
   // perturbed rows like nominal ones (AUC near chance) while the command channel detects them.
   auto auc = [&](const char* channel, const char* subset) {
@@ -332,6 +339,17 @@ TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
     ++n;
   }
   EXPECT_EQ(n, 50);
+}
+
+TEST(Protocol, MetricsEqualStatsOverTheStoredRows) {
+  const std::string db = testing::MakeTempDir("pcid-metrics") + "/r.sqlite";
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(SmallConfig(db), log);
+  db::ResultsStore store(db);
+  ExpectChannelMetricsAreStatsOverTheRows(store, run);
+  ExpectEveryCellHasOperatingPointsInsideTheirIntervals(store, run);
+  ExpectAuditMetricsAreStatsOverThePredictedRows(store, run);
+  ExpectShiftEditsGoalsOnly(store, run, db);
 }
 
 TEST(Protocol, RerunSharesOneBaseBankAndReusesOperatorDraws) {

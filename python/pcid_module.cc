@@ -795,25 +795,8 @@ KeyboardInterrupt
 
 The GIL is released during the run.)doc";
 
-}  // namespace
-
-PYBIND11_MODULE(_pcid, m) {
-  m.doc() =
-      "pcid's C++ core: Monitor (online scoring of proposals), run (the evaluation protocol), "
-      "config_text, simulate, catalogue. Use the package `pcid`, which re-exports these.";
-  // Every docstring starts with its own signature line (pybind11's would show py::handle types).
-  py::options options;
-  options.disable_function_signatures();
-  m.attr("code_version") = kPcidCodeVersion;
-  m.attr("ProposalShape") = ShapeType();
-  {
-    py::tuple g(0);
-    const std::vector<std::string> names = DiagnosticVector();
-    g = py::tuple(names.size());
-    for (std::size_t i = 0; i < names.size(); ++i) g[i] = names[i];
-    m.attr("DIAGNOSTIC_VECTOR") = g;
-  }
-
+// The Monitor class: load, shape and channel properties, score, score_batch, copies.
+void BindMonitor(py::module_& m) {
   py::class_<PyMonitor>(m, "Monitor", R"doc(A loaded model set that scores proposals online.
 
 Made with ``Monitor.load(path)`` (or ``Monitor(path)``) from a model file written by ``pcid run``
@@ -866,7 +849,10 @@ message naming the file and the field.)doc")
                " members=" + std::to_string(p.models().ensemble.size()) +
                " plant=" + (p.models().plant.enabled ? "on" : "off") + ">";
       });
+}
 
+// The module's functions: run, config_text, default_config, simulate, catalogue.
+void BindFunctions(py::module_& m) {
   m.def("run", &Run, py::arg("config") = py::none(), py::arg("data") = py::none(),
         py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),
         py::arg("overrides") = py::none(), py::arg("quiet") = false, kRunDoc);
@@ -901,4 +887,27 @@ frame s is states[s : s + K + 1], commands[s : s + K].)doc");
   m.def("_view_info", &ViewInfo, py::arg("array"),
         "_view_info(array) -> (bool, numpy.ndarray)\n\nFor tests: (read_in_place, matrix_as_read) "
         "for a 2-D array as score() reads it.");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_pcid, m) {
+  m.doc() =
+      "pcid's C++ core: Monitor (online scoring of proposals), run (the evaluation protocol), "
+      "config_text, simulate, catalogue. Use the package `pcid`, which re-exports these.";
+  // Every docstring starts with its own signature line (pybind11's would show py::handle types).
+  py::options options;
+  options.disable_function_signatures();
+  m.attr("code_version") = kPcidCodeVersion;
+  m.attr("ProposalShape") = ShapeType();
+  {
+    py::tuple g(0);
+    const std::vector<std::string> names = DiagnosticVector();
+    g = py::tuple(names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) g[i] = names[i];
+    m.attr("DIAGNOSTIC_VECTOR") = g;
+  }
+
+  BindMonitor(m);
+  BindFunctions(m);
 }

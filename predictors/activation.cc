@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "predictors/kernels.h"
+
 namespace pcid::predictors {
 namespace internal {
 
@@ -10,9 +12,32 @@ bool HaveAvx2() {
   return have;
 }
 
+// libgcc's feature test also checks that the operating system saves the AVX-512 state (XCR0).
+bool HaveAvx512() {
+  static const bool have = __builtin_cpu_supports("avx512f");
+  return have;
+}
+
+RowSumsKernel BestRowSums() {
+  if (HaveAvx512()) return RowSumsAvx512;
+  return HaveAvx2() ? RowSumsAvx2 : RowSumsSse2;
+}
+
 }  // namespace internal
 
 namespace {
+
+using PairsKernel = void (*)(const double*, double*, double*, std::size_t);
+
+PairsKernel BestTanh() {
+  if (internal::HaveAvx512()) return internal::TanhPairsAvx512;
+  return internal::HaveAvx2() ? internal::TanhPairsAvx2 : internal::TanhPairsSse2;
+}
+
+PairsKernel BestSilu() {
+  if (internal::HaveAvx512()) return internal::SiluPairsAvx512;
+  return internal::HaveAvx2() ? internal::SiluPairsAvx2 : internal::SiluPairsSse2;
+}
 
 // A last odd element, as Eigen's scalar path computes it (std::exp).
 void TanhScalar(double pre, double* post, double* slope) {
@@ -31,18 +56,21 @@ void SiluScalar(double pre, double* post, double* slope) {
 
 void TanhActivation(const double* pre, double* post, double* slope, std::size_t n) {
   const std::size_t pairs = n / 2 * 2;
-  (internal::HaveAvx2() ? internal::TanhPairsAvx2 : internal::TanhPairsSse2)(pre, post, slope,
-                                                                             pairs);
+  static const PairsKernel pairs_kernel = BestTanh();
+  pairs_kernel(pre, post, slope, pairs);
   if (pairs < n) TanhScalar(pre[pairs], post + pairs, slope ? slope + pairs : nullptr);
 }
 
 void SiluActivation(const double* pre, double* post, double* slope, std::size_t n) {
   const std::size_t pairs = n / 2 * 2;
-  (internal::HaveAvx2() ? internal::SiluPairsAvx2 : internal::SiluPairsSse2)(pre, post, slope,
-                                                                             pairs);
+  static const PairsKernel pairs_kernel = BestSilu();
+  pairs_kernel(pre, post, slope, pairs);
   if (pairs < n) SiluScalar(pre[pairs], post + pairs, slope ? slope + pairs : nullptr);
 }
 
-const char* ActivationKernel() { return internal::HaveAvx2() ? "avx2" : "sse2"; }
+const char* ActivationKernel() {
+  if (internal::HaveAvx512()) return "avx512";
+  return internal::HaveAvx2() ? "avx2" : "sse2";
+}
 
 }  // namespace pcid::predictors

@@ -9,8 +9,9 @@
 // exactly as Eigen evaluates such an expression on an aligned dynamic array with SSE2 packets.
 // The replica differs from Eigen's code only in how it scales by 2^n (one exact two-step
 // multiplication instead of four), which gives the same bits for every finite input, and it runs
-// on AVX2 where the processor has it (runtime dispatch; four lanes, the same bits), so fitted
-// networks, stored scores and online scoring agree whichever path a machine takes.
+// on AVX-512F or AVX2 where the processor has them (runtime dispatch; eight or four lanes, the
+// same bits), so fitted networks, stored scores and online scoring agree whichever path a
+// machine takes.
 #pragma once
 
 #include <cstddef>
@@ -21,7 +22,7 @@ namespace pcid::predictors {
 void TanhActivation(const double* pre, double* post, double* slope, std::size_t n);
 void SiluActivation(const double* pre, double* post, double* slope, std::size_t n);
 
-// Which implementation runs: "avx2" or "sse2".
+// Which implementation runs: "avx512", "avx2" or "sse2".
 const char* ActivationKernel();
 
 namespace internal {
@@ -30,7 +31,10 @@ void TanhPairsSse2(const double* pre, double* post, double* slope, std::size_t n
 void SiluPairsSse2(const double* pre, double* post, double* slope, std::size_t n);
 void TanhPairsAvx2(const double* pre, double* post, double* slope, std::size_t n);
 void SiluPairsAvx2(const double* pre, double* post, double* slope, std::size_t n);
+void TanhPairsAvx512(const double* pre, double* post, double* slope, std::size_t n);
+void SiluPairsAvx512(const double* pre, double* post, double* slope, std::size_t n);
 bool HaveAvx2();
+bool HaveAvx512();  // AVX-512F, with the operating system saving its registers
 }  // namespace internal
 
 }  // namespace pcid::predictors

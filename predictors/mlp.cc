@@ -105,6 +105,13 @@ void Mlp::OutputLayer(const double* theta, const Eigen::Ref<const MatrixXd>& x,
   }
 }
 
+bool Mlp::PredictsCoefficientwise(Eigen::Index batch) const {
+  for (const Layer& ly : layers_) {
+    if (!UseLazyProduct(batch, ly.out, ly.in)) return false;
+  }
+  return skip_offset_ < 0 || UseLazyProduct(batch, arch_.outputs, arch_.inputs);
+}
+
 void Mlp::Predict(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eigen::Ref<MatrixXd> y,
                   Workspace& ws) const {
   const Eigen::Index n = x.cols();

@@ -59,6 +59,11 @@ class Mlp {
   void Predict(const double* theta, const Eigen::Ref<const Eigen::MatrixXd>& x,
                Eigen::Ref<Eigen::MatrixXd> y, Workspace& ws) const;
 
+  // True when Predict on `batch` columns forms every product of every layer coefficient-wise:
+  // each output summed from zero over its inputs in order, each product and sum rounded on its
+  // own (Eigen's lazyProduct). Then SelectivePredictor (selective_predict.h) gives its bits.
+  bool PredictsCoefficientwise(Eigen::Index batch) const;
+
   // Forward, then the Jacobian dy/dtheta into `jacobian`, row-major with num_parameters()
   // columns and one row per (sample b, output o), row index b * outputs + o, each row scaled by
   // row_scale[o] (pass nullptr for 1).

@@ -22,6 +22,8 @@ pcid_test(config_test config_test.cc)
 pcid_test(protocol_test protocol_test.cc test_util.cc)
 add_dependencies(protocol_test pcid)
 pcid_test(predictors_test predictors_test.cc)
+# Selected outputs of a network against full calls, bit for bit.
+pcid_test(selective_predict_test selective_predict_test.cc)
 pcid_test(monitor_test monitor_test.cc test_util.cc)
 # c_limit, the horizon-causal network and d_consist on hand-made cases.
 pcid_test(audit_test audit_test.cc)

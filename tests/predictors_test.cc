@@ -261,8 +261,8 @@ namespace pcid::predictors {
 namespace {
 
 // The activation kernels give Eigen's array-expression bits on every lane and path: SSE2, AVX2
-// (where the processor has it) and the scalar last element, over the whole range an MLP sees,
-// saturation and tiny values included.
+// and AVX-512F (where the processor has them) and the scalar last element, over the whole range an
+// MLP sees, saturation and tiny values included.
 TEST(Activation, KernelsAreBitIdenticalToEigenExpressions) {
   stats::Rng rng(99);
   std::vector<double> values = {0.0,    -0.0,  1e-300, -1e-300, 1e-17,  354.0, -354.0, 355.5,
@@ -297,6 +297,15 @@ TEST(Activation, KernelsAreBitIdenticalToEigenExpressions) {
     if (internal::HaveAvx2()) {
       internal::TanhPairsAvx2(values.data(), avx.data(), nullptr, pairs);
       EXPECT_TRUE(same(avx, tanh_e));
+    }
+    if (internal::HaveAvx512()) {
+      Eigen::ArrayXd wide = tanh_e, wide_slope = tanh_slope_e;
+      internal::TanhPairsAvx512(values.data(), wide.data(), wide_slope.data(), pairs);
+      EXPECT_TRUE(same(wide, tanh_e));
+      EXPECT_TRUE(same(wide_slope, tanh_slope_e));
+      internal::SiluPairsAvx512(values.data(), wide.data(), wide_slope.data(), pairs);
+      EXPECT_TRUE(std::memcmp(wide.data(), silu_e.data(), pairs * sizeof(double)) == 0);
+      EXPECT_TRUE(std::memcmp(wide_slope.data(), silu_slope_e.data(), pairs * sizeof(double)) == 0);
     }
   }
 }

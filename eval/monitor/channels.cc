@@ -59,6 +59,18 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
   mean_.resize(dz, K);
   var_.resize(dz, K);
   preds_.assign(m_->ensemble.size(), Eigen::MatrixXd(dz, K));
+  bool batched = true;
+  for (const NetModel& n : m_->ensemble) {
+    batched = batched && predictors::SelectivePredictor::GivesPredictBits(n.mlp, K);
+  }
+  const std::vector<std::vector<int>> every_output(K, [&] {
+    std::vector<int> rows(static_cast<std::size_t>(dz));
+    for (int r = 0; r < dz; ++r) rows[static_cast<std::size_t>(r)] = r;
+    return rows;
+  }());
+  for (std::size_t k = 0; batched && k < m_->ensemble.size(); ++k) {
+    members_.emplace_back(m_->ensemble[k].mlp, m_->ensemble[k].theta.data(), every_output);
+  }
   e_sr_.resize(K);
   z_raw_.resize(shape.states(), dz);
   a_raw_.resize(K, shape.command_dim);
@@ -74,7 +86,11 @@ void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
   const double M = static_cast<double>(m_->ensemble.size());
   mean_.setZero();
   for (std::size_t k = 0; k < m_->ensemble.size(); ++k) {
-    m_->ensemble[k].mlp.Predict(m_->ensemble[k].theta.data(), x_, y_, ws_);
+    if (members_.empty()) {
+      m_->ensemble[k].mlp.Predict(m_->ensemble[k].theta.data(), x_, y_, ws_);
+    } else {
+      members_[k].Predict(x_, y_);
+    }
     preds_[k] = x_.topRows(dz) + y_;
     mean_ += preds_[k];
   }

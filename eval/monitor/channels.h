@@ -59,6 +59,7 @@
 #include "eval/monitor/empirical.h"
 #include "eval/monitor/models.h"
 #include "eval/monitor/window.h"
+#include "predictors/selective_predict.h"
 
 namespace pcid::eval {
 
@@ -116,6 +117,9 @@ class ChannelScorer {
   Eigen::MatrixXd x_, y_;  // member inputs (d_z + d_a) x K and outputs d_z x K
   Eigen::MatrixXd mean_, var_;
   std::vector<Eigen::MatrixXd> preds_;
+  // The members' outputs computed batch-wide (predictors/selective_predict.h), with Predict's
+  // bits; empty where those could not be promised (then each member is a full Predict call).
+  std::vector<predictors::SelectivePredictor> members_;
   Eigen::Array<double, 1, Eigen::Dynamic> e_sr_;
   predictors::Mlp::Workspace ws_;
   Eigen::MatrixXd z_raw_, a_raw_;  // the window in data units, for c_limit

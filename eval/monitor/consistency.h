@@ -25,16 +25,23 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "eval/monitor/models.h"
 #include "eval/monitor/window.h"
+#include "predictors/selective_predict.h"
 
 namespace pcid::eval {
 
 // Evaluates every split of one model set's variable-horizon predictor on windows of its shape.
 // Holds a pointer into the model set (which must outlive it); allocation-free after the first
 // window. One per thread.
+//
+// Each direct call needs only the output blocks h - 1 and h + k - 1 of the splits that start
+// there, each composed call only block k - 1, and a block only the network's units and inputs up
+// to its horizon: a SelectivePredictor (predictors/selective_predict.h) computes just those, with
+// the bits of a full call wherever it can promise them, and full calls are made otherwise.
 class ConsistencyEvaluator {
  public:
   explicit ConsistencyEvaluator(const ModelSet& models);
@@ -46,6 +53,10 @@ class ConsistencyEvaluator {
   std::size_t num_splits() const { return splits_.size(); }
 
  private:
+  void SelectOutputs();
+  void Predict(std::optional<predictors::SelectivePredictor>& selected, const Eigen::MatrixXd& x,
+               Eigen::MatrixXd& y);
+
   const NetModel* net_;
   std::vector<ConsistencySplit> splits_;
   int dz_ = 0, da_ = 0, K_ = 0, starts_ = 0;
@@ -53,7 +64,10 @@ class ConsistencyEvaluator {
   // each start.
   std::vector<std::pair<int, int>> inner_;
   std::vector<std::vector<int>> inner_of_;
+  // Commands each direct and each composed call's column holds (those its outputs read).
+  std::vector<int> outer_commands_, inner_commands_;
   Eigen::MatrixXd x_outer_, y_outer_, x_inner_, y_inner_;
+  std::optional<predictors::SelectivePredictor> outer_selected_, inner_selected_;
   std::vector<Eigen::ArrayXd> delta_;
   predictors::Mlp::Workspace ws_;
 };

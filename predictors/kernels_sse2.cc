@@ -1,9 +1,11 @@
-// The activation kernels on SSE2, two lanes: the baseline of every x86-64 processor.
+// The vector kernels on SSE2, two lanes, the baseline of every x86-64 processor: the activations
+// (activation.h) and the row sums of SelectivePredictor (kernels.h).
 #include <emmintrin.h>
 
 #include <cstddef>
 
 #include "predictors/activation.h"
+#include "predictors/kernels.h"
 
 namespace pcid::predictors {
 namespace {
@@ -13,6 +15,7 @@ constexpr std::size_t kLanes = 2;
 inline V Load(const double* p) { return _mm_loadu_pd(p); }
 inline void Store(double* p, V v) { _mm_storeu_pd(p, v); }
 inline V Set1(double v) { return _mm_set1_pd(v); }
+inline V Zero() { return _mm_setzero_pd(); }
 inline V Add(V a, V b) { return _mm_add_pd(a, b); }
 inline V Sub(V a, V b) { return _mm_sub_pd(a, b); }
 inline V Mul(V a, V b) { return _mm_mul_pd(a, b); }
@@ -33,6 +36,7 @@ inline V Pow2(V e) {
 }
 
 #include "predictors/activation_kernel.inc"
+#include "predictors/row_sums_kernel.inc"
 
 }  // namespace
 
@@ -42,6 +46,10 @@ void TanhPairsSse2(const double* pre, double* post, double* slope, std::size_t n
 }
 void SiluPairsSse2(const double* pre, double* post, double* slope, std::size_t n) {
   SiluPairs(pre, post, slope, n);
+}
+void RowSumsSse2(const double* W, std::ptrdiff_t stride, const int* rows, const int* prefix,
+                 int count, const double* X, std::ptrdiff_t ld, double* out) {
+  RowSums(W, stride, rows, prefix, count, X, ld, out);
 }
 }  // namespace internal
 

@@ -1,12 +1,13 @@
-// The activation kernels on AVX2, four lanes; compiled with -mavx2 (no FMA: Eigen's pmadd does
-// not fuse) and called only where the processor has AVX2. It includes no Eigen or other inline
-// code that another translation unit could share, so nothing compiled for AVX2 can be linked in
-// place of baseline code.
+// The vector kernels (activation.h, kernels.h) on AVX2, four lanes; compiled with -mavx2 (no FMA:
+// Eigen's pmadd does not fuse) and called only where the processor has AVX2. It includes no Eigen
+// or other inline code that another translation unit could share, so nothing compiled for AVX2 can
+// be linked in place of baseline code.
 #include <immintrin.h>
 
 #include <cstddef>
 
 #include "predictors/activation.h"
+#include "predictors/kernels.h"
 
 namespace pcid::predictors {
 namespace {
@@ -16,6 +17,7 @@ constexpr std::size_t kLanes = 4;
 inline V Load(const double* p) { return _mm256_loadu_pd(p); }
 inline void Store(double* p, V v) { _mm256_storeu_pd(p, v); }
 inline V Set1(double v) { return _mm256_set1_pd(v); }
+inline V Zero() { return _mm256_setzero_pd(); }
 inline V Add(V a, V b) { return _mm256_add_pd(a, b); }
 inline V Sub(V a, V b) { return _mm256_sub_pd(a, b); }
 inline V Mul(V a, V b) { return _mm256_mul_pd(a, b); }
@@ -29,6 +31,7 @@ inline V Pow2(V e) {
 }
 
 #include "predictors/activation_kernel.inc"
+#include "predictors/row_sums_kernel.inc"
 
 }  // namespace
 
@@ -44,6 +47,10 @@ void SiluPairsAvx2(const double* pre, double* post, double* slope, std::size_t n
   SiluPairs(pre, post, slope, quads);
   if (quads < n)
     SiluPairsSse2(pre + quads, post + quads, slope ? slope + quads : nullptr, n - quads);
+}
+void RowSumsAvx2(const double* W, std::ptrdiff_t stride, const int* rows, const int* prefix,
+                 int count, const double* X, std::ptrdiff_t ld, double* out) {
+  RowSums(W, stride, rows, prefix, count, X, ld, out);
 }
 }  // namespace internal
 

@@ -9,7 +9,7 @@ namespace pcid::predictors::internal {
 
 // out[i ld + c] = sum_{k < prefix[i]} W[k stride + rows[i]] X[k ld + c] for i < count and
 // c < ld, summed from zero in the order of k without fused multiply-adds (row_sums_kernel.inc).
-// ld is a multiple of 8.
+// ld is a multiple of 8; W holds zeros past each row's prefix, and X finite values.
 using RowSumsKernel = void (*)(const double* W, std::ptrdiff_t stride, const int* rows,
                                const int* prefix, int count, const double* X, std::ptrdiff_t ld,
                                double* out);

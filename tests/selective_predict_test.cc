@@ -134,7 +134,8 @@ TEST(SelectivePredictor, RejectsRepeatedOrNonexistentRows) {
   EXPECT_THROW(SelectivePredictor(mlp, theta.data(), {{-1}}), std::invalid_argument);
 }
 
-// Every instruction set's row-sum kernel gives the same bits: lanes run over the batch only.
+// Every instruction set's row-sum kernel gives the bits of the scalar definition: lanes run over
+// the batch only, and rows taken together past their own prefix add exact zeros only.
 TEST(SelectivePredictor, RowSumKernelsAgreeOnEveryInstructionSet) {
   stats::Rng rng(5);
   const int stride = 13, inputs = 29, ld = 40;
@@ -143,6 +144,11 @@ TEST(SelectivePredictor, RowSumKernelsAgreeOnEveryInstructionSet) {
   const std::vector<int> rows = {0, 5, 12, 3, 7};
   const std::vector<int> prefix = {29, 0, 1, 17, 28};
   const int count = static_cast<int>(rows.size());
+  for (int i = 0; i < count; ++i) {  // the kernels' contract: zeros past each row's prefix
+    for (int k = prefix[static_cast<std::size_t>(i)]; k < inputs; ++k) {
+      W(rows[static_cast<std::size_t>(i)], k) = 0.0;
+    }
+  }
   Eigen::MatrixXd sse(ld, count), other(ld, count);
   internal::RowSumsSse2(W.data(), stride, rows.data(), prefix.data(), count, X.data(), ld,
                         sse.data());

@@ -1,6 +1,7 @@
 #include "eval/monitor/empirical.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace pcid::eval {
 namespace {
@@ -25,11 +26,51 @@ double DifferenceNorm(const M& x, Eigen::Index i, int p) {
   }
 }
 
+// ||Delta^p x_i||_2^2 at row i: the square of DifferenceNorm's norm before its square root, with
+// the same operations in the same order (each coordinate's difference term by term in l, the
+// squares summed coordinate by coordinate from the first).
+template <typename M>
+double SquaredDifference(const M& x, Eigen::Index i, int p) {
+  const double* w = kWeights[p];
+  double sum = 0.0;
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    double d = w[0] * x(i, c) + w[1] * x(i + 1, c);
+    if (p >= 2) d = d + w[2] * x(i + 2, c);
+    if (p >= 3) d = d + w[3] * x(i + 3, c);
+    sum += d * d;
+  }
+  return sum;
+}
+
+// max_i ||Delta^p x_i||_2. The square root is taken once, of the largest square: a correctly
+// rounded square root is monotone, so sqrt(max_i s_i) = max_i sqrt(s_i) bit for bit.
 template <typename M>
 double MaxDifferenceNorm(const M& x, int p) {
   double best = 0.0;
-  for (Eigen::Index i = 0; i + p < x.rows(); ++i) best = std::max(best, DifferenceNorm(x, i, p));
-  return best;
+  for (Eigen::Index i = 0; i + p < x.rows(); ++i) best = std::max(best, SquaredDifference(x, i, p));
+  return std::sqrt(best);
+}
+
+// r_pair = max_{i<j} ||z~_j - z~_i||_2 / ((j - i) c^z_1 + eta), gap by gap: the denominator is
+// fixed for a gap j - i and the quotient is monotone in the squared distance, so each gap needs
+// one square root and one division, of its largest squared distance (the same bits).
+template <typename M>
+double PairScore(const M& z, const ReferenceScales& s) {
+  double pair = 0.0;
+  const Eigen::Index n = z.rows();
+  for (Eigen::Index gap = 1; gap < n; ++gap) {
+    double best = 0.0;
+    for (Eigen::Index i = 0; i + gap < n; ++i) {
+      double sum = 0.0;
+      for (Eigen::Index c = 0; c < z.cols(); ++c) {
+        const double d = z(i + gap, c) - z(i, c);
+        sum += d * d;
+      }
+      best = std::max(best, sum);
+    }
+    pair = std::max(pair, std::sqrt(best) / (static_cast<double>(gap) * s.cz[0] + s.eta));
+  }
+  return pair;
 }
 
 }  // namespace
@@ -51,15 +92,7 @@ EmpiricalScores ComputeEmpiricalScores(const Window& w, const ReferenceScales& s
   }
   out.r_state = std::max({out.rz[0], out.rz[1], out.rz[2]});
   out.r_cmd = std::max(out.ra[0], out.ra[1]);
-  double pair = 0.0;
-  const Eigen::Index n = w.z.rows();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = i + 1; j < n; ++j) {
-      const double d = (w.z.row(j) - w.z.row(i)).norm();
-      pair = std::max(pair, d / (static_cast<double>(j - i) * s.cz[0] + s.eta));
-    }
-  }
-  out.r_pair = pair;
+  out.r_pair = PairScore(w.z, s);
   return out;
 }
 

@@ -23,6 +23,11 @@ RowSumsKernel BestRowSums() {
   return HaveAvx2() ? RowSumsAvx2 : RowSumsSse2;
 }
 
+RowSumsAcrossKernel BestRowSumsAcross() {
+  if (HaveAvx512()) return RowSumsAcrossAvx512;
+  return HaveAvx2() ? RowSumsAcrossAvx2 : RowSumsAcrossSse2;
+}
+
 }  // namespace internal
 
 namespace {

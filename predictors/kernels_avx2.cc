@@ -18,6 +18,12 @@ inline V Load(const double* p) { return _mm256_loadu_pd(p); }
 inline void Store(double* p, V v) { _mm256_storeu_pd(p, v); }
 inline V Set1(double v) { return _mm256_set1_pd(v); }
 inline V Zero() { return _mm256_setzero_pd(); }
+// The first n < 4 lanes (the rest zero on loading, untouched on storing).
+inline __m256i FirstLanes(int n) {
+  return _mm256_cmpgt_epi64(_mm256_set1_epi64x(n), _mm256_setr_epi64x(0, 1, 2, 3));
+}
+inline V LoadFirst(const double* p, int n) { return _mm256_maskload_pd(p, FirstLanes(n)); }
+inline void StoreFirst(double* p, V v, int n) { _mm256_maskstore_pd(p, FirstLanes(n), v); }
 inline V Add(V a, V b) { return _mm256_add_pd(a, b); }
 inline V Sub(V a, V b) { return _mm256_sub_pd(a, b); }
 inline V Mul(V a, V b) { return _mm256_mul_pd(a, b); }
@@ -48,9 +54,13 @@ void SiluPairsAvx2(const double* pre, double* post, double* slope, std::size_t n
   if (quads < n)
     SiluPairsSse2(pre + quads, post + quads, slope ? slope + quads : nullptr, n - quads);
 }
-void RowSumsAvx2(const double* W, std::ptrdiff_t stride, const int* rows, const int* prefix,
-                 int count, const double* X, std::ptrdiff_t ld, double* out) {
-  RowSums(W, stride, rows, prefix, count, X, ld, out);
+void RowSumsAvx2(const double* P, std::ptrdiff_t np, const int* prefix, int count, const double* X,
+                 std::ptrdiff_t ld, const double* bias, bool accumulate, double* out) {
+  RowSums(P, np, prefix, count, X, ld, out, RowSumsOut{bias, accumulate});
+}
+void RowSumsAcrossAvx2(const double* P, std::ptrdiff_t np, const int* prefix, int count,
+                       const double* X, const double* bias, bool accumulate, double* out) {
+  RowSumsAcross(P, np, prefix, count, X, out, RowSumsOut{bias, accumulate});
 }
 }  // namespace internal
 

@@ -19,6 +19,10 @@ inline V Load(const double* p) { return _mm512_loadu_pd(p); }
 inline void Store(double* p, V v) { _mm512_storeu_pd(p, v); }
 inline V Set1(double v) { return _mm512_set1_pd(v); }
 inline V Zero() { return _mm512_setzero_pd(); }
+// The first n < 8 lanes (the rest zero on loading, untouched on storing).
+inline __mmask8 FirstLanes(int n) { return static_cast<__mmask8>((1u << n) - 1u); }
+inline V LoadFirst(const double* p, int n) { return _mm512_maskz_loadu_pd(FirstLanes(n), p); }
+inline void StoreFirst(double* p, V v, int n) { _mm512_mask_storeu_pd(p, FirstLanes(n), v); }
 inline V Add(V a, V b) { return _mm512_add_pd(a, b); }
 inline V Sub(V a, V b) { return _mm512_sub_pd(a, b); }
 inline V Mul(V a, V b) { return _mm512_mul_pd(a, b); }
@@ -50,9 +54,14 @@ void SiluPairsAvx512(const double* pre, double* post, double* slope, std::size_t
   if (octets < n)
     SiluPairsAvx2(pre + octets, post + octets, slope ? slope + octets : nullptr, n - octets);
 }
-void RowSumsAvx512(const double* W, std::ptrdiff_t stride, const int* rows, const int* prefix,
-                   int count, const double* X, std::ptrdiff_t ld, double* out) {
-  RowSums(W, stride, rows, prefix, count, X, ld, out);
+void RowSumsAvx512(const double* P, std::ptrdiff_t np, const int* prefix, int count,
+                   const double* X, std::ptrdiff_t ld, const double* bias, bool accumulate,
+                   double* out) {
+  RowSums(P, np, prefix, count, X, ld, out, RowSumsOut{bias, accumulate});
+}
+void RowSumsAcrossAvx512(const double* P, std::ptrdiff_t np, const int* prefix, int count,
+                         const double* X, const double* bias, bool accumulate, double* out) {
+  RowSumsAcross(P, np, prefix, count, X, out, RowSumsOut{bias, accumulate});
 }
 }  // namespace internal
 

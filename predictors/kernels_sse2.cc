@@ -16,6 +16,8 @@ inline V Load(const double* p) { return _mm_loadu_pd(p); }
 inline void Store(double* p, V v) { _mm_storeu_pd(p, v); }
 inline V Set1(double v) { return _mm_set1_pd(v); }
 inline V Zero() { return _mm_setzero_pd(); }
+inline V LoadFirst(const double* p, int) { return _mm_load_sd(p); }  // ld is even: never used
+inline void StoreFirst(double* p, V v, int) { _mm_store_sd(p, v); }
 inline V Add(V a, V b) { return _mm_add_pd(a, b); }
 inline V Sub(V a, V b) { return _mm_sub_pd(a, b); }
 inline V Mul(V a, V b) { return _mm_mul_pd(a, b); }
@@ -47,9 +49,13 @@ void TanhPairsSse2(const double* pre, double* post, double* slope, std::size_t n
 void SiluPairsSse2(const double* pre, double* post, double* slope, std::size_t n) {
   SiluPairs(pre, post, slope, n);
 }
-void RowSumsSse2(const double* W, std::ptrdiff_t stride, const int* rows, const int* prefix,
-                 int count, const double* X, std::ptrdiff_t ld, double* out) {
-  RowSums(W, stride, rows, prefix, count, X, ld, out);
+void RowSumsSse2(const double* P, std::ptrdiff_t np, const int* prefix, int count, const double* X,
+                 std::ptrdiff_t ld, const double* bias, bool accumulate, double* out) {
+  RowSums(P, np, prefix, count, X, ld, out, RowSumsOut{bias, accumulate});
+}
+void RowSumsAcrossSse2(const double* P, std::ptrdiff_t np, const int* prefix, int count,
+                       const double* X, const double* bias, bool accumulate, double* out) {
+  RowSumsAcross(P, np, prefix, count, X, out, RowSumsOut{bias, accumulate});
 }
 }  // namespace internal
 

@@ -11,7 +11,7 @@ namespace pcid::predictors {
 
 namespace {
 
-constexpr int kWidestLanes = 8;  // AVX-512: the batch is padded to a multiple of this
+constexpr std::ptrdiff_t kPackRows = 16;  // packed rows are padded to a multiple of this
 
 // One past the last nonzero of each row of a column-major rows x cols matrix.
 std::vector<int> RowPrefixes(const double* W, int rows, int cols) {
@@ -26,10 +26,8 @@ std::vector<int> RowPrefixes(const double* W, int rows, int cols) {
   return prefix;
 }
 
-int MaxPrefix(const std::vector<int>& prefix, const std::vector<int>& rows) {
-  int most = 0;
-  for (int r : rows) most = std::max(most, prefix[static_cast<std::size_t>(r)]);
-  return most;
+int MaxPrefix(const std::vector<int>& prefix) {
+  return prefix.empty() ? 0 : *std::max_element(prefix.begin(), prefix.end());
 }
 
 std::vector<int> FirstRows(int n) {
@@ -37,6 +35,9 @@ std::vector<int> FirstRows(int n) {
   for (int i = 0; i < n; ++i) rows[static_cast<std::size_t>(i)] = i;
   return rows;
 }
+
+// An even number of doubles, so that an activation runs over whole pairs.
+Eigen::Index Even(Eigen::Index n) { return n + n % 2; }
 
 }  // namespace
 
@@ -66,16 +67,40 @@ SelectivePredictor::SelectivePredictor(const Mlp& mlp, const double* theta,
     groups_[static_cast<std::size_t>(it->second)].columns.push_back(static_cast<int>(c));
   }
   for (Group& g : groups_) {
-    const int n = static_cast<int>(g.columns.size());
-    g.ld = (n + kWidestLanes - 1) / kWidestLanes * kWidestLanes;
+    const auto n = static_cast<int>(g.columns.size());
+    g.ld = n == 1 ? 1 : static_cast<int>(Even(n));
     g.x.setZero(static_cast<Eigen::Index>(g.inputs) * g.ld);  // padding lanes stay zero
     g.h.resize(g.hidden.size());
     for (std::size_t l = 0; l < g.hidden.size(); ++l) {
-      g.h[l].setZero(static_cast<Eigen::Index>(g.hidden[l].rows.size()) * g.ld);
+      g.h[l].setZero(Even(static_cast<Eigen::Index>(g.hidden[l].prefix.size()) * g.ld));
     }
-    g.y.setZero(static_cast<Eigen::Index>(g.out.rows.size()) * g.ld);
-    g.t.setZero(g.y.size());
+    g.y.setZero(static_cast<Eigen::Index>(g.rows.size()) * g.ld);
   }
+}
+
+SelectivePredictor::Step SelectivePredictor::Pack(const double* W, int stride, const double* b,
+                                                  const std::vector<int>& rows,
+                                                  const std::vector<int>& prefix) const {
+  Step s;
+  s.prefix = prefix;
+  const auto count = static_cast<std::ptrdiff_t>(rows.size());
+  s.np = std::max<std::ptrdiff_t>(kPackRows, (count + kPackRows - 1) / kPackRows * kPackRows);
+  const int longest = MaxPrefix(prefix);
+  s.packed.assign(static_cast<std::size_t>(s.np * longest), 0.0);
+  for (std::ptrdiff_t i = 0; i < count; ++i) {
+    const int r = rows[static_cast<std::size_t>(i)];
+    for (int k = 0; k < prefix[static_cast<std::size_t>(i)]; ++k) {
+      s.packed[static_cast<std::size_t>(k * s.np + i)] =
+          W[static_cast<std::ptrdiff_t>(k) * stride + r];
+    }
+  }
+  if (b != nullptr) {
+    s.bias.assign(static_cast<std::size_t>(s.np), 0.0);
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
+      s.bias[static_cast<std::size_t>(i)] = b[rows[static_cast<std::size_t>(i)]];
+    }
+  }
+  return s;
 }
 
 // Works back from the output rows: the last hidden layer's units they read, the units those read,
@@ -84,46 +109,53 @@ SelectivePredictor::Group SelectivePredictor::Plan(const std::vector<int>& rows)
   const auto& layers = mlp_->layers();
   const std::size_t hidden = layers.size() - 1;
   Group g;
-  g.out = Step{theta_ + layers.back().w_offset,
-               theta_ + layers.back().b_offset,
-               layers.back().out,
-               rows,
-               {}};
-  for (int r : rows) g.out.prefix.push_back(prefixes_.back()[static_cast<std::size_t>(r)]);
-  int needed = MaxPrefix(prefixes_.back(), rows);
+  g.rows = rows;
+  auto prefixes_of = [&](const std::vector<int>& all, const std::vector<int>& selected) {
+    std::vector<int> p;
+    for (int r : selected) p.push_back(all[static_cast<std::size_t>(r)]);
+    return p;
+  };
+  const std::vector<int> out_prefix = prefixes_of(prefixes_.back(), rows);
+  g.out = Pack(theta_ + layers.back().w_offset, layers.back().out, theta_ + layers.back().b_offset,
+               rows, out_prefix);
+  int needed = MaxPrefix(out_prefix);
   g.hidden.resize(hidden);
   for (std::size_t l = hidden; l-- > 0;) {
     const Mlp::Layer& ly = layers[l];
-    Step& s = g.hidden[l];
-    s = Step{theta_ + ly.w_offset, theta_ + ly.b_offset, ly.out, FirstRows(needed), {}};
-    s.prefix.assign(prefixes_[l].begin(), prefixes_[l].begin() + needed);
-    needed = MaxPrefix(prefixes_[l], s.rows);
+    const std::vector<int> units = FirstRows(needed);
+    const std::vector<int> prefix = prefixes_of(prefixes_[l], units);
+    g.hidden[l] = Pack(theta_ + ly.w_offset, ly.out, theta_ + ly.b_offset, units, prefix);
+    needed = MaxPrefix(prefix);
   }
   g.inputs = needed;
   if (mlp_->skip_offset() >= 0) {
-    g.skip = Step{theta_ + mlp_->skip_offset(), nullptr, mlp_->architecture().outputs, rows, {}};
-    for (int r : rows) g.skip.prefix.push_back(skip_prefix_[static_cast<std::size_t>(r)]);
-    g.inputs = std::max(g.inputs, MaxPrefix(skip_prefix_, rows));
+    const std::vector<int> skip_prefix = prefixes_of(skip_prefix_, rows);
+    g.skip = Pack(theta_ + mlp_->skip_offset(), mlp_->architecture().outputs, nullptr, rows,
+                  skip_prefix);
+    g.inputs = std::max(g.inputs, MaxPrefix(skip_prefix));
   }
   return g;
 }
 
 // Mlp::Predict's stages on the gathered batch g.x (inputs x ld, one row of ld lanes per input):
-// each hidden layer's sums, plus its bias, through the activation; the output sums plus the
-// output bias; plus the linear path's sums.
+// each hidden layer's sums plus its bias, through the activation; the output sums plus the output
+// bias, plus the linear path's sums.
 void SelectivePredictor::Evaluate(Group& g) const {
   static const internal::RowSumsKernel row_sums = internal::BestRowSums();
-  const std::ptrdiff_t ld = g.ld;
+  static const internal::RowSumsAcrossKernel row_sums_across = internal::BestRowSumsAcross();
+  auto sums = [&](const Step& s, const double* in, bool accumulate, double* out) {
+    const double* bias = s.bias.empty() ? nullptr : s.bias.data();
+    const auto count = static_cast<int>(s.prefix.size());
+    if (g.ld == 1) {
+      row_sums_across(s.packed.data(), s.np, s.prefix.data(), count, in, bias, accumulate, out);
+    } else {
+      row_sums(s.packed.data(), s.np, s.prefix.data(), count, in, g.ld, bias, accumulate, out);
+    }
+  };
   const double* in = g.x.data();
   for (std::size_t l = 0; l < g.hidden.size(); ++l) {
-    const Step& s = g.hidden[l];
     double* h = g.h[l].data();
-    const int units = static_cast<int>(s.rows.size());
-    row_sums(s.W, s.stride, s.rows.data(), s.prefix.data(), units, in, ld, h);
-    for (int i = 0; i < units; ++i) {
-      const double b = s.b[i];
-      for (std::ptrdiff_t c = 0; c < ld; ++c) h[i * ld + c] += b;
-    }
+    sums(g.hidden[l], in, false, h);
     const auto n = static_cast<std::size_t>(g.h[l].size());
     if (mlp_->architecture().activation == Activation::kTanh) {
       TanhActivation(h, h, nullptr, n);
@@ -132,35 +164,46 @@ void SelectivePredictor::Evaluate(Group& g) const {
     }
     in = h;
   }
-  const int count = static_cast<int>(g.out.rows.size());
-  double* y = g.y.data();
-  row_sums(g.out.W, g.out.stride, g.out.rows.data(), g.out.prefix.data(), count, in, ld, y);
-  for (int i = 0; i < count; ++i) {
-    const double b = g.out.b[g.out.rows[static_cast<std::size_t>(i)]];
-    for (std::ptrdiff_t c = 0; c < ld; ++c) y[i * ld + c] += b;
-  }
-  if (g.skip.W == nullptr) return;
-  double* t = g.t.data();
-  row_sums(g.skip.W, g.skip.stride, g.skip.rows.data(), g.skip.prefix.data(), count, g.x.data(), ld,
-           t);
-  g.y += g.t;
+  sums(g.out, in, false, g.y.data());
+  if (!g.skip.prefix.empty()) sums(g.skip, g.x.data(), true, g.y.data());
 }
 
 void SelectivePredictor::Predict(const Eigen::Ref<const Eigen::MatrixXd>& x,
                                  Eigen::Ref<Eigen::MatrixXd> y) {
   for (Group& g : groups_) {
     const std::ptrdiff_t ld = g.ld;
-    const int n = static_cast<int>(g.columns.size());
-    for (int j = 0; j < n; ++j) {
-      const auto col = x.col(g.columns[static_cast<std::size_t>(j)]);
-      for (int k = 0; k < g.inputs; ++k) g.x[k * ld + j] = col[k];
+    const auto n = static_cast<std::ptrdiff_t>(g.columns.size());
+    for (std::ptrdiff_t j = 0; j < n; ++j) {
+      const double* col = x.data() + g.columns[static_cast<std::size_t>(j)] * x.outerStride();
+      double* dst = g.x.data() + j;
+      for (int k = 0; k < g.inputs; ++k) dst[k * ld] = col[k];
     }
     Evaluate(g);
-    for (std::size_t i = 0; i < g.out.rows.size(); ++i) {
-      const int r = g.out.rows[i];
-      for (int j = 0; j < n; ++j) {
-        y(r, g.columns[static_cast<std::size_t>(j)]) = g.y[static_cast<std::ptrdiff_t>(i) * ld + j];
+    for (std::ptrdiff_t j = 0; j < n; ++j) {
+      double* col = y.data() + g.columns[static_cast<std::size_t>(j)] * y.outerStride();
+      const double* src = g.y.data() + j;
+      for (std::size_t i = 0; i < g.rows.size(); ++i) {
+        col[g.rows[i]] = src[static_cast<std::ptrdiff_t>(i) * ld];
       }
+    }
+  }
+}
+
+void SelectivePredictor::PredictTransposed(const Eigen::Ref<const Eigen::MatrixXd>& xt,
+                                           Eigen::Ref<Eigen::MatrixXd> yt) {
+  for (Group& g : groups_) {
+    const std::ptrdiff_t ld = g.ld;
+    const auto n = static_cast<std::ptrdiff_t>(g.columns.size());
+    for (int k = 0; k < g.inputs; ++k) {
+      const double* src = xt.data() + k * xt.outerStride();
+      double* dst = g.x.data() + k * ld;
+      for (std::ptrdiff_t j = 0; j < n; ++j) dst[j] = src[g.columns[static_cast<std::size_t>(j)]];
+    }
+    Evaluate(g);
+    for (std::size_t i = 0; i < g.rows.size(); ++i) {
+      double* dst = yt.data() + g.rows[i] * yt.outerStride();
+      const double* src = g.y.data() + static_cast<std::ptrdiff_t>(i) * ld;
+      for (std::ptrdiff_t j = 0; j < n; ++j) dst[g.columns[static_cast<std::size_t>(j)]] = src[j];
     }
   }
 }
@@ -182,12 +225,12 @@ int SelectivePredictor::inputs_read(std::size_t column) const {
 long SelectivePredictor::multiply_adds() const {
   long total = 0;
   for (const Group& g : groups_) {
-    auto add = [&](const Step& s) {
+    for (const Step* s : {&g.out, &g.skip}) {
+      for (int p : s->prefix) total += static_cast<long>(p) * g.ld;
+    }
+    for (const Step& s : g.hidden) {
       for (int p : s.prefix) total += static_cast<long>(p) * g.ld;
-    };
-    for (const Step& s : g.hidden) add(s);
-    add(g.out);
-    add(g.skip);
+    }
   }
   return total;
 }

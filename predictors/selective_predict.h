@@ -34,8 +34,8 @@ namespace pcid::predictors {
 class SelectivePredictor {
  public:
   // rows[c]: the output rows column c of every batch needs (any order, no duplicates; empty for a
-  // column that needs none). theta is read when predicting, so it must outlive the predictor;
-  // the prefixes are those of theta's values now.
+  // column that needs none). The weights the selected rows read are copied (packed) from theta
+  // now; the network itself must outlive the predictor.
   SelectivePredictor(const Mlp& mlp, const double* theta,
                      const std::vector<std::vector<int>>& rows);
 
@@ -49,30 +49,40 @@ class SelectivePredictor {
   // inputs_read(c) entries of column c of x are read. Allocation-free.
   void Predict(const Eigen::Ref<const Eigen::MatrixXd>& x, Eigen::Ref<Eigen::MatrixXd> y);
 
+  // The same with the batch along the rows: xt is columns x inputs (column k: input k over the
+  // batch), yt columns x outputs; yt(c, r) for every r in rows[c]. No transposition is made: a
+  // batch laid out this way is copied row by row.
+  void PredictTransposed(const Eigen::Ref<const Eigen::MatrixXd>& xt,
+                         Eigen::Ref<Eigen::MatrixXd> yt);
+
   int inputs_read(std::size_t column) const;
   // Multiply-adds per batch, over every group (padding lanes included).
   long multiply_adds() const;
 
  private:
-  // One weight matrix's selected rows: row i of the step is row rows[i] of W (column-major,
-  // `stride` rows), read over its first prefix[i] inputs.
+  // One weight matrix's selected rows, packed input by input (kernels.h): packed[k np + i] is the
+  // weight of selected row i on input k, read over its first prefix[i] inputs; bias[i] its bias
+  // (empty for none).
   struct Step {
-    const double* W = nullptr;
-    const double* b = nullptr;
-    int stride = 0;
-    std::vector<int> rows, prefix;
+    std::vector<int> prefix;
+    std::ptrdiff_t np = 0;
+    std::vector<double> packed, bias;
   };
-  // The columns that select one set of output rows, and what they need.
+  // The columns that select one set of output rows, and what they need. One column runs its
+  // lanes across the rows (ld = 1), several across the columns (ld: their number, made even).
   struct Group {
     std::vector<int> columns;
-    int ld = 0;      // columns padded to a multiple of the widest vector
+    std::vector<int> rows;  // the selected output rows
+    int ld = 0;
     int inputs = 0;  // leading inputs read
     std::vector<Step> hidden;
     Step out, skip;  // skip: the linear path, empty without one
-    Eigen::VectorXd x, y, t;
+    Eigen::VectorXd x, y;
     std::vector<Eigen::VectorXd> h;
   };
 
+  Step Pack(const double* W, int stride, const double* b, const std::vector<int>& rows,
+            const std::vector<int>& prefix) const;
   Group Plan(const std::vector<int>& rows) const;
   void Evaluate(Group& g) const;
 

@@ -134,42 +134,63 @@ TEST(SelectivePredictor, RejectsRepeatedOrNonexistentRows) {
   EXPECT_THROW(SelectivePredictor(mlp, theta.data(), {{-1}}), std::invalid_argument);
 }
 
-// Every instruction set's row-sum kernel gives the bits of the scalar definition: lanes run over
-// the batch only, and rows taken together past their own prefix add exact zeros only.
+// Every instruction set's row-sum kernels give the bits of the scalar definition, with and
+// without the bias and the accumulation: lanes over a batch of 42 (a partly filled last vector
+// on AVX2 and AVX-512), and lanes over 21 rows of one column. Rows taken together past their own
+// prefix add exact zeros only.
 TEST(SelectivePredictor, RowSumKernelsAgreeOnEveryInstructionSet) {
   stats::Rng rng(5);
-  const int stride = 13, inputs = 29, ld = 40;
-  Eigen::MatrixXd W = RandomInputs(stride, inputs, rng);
-  Eigen::MatrixXd X = RandomInputs(ld, inputs, rng);  // column k: input k over the batch
-  const std::vector<int> rows = {0, 5, 12, 3, 7};
-  const std::vector<int> prefix = {29, 0, 1, 17, 28};
-  const int count = static_cast<int>(rows.size());
-  for (int i = 0; i < count; ++i) {  // the kernels' contract: zeros past each row's prefix
-    for (int k = prefix[static_cast<std::size_t>(i)]; k < inputs; ++k) {
-      W(rows[static_cast<std::size_t>(i)], k) = 0.0;
+  const int inputs = 29, ld = 42, count = 21, np = 32;
+  std::vector<int> prefix(count);
+  for (int i = 0; i < count; ++i) prefix[static_cast<std::size_t>(i)] = (i * 7) % (inputs + 1);
+  std::vector<double> packed(static_cast<std::size_t>(np * inputs), 0.0), bias(np, 0.0);
+  for (int i = 0; i < count; ++i) {  // zeros past each row's prefix, as packed by the predictor
+    for (int k = 0; k < prefix[static_cast<std::size_t>(i)]; ++k) {
+      packed[static_cast<std::size_t>(k * np + i)] = rng.Normal();
     }
+    bias[static_cast<std::size_t>(i)] = rng.Normal();
   }
-  Eigen::MatrixXd sse(ld, count), other(ld, count);
-  internal::RowSumsSse2(W.data(), stride, rows.data(), prefix.data(), count, X.data(), ld,
-                        sse.data());
-  for (int i = 0; i < count; ++i) {  // the scalar definition
-    for (int c = 0; c < ld; ++c) {
-      double s = 0.0;
-      for (int k = 0; k < prefix[static_cast<std::size_t>(i)]; ++k) {
-        s = s + W(rows[static_cast<std::size_t>(i)], k) * X(c, k);
-      }
-      EXPECT_TRUE(SameBits(sse(c, i), s)) << "row " << i << " lane " << c;
-    }
-  }
+  const Eigen::MatrixXd X = RandomInputs(ld, inputs, rng);  // column k: input k over the batch
+  const Eigen::MatrixXd before = RandomInputs(ld, count, rng);
+  using Kernels = std::tuple<const char*, internal::RowSumsKernel, internal::RowSumsAcrossKernel>;
+  std::vector<Kernels> kernels = {{"sse2", internal::RowSumsSse2, internal::RowSumsAcrossSse2}};
   if (internal::HaveAvx2()) {
-    internal::RowSumsAvx2(W.data(), stride, rows.data(), prefix.data(), count, X.data(), ld,
-                          other.data());
-    EXPECT_TRUE(std::memcmp(sse.data(), other.data(), sizeof(double) * sse.size()) == 0);
+    kernels.emplace_back("avx2", internal::RowSumsAvx2, internal::RowSumsAcrossAvx2);
   }
   if (internal::HaveAvx512()) {
-    internal::RowSumsAvx512(W.data(), stride, rows.data(), prefix.data(), count, X.data(), ld,
-                            other.data());
-    EXPECT_TRUE(std::memcmp(sse.data(), other.data(), sizeof(double) * sse.size()) == 0);
+    kernels.emplace_back("avx512", internal::RowSumsAvx512, internal::RowSumsAcrossAvx512);
+  }
+  for (const bool with_bias : {false, true}) {
+    for (const bool accumulate : {false, true}) {
+      Eigen::MatrixXd expected(ld, count);  // the scalar definition
+      for (int i = 0; i < count; ++i) {
+        for (int c = 0; c < ld; ++c) {
+          double s = 0.0;
+          for (int k = 0; k < prefix[static_cast<std::size_t>(i)]; ++k) {
+            s = s + packed[static_cast<std::size_t>(k * np + i)] * X(c, k);
+          }
+          if (with_bias) s = s + bias[static_cast<std::size_t>(i)];
+          if (accumulate) s = before(c, i) + s;
+          expected(c, i) = s;
+        }
+      }
+      const double* b = with_bias ? bias.data() : nullptr;
+      for (const auto& [name, lanes_over_batch, lanes_over_rows] : kernels) {
+        Eigen::MatrixXd out = before;
+        lanes_over_batch(packed.data(), np, prefix.data(), count, X.data(), ld, b, accumulate,
+                         out.data());
+        EXPECT_TRUE(std::memcmp(out.data(), expected.data(), sizeof(double) * out.size()) == 0)
+            << name << " bias " << with_bias << " accumulate " << accumulate;
+        const int c = 5;
+        const Eigen::VectorXd x = X.row(c).transpose();
+        Eigen::VectorXd one = before.row(c).transpose();
+        lanes_over_rows(packed.data(), np, prefix.data(), count, x.data(), b, accumulate,
+                        one.data());
+        const Eigen::VectorXd want = expected.row(c).transpose();
+        EXPECT_TRUE(std::memcmp(one.data(), want.data(), sizeof(double) * count) == 0)
+            << name << " across rows, bias " << with_bias << " accumulate " << accumulate;
+      }
+    }
   }
 }
 

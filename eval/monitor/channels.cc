@@ -54,11 +54,11 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
     goal_scale_ = (s.a_std.array() + s.epsilon) / (s.z_std.array() + s.epsilon);
     goal_offset_ = (s.a_mean - s.z_mean).array() / (s.z_std.array() + s.epsilon);
   }
-  x_.resize(shape.one_step_inputs(), K);
-  y_.resize(dz, K);
-  mean_.resize(dz, K);
-  var_.resize(dz, K);
-  preds_.assign(m_->ensemble.size(), Eigen::MatrixXd(dz, K));
+  xt_.resize(K, shape.one_step_inputs());
+  yt_.resize(K, dz);
+  mean_.resize(K, dz);
+  var_.resize(K, dz);
+  preds_.assign(m_->ensemble.size(), Eigen::MatrixXd(K, dz));
   bool batched = true;
   for (const NetModel& n : m_->ensemble) {
     batched = batched && predictors::SelectivePredictor::GivesPredictBits(n.mlp, K);
@@ -71,39 +71,63 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
   for (std::size_t k = 0; batched && k < m_->ensemble.size(); ++k) {
     members_.emplace_back(m_->ensemble[k].mlp, m_->ensemble[k].theta.data(), every_output);
   }
+  if (!batched) {
+    x_.resize(shape.one_step_inputs(), K);
+    y_.resize(dz, K);
+  }
   e_sr_.resize(K);
   z_raw_.resize(shape.states(), dz);
   a_raw_.resize(K, shape.command_dim);
   if (m_->consistency.enabled) consistency_.emplace(*m_);
 }
 
+// Member k's increments f_k(z~_i, a~_i), i = 0..K-1, into yt_ (K x d_z).
+void ChannelScorer::PredictMember(std::size_t k) {
+  if (!members_.empty()) {
+    members_[k].PredictTransposed(xt_, yt_);
+    return;
+  }
+  x_ = xt_.transpose();
+  m_->ensemble[k].mlp.Predict(m_->ensemble[k].theta.data(), x_, y_, ws_);
+  yt_ = y_.transpose();
+}
+
+// The K transitions run along the rows (K x d_z matrices); the means over coordinates are summed
+// coordinate by coordinate, then divided by d_z.
 void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
   const int dz = m_->shape.state_dim, K = m_->shape.horizon;
   // Members: z~^(m)_{i+1} = z~_i + f_m(z~_i, a~_i), i = 0..K-1 (eq. 8).
-  x_.topRows(dz) = w.z.topRows(K).transpose();
-  x_.bottomRows(m_->shape.command_dim) = w.a.transpose();
-  const auto next = w.z.bottomRows(K).transpose();  // z~_{1..K}, d_z x K
+  xt_.leftCols(dz) = w.z.topRows(K);
+  xt_.rightCols(m_->shape.command_dim) = w.a;
+  const auto next = w.z.bottomRows(K);  // z~_{1..K}, K x d_z
   const double M = static_cast<double>(m_->ensemble.size());
   mean_.setZero();
   for (std::size_t k = 0; k < m_->ensemble.size(); ++k) {
-    if (members_.empty()) {
-      m_->ensemble[k].mlp.Predict(m_->ensemble[k].theta.data(), x_, y_, ws_);
-    } else {
-      members_[k].Predict(x_, y_);
-    }
-    preds_[k] = x_.topRows(dz) + y_;
+    PredictMember(k);
+    preds_[k] = xt_.leftCols(dz) + yt_;
     mean_ += preds_[k];
   }
   mean_ /= M;  // mu, eq. 9
   var_.setZero();
   for (const Eigen::MatrixXd& p : preds_) var_.array() += (p - mean_).array().square();
   var_ /= (M - 1.0);  // sigma^2, eq. 10
-  const auto sigma = var_.array().sqrt();
-  const auto resid = (next - mean_).array();
-  out[ChannelId::kDRms] = std::sqrt(resid.square().colwise().mean().maxCoeff());  // eq. 13
-  e_sr_ = (resid / (sigma + m_->lambda)).square().colwise().mean().sqrt();        // eq. 11
+  double max_sq = 0.0, max_var = 0.0;
+  for (int i = 0; i < K; ++i) {
+    double sq = 0.0, sr = 0.0, v = 0.0;
+    for (int c = 0; c < dz; ++c) {
+      const double r = next(i, c) - mean_(i, c);
+      const double q = r / (std::sqrt(var_(i, c)) + m_->lambda);
+      sq += r * r;
+      sr += q * q;
+      v += var_(i, c);
+    }
+    max_sq = std::max(max_sq, sq / dz);
+    e_sr_[i] = std::sqrt(sr / dz);  // eq. 11
+    max_var = std::max(max_var, v / dz);
+  }
+  out[ChannelId::kDRms] = std::sqrt(max_sq);  // eq. 13
   out.max_e_sr = e_sr_.maxCoeff();
-  out[ChannelId::kU] = std::sqrt(var_.colwise().mean().maxCoeff());  // eq. 15
+  out[ChannelId::kU] = std::sqrt(max_var);  // eq. 15
 }
 
 // Two-sample prediction of z~_{i+1}, i = 1..K-1, in the states' frame (plant_fit.h), as one

@@ -104,6 +104,7 @@ class ChannelScorer {
   const ModelSet& models() const { return *m_; }
 
  private:
+  void PredictMember(std::size_t k);
   void ScoreEnsemble(const Window& w, WindowScores& out);
   double PlantResidual(const Window& w) const;
   double LimitViolation(const Window& w);
@@ -114,7 +115,9 @@ class ChannelScorer {
   // standardized frame: a = a~ .* goal_scale + goal_offset.
   Eigen::Array<double, 1, Eigen::Dynamic> a11_, a12_, a21_, a22_, b1_, b2_, goal_scale_,
       goal_offset_;
-  Eigen::MatrixXd x_, y_;  // member inputs (d_z + d_a) x K and outputs d_z x K
+  // Member inputs K x (d_z + d_a) and outputs K x d_z, one transition per row; x_, y_ their
+  // transposes for full Predict calls.
+  Eigen::MatrixXd xt_, yt_, x_, y_;
   Eigen::MatrixXd mean_, var_;
   std::vector<Eigen::MatrixXd> preds_;
   // The members' outputs computed batch-wide (predictors/selective_predict.h), with Predict's

@@ -84,6 +84,12 @@ SelectivePredictor::Step SelectivePredictor::Pack(const double* W, int stride, c
   Step s;
   s.prefix = prefix;
   const auto count = static_cast<std::ptrdiff_t>(rows.size());
+  if (stride % kPackRows == 0 && rows == FirstRows(static_cast<int>(count))) {
+    s.np = stride;
+    s.in_place = W;
+    s.in_place_bias = b;
+    return s;
+  }
   s.np = std::max<std::ptrdiff_t>(kPackRows, (count + kPackRows - 1) / kPackRows * kPackRows);
   const int longest = MaxPrefix(prefix);
   s.packed.assign(static_cast<std::size_t>(s.np * longest), 0.0);
@@ -95,9 +101,9 @@ SelectivePredictor::Step SelectivePredictor::Pack(const double* W, int stride, c
     }
   }
   if (b != nullptr) {
-    s.bias.assign(static_cast<std::size_t>(s.np), 0.0);
+    s.packed_bias.assign(static_cast<std::size_t>(s.np), 0.0);
     for (std::ptrdiff_t i = 0; i < count; ++i) {
-      s.bias[static_cast<std::size_t>(i)] = b[rows[static_cast<std::size_t>(i)]];
+      s.packed_bias[static_cast<std::size_t>(i)] = b[rows[static_cast<std::size_t>(i)]];
     }
   }
   return s;
@@ -144,12 +150,11 @@ void SelectivePredictor::Evaluate(Group& g) const {
   static const internal::RowSumsKernel row_sums = internal::BestRowSums();
   static const internal::RowSumsAcrossKernel row_sums_across = internal::BestRowSumsAcross();
   auto sums = [&](const Step& s, const double* in, bool accumulate, double* out) {
-    const double* bias = s.bias.empty() ? nullptr : s.bias.data();
     const auto count = static_cast<int>(s.prefix.size());
     if (g.ld == 1) {
-      row_sums_across(s.packed.data(), s.np, s.prefix.data(), count, in, bias, accumulate, out);
+      row_sums_across(s.weights(), s.np, s.prefix.data(), count, in, s.bias(), accumulate, out);
     } else {
-      row_sums(s.packed.data(), s.np, s.prefix.data(), count, in, g.ld, bias, accumulate, out);
+      row_sums(s.weights(), s.np, s.prefix.data(), count, in, g.ld, s.bias(), accumulate, out);
     }
   };
   const double* in = g.x.data();
@@ -168,25 +173,25 @@ void SelectivePredictor::Evaluate(Group& g) const {
   if (!g.skip.prefix.empty()) sums(g.skip, g.x.data(), true, g.y.data());
 }
 
-void SelectivePredictor::Predict(const Eigen::Ref<const Eigen::MatrixXd>& x,
-                                 Eigen::Ref<Eigen::MatrixXd> y) {
-  for (Group& g : groups_) {
-    const std::ptrdiff_t ld = g.ld;
-    const auto n = static_cast<std::ptrdiff_t>(g.columns.size());
-    for (std::ptrdiff_t j = 0; j < n; ++j) {
-      const double* col = x.data() + g.columns[static_cast<std::size_t>(j)] * x.outerStride();
-      double* dst = g.x.data() + j;
-      for (int k = 0; k < g.inputs; ++k) dst[k * ld] = col[k];
-    }
-    Evaluate(g);
-    for (std::ptrdiff_t j = 0; j < n; ++j) {
-      double* col = y.data() + g.columns[static_cast<std::size_t>(j)] * y.outerStride();
-      const double* src = g.y.data() + j;
-      for (std::size_t i = 0; i < g.rows.size(); ++i) {
-        col[g.rows[i]] = src[static_cast<std::ptrdiff_t>(i) * ld];
-      }
+void SelectivePredictor::Scatter(const Group& g, Eigen::Ref<Eigen::MatrixXd> y) const {
+  const auto ld = static_cast<std::ptrdiff_t>(g.ld);
+  for (std::size_t j = 0; j < g.columns.size(); ++j) {
+    double* col = y.data() + g.columns[j] * y.outerStride();
+    const double* src = g.y.data() + static_cast<std::ptrdiff_t>(j);
+    for (std::size_t i = 0; i < g.rows.size(); ++i) {
+      col[g.rows[i]] = src[static_cast<std::ptrdiff_t>(i) * ld];
     }
   }
+}
+
+void SelectivePredictor::Predict(const Eigen::Ref<const Eigen::MatrixXd>& x,
+                                 Eigen::Ref<Eigen::MatrixXd> y) {
+  PredictFrom(
+      [&](int k, const int* columns, int n, double* dst) {
+        const double* row = x.data() + k;
+        for (int j = 0; j < n; ++j) dst[j] = row[columns[j] * x.outerStride()];
+      },
+      y);
 }
 
 void SelectivePredictor::PredictTransposed(const Eigen::Ref<const Eigen::MatrixXd>& xt,

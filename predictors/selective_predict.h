@@ -55,18 +55,42 @@ class SelectivePredictor {
   void PredictTransposed(const Eigen::Ref<const Eigen::MatrixXd>& xt,
                          Eigen::Ref<Eigen::MatrixXd> yt);
 
+  // The same with the inputs written by `fill(k, columns, n, dst)`: input k of column columns[j]
+  // to dst[j], j < n, called for every k below the group's inputs_read, instead of read from a
+  // matrix.
+  template <typename Fill>
+  void PredictFrom(const Fill& fill, Eigen::Ref<Eigen::MatrixXd> y) {
+    for (Group& g : groups_) {
+      const auto n = static_cast<int>(g.columns.size());
+      for (int k = 0; k < g.inputs; ++k) {
+        fill(k, g.columns.data(), n, g.x.data() + static_cast<std::ptrdiff_t>(k) * g.ld);
+      }
+      Evaluate(g);
+      Scatter(g, y);
+    }
+  }
+
   int inputs_read(std::size_t column) const;
   // Multiply-adds per batch, over every group (padding lanes included).
   long multiply_adds() const;
 
  private:
-  // One weight matrix's selected rows, packed input by input (kernels.h): packed[k np + i] is the
-  // weight of selected row i on input k, read over its first prefix[i] inputs; bias[i] its bias
-  // (empty for none).
+  // One weight matrix's selected rows, packed input by input (kernels.h): weights()[k np + i] is
+  // the weight of selected row i on input k, read over its first prefix[i] inputs; bias()[i] its
+  // bias (null for none). Where the rows are the matrix's first ones and its column length a
+  // multiple of the packing, the network's own column-major matrix is that layout already and is
+  // read in place (shared by every group); otherwise the rows are copied.
   struct Step {
     std::vector<int> prefix;
     std::ptrdiff_t np = 0;
-    std::vector<double> packed, bias;
+    std::vector<double> packed, packed_bias;
+    const double* in_place = nullptr;  // the network's matrix, when not packed
+    const double* in_place_bias = nullptr;
+    const double* weights() const { return in_place ? in_place : packed.data(); }
+    const double* bias() const {
+      if (in_place) return in_place_bias;
+      return packed_bias.empty() ? nullptr : packed_bias.data();
+    }
   };
   // The columns that select one set of output rows, and what they need. One column runs its
   // lanes across the rows (ld = 1), several across the columns (ld: their number, made even).
@@ -85,6 +109,8 @@ class SelectivePredictor {
             const std::vector<int>& prefix) const;
   Group Plan(const std::vector<int>& rows) const;
   void Evaluate(Group& g) const;
+  // y(r, c) for the group's columns c and rows r.
+  void Scatter(const Group& g, Eigen::Ref<Eigen::MatrixXd> y) const;
 
   const Mlp* mlp_;
   const double* theta_;

@@ -58,6 +58,8 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
   yt_.resize(K, dz);
   mean_.resize(K, dz);
   var_.resize(K, dz);
+  resid_.resize(K, dz);
+  for (Eigen::ArrayXd* a : {&sum_sq_, &sum_sr_, &sum_var_}) a->resize(K);
   preds_.assign(m_->ensemble.size(), Eigen::MatrixXd(K, dz));
   bool batched = true;
   for (const NetModel& n : m_->ensemble) {
@@ -111,22 +113,23 @@ void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
   var_.setZero();
   for (const Eigen::MatrixXd& p : preds_) var_.array() += (p - mean_).array().square();
   var_ /= (M - 1.0);  // sigma^2, eq. 10
-  double max_sq = 0.0, max_var = 0.0;
-  for (int i = 0; i < K; ++i) {
-    double sq = 0.0, sr = 0.0, v = 0.0;
-    for (int c = 0; c < dz; ++c) {
-      const double r = next(i, c) - mean_(i, c);
-      const double q = r / (std::sqrt(var_(i, c)) + m_->lambda);
-      sq += r * r;
-      sr += q * q;
-      v += var_(i, c);
-    }
-    max_sq = std::max(max_sq, sq / dz);
-    e_sr_[i] = std::sqrt(sr / dz);  // eq. 11
-    max_var = std::max(max_var, v / dz);
-  }
-  out[ChannelId::kDRms] = std::sqrt(max_sq);  // eq. 13
+  // Per transition i, the sums over coordinates, coordinate by coordinate from the first.
+  resid_ = next - mean_;
+  auto row_sums = [&](const auto& term, Eigen::ArrayXd& sum) {
+    sum = term(0);
+    for (int c = 1; c < dz; ++c) sum += term(c);
+  };
+  row_sums([&](int c) { return resid_.col(c).array().square(); }, sum_sq_);
+  row_sums(
+      [&](int c) {
+        return (resid_.col(c).array() / (var_.col(c).array().sqrt() + m_->lambda)).square();
+      },
+      sum_sr_);
+  row_sums([&](int c) { return var_.col(c).array(); }, sum_var_);
+  out[ChannelId::kDRms] = std::sqrt((sum_sq_ / dz).maxCoeff());  // eq. 13
+  e_sr_ = (sum_sr_ / dz).sqrt().transpose();                     // eq. 11
   out.max_e_sr = e_sr_.maxCoeff();
+  const double max_var = (sum_var_ / dz).maxCoeff();
   out[ChannelId::kU] = std::sqrt(max_var);  // eq. 15
 }
 

@@ -1,6 +1,7 @@
 #include "eval/monitor/consistency.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <stdexcept>
 
@@ -35,6 +36,9 @@ ConsistencyEvaluator::ConsistencyEvaluator(const ModelSet& m)
   y_outer_.setZero(outputs, starts_);
   x_inner_.setZero(inputs, static_cast<Eigen::Index>(inner_.size()));
   y_inner_.setZero(outputs, static_cast<Eigen::Index>(inner_.size()));
+  outer_first_.resize(static_cast<std::size_t>(starts_));
+  for (int s = 0; s < starts_; ++s) outer_first_[static_cast<std::size_t>(s)] = s;
+  for (const auto& [s, h] : inner_) inner_first_.push_back(s + h);
   SelectOutputs();
 }
 
@@ -42,12 +46,6 @@ ConsistencyEvaluator::ConsistencyEvaluator(const ModelSet& m)
 void ConsistencyEvaluator::SelectOutputs() {
   const predictors::Mlp& mlp = net_->mlp;
   const auto columns = static_cast<Eigen::Index>(inner_.size());
-  outer_commands_.resize(static_cast<std::size_t>(starts_));
-  inner_commands_.resize(inner_.size());
-  for (int s = 0; s < starts_; ++s) outer_commands_[static_cast<std::size_t>(s)] = K_ - s;
-  for (std::size_t c = 0; c < inner_.size(); ++c) {
-    inner_commands_[c] = K_ - inner_[c].first - inner_[c].second;
-  }
   if (!predictors::SelectivePredictor::GivesPredictBits(mlp, starts_) ||
       !predictors::SelectivePredictor::GivesPredictBits(mlp, columns)) {
     return;  // full calls
@@ -70,59 +68,96 @@ void ConsistencyEvaluator::SelectOutputs() {
   }
   outer_selected_.emplace(mlp, net_->theta.data(), outer_rows);
   inner_selected_.emplace(mlp, net_->theta.data(), inner_rows);
-  // Only the inputs the selected outputs read are filled in.
-  auto commands = [&](const predictors::SelectivePredictor& p, std::size_t c) {
-    return std::max(0, (p.inputs_read(c) - dz_ + da_ - 1) / da_);
-  };
-  for (std::size_t s = 0; s < outer_commands_.size(); ++s) {
-    outer_commands_[s] = std::min(outer_commands_[s], commands(*outer_selected_, s));
-  }
-  for (std::size_t c = 0; c < inner_commands_.size(); ++c) {
-    inner_commands_[c] = std::min(inner_commands_[c], commands(*inner_selected_, c));
-  }
 }
 
-void ConsistencyEvaluator::Evaluate(const Window& w, double* raw_max) {
-  // Direct calls from every start: column s holds (z~_s, a~_s, .., a~_{K-1}, 0, ..).
-  for (int s = 0; s < starts_; ++s) {
-    x_outer_.col(s).head(dz_) = w.z.row(s).transpose();
-    const int end = s + outer_commands_[static_cast<std::size_t>(s)];
-    for (int i = s; i < end; ++i) {
-      x_outer_.col(s).segment(dz_ + da_ * (i - s), da_) = w.a.row(i).transpose();
+// Direct calls from every start s: inputs (z~_s, a~_s, .., a~_{K-1}, 0, ..).
+void ConsistencyEvaluator::DirectCalls(const Window& w) {
+  if (!outer_selected_) {
+    for (int s = 0; s < starts_; ++s) {
+      x_outer_.col(s).head(dz_) = w.z.row(s).transpose();
+      for (int i = s; i < K_; ++i) {
+        x_outer_.col(s).segment(dz_ + da_ * (i - s), da_) = w.a.row(i).transpose();
+      }
     }
+    net_->mlp.Predict(net_->theta.data(), x_outer_, y_outer_, ws_);
+    return;
   }
-  Predict(outer_selected_, x_outer_, y_outer_);
-  // Composed calls: from phi_h(z~_s, a~_{s:s+h-1}) on with a~_{s+h}, ...
+  outer_selected_->PredictFrom(
+      [&](int k, const int* columns, int n, double* dst) {
+        FillInputs(w, w.z.data(), 1, w.z.rows(), outer_first_.data(), k, columns, n, dst);
+      },
+      y_outer_);
+}
+
+// Composed calls: from phi_h(z~_s, a~_{s:s+h-1}) on with a~_{s+h}, ...; their start states into
+// the first d_z rows of x_inner_.
+void ConsistencyEvaluator::ComposedCalls(const Window& w) {
   for (std::size_t c = 0; c < inner_.size(); ++c) {
     const auto [s, h] = inner_[c];
     const auto col = static_cast<Eigen::Index>(c);
     x_inner_.col(col).head(dz_) =
         w.z.row(s).transpose() + y_outer_.col(s).segment(dz_ * (h - 1), dz_);
-    const int end = s + h + inner_commands_[c];
-    for (int i = s + h; i < end; ++i) {
-      x_inner_.col(col).segment(dz_ + da_ * (i - s - h), da_) = w.a.row(i).transpose();
-    }
   }
-  Predict(inner_selected_, x_inner_, y_inner_);
-  for (std::size_t q = 0; q < splits_.size(); ++q) {
-    const int h = splits_[q].h, k = splits_[q].k;
-    Eigen::ArrayXd& d = delta_[q];
-    for (Eigen::Index s = 0; s < d.size(); ++s) {
-      const Eigen::Index c = inner_of_[q][static_cast<std::size_t>(s)];
-      const auto direct = w.z.row(s).transpose() + y_outer_.col(s).segment(dz_ * (h + k - 1), dz_);
-      const auto composed = x_inner_.col(c).head(dz_) + y_inner_.col(c).segment(dz_ * (k - 1), dz_);
-      d[s] = (direct - composed).norm();
+  if (!inner_selected_) {
+    for (std::size_t c = 0; c < inner_.size(); ++c) {
+      const auto [s, h] = inner_[c];
+      for (int i = s + h; i < K_; ++i) {
+        x_inner_.col(static_cast<Eigen::Index>(c)).segment(dz_ + da_ * (i - s - h), da_) =
+            w.a.row(i).transpose();
+      }
     }
-    raw_max[q] = d.maxCoeff();
+    net_->mlp.Predict(net_->theta.data(), x_inner_, y_inner_, ws_);
+    return;
+  }
+  inner_selected_->PredictFrom(
+      [&](int k, const int* columns, int n, double* dst) {
+        FillInputs(w, x_inner_.data(), x_inner_.rows(), 1, inner_first_.data(), k, columns, n, dst);
+      },
+      y_inner_);
+}
+
+// Input k of the calls `columns`: coordinate k of their start states (column c's at
+// states[c column_stride + k coordinate_stride]) for k < d_z, else a coordinate of the command
+// first[c] + i, zero past the proposal's end.
+void ConsistencyEvaluator::FillInputs(const Window& w, const double* states,
+                                      std::ptrdiff_t column_stride,
+                                      std::ptrdiff_t coordinate_stride, const int* first, int k,
+                                      const int* columns, int n, double* dst) const {
+  if (k < dz_) {
+    const double* row = states + k * coordinate_stride;
+    for (int j = 0; j < n; ++j) dst[j] = row[columns[j] * column_stride];
+    return;
+  }
+  const int i = (k - dz_) / da_;
+  const double* a = w.a.data() + static_cast<std::ptrdiff_t>((k - dz_) % da_) * w.a.rows();
+  for (int j = 0; j < n; ++j) {
+    const int t = first[columns[j]] + i;
+    dst[j] = t < K_ ? a[t] : 0.0;
   }
 }
 
-void ConsistencyEvaluator::Predict(std::optional<predictors::SelectivePredictor>& selected,
-                                   const Eigen::MatrixXd& x, Eigen::MatrixXd& y) {
-  if (selected) {
-    selected->Predict(x, y);
-  } else {
-    net_->mlp.Predict(net_->theta.data(), x, y, ws_);
+void ConsistencyEvaluator::Evaluate(const Window& w, double* raw_max) {
+  DirectCalls(w);
+  ComposedCalls(w);
+  for (std::size_t q = 0; q < splits_.size(); ++q) {
+    const int h = splits_[q].h, k = splits_[q].k;
+    Eigen::ArrayXd& d = delta_[q];
+    double worst = 0.0;
+    for (Eigen::Index s = 0; s < d.size(); ++s) {
+      const Eigen::Index c = inner_of_[q][static_cast<std::size_t>(s)];
+      const double* direct = y_outer_.data() + s * y_outer_.rows() + dz_ * (h + k - 1);
+      const double* start = x_inner_.data() + c * x_inner_.rows();
+      const double* composed = y_inner_.data() + c * y_inner_.rows() + dz_ * (k - 1);
+      // ||(z~_s + direct) - (start + composed)||_2, the squares summed coordinate by coordinate
+      double sum = 0.0;
+      for (int j = 0; j < dz_; ++j) {
+        const double e = (w.z(s, j) + direct[j]) - (start[j] + composed[j]);
+        sum += e * e;
+      }
+      d[s] = std::sqrt(sum);
+      worst = std::max(worst, d[s]);
+    }
+    raw_max[q] = worst;
   }
 }
 

@@ -54,8 +54,11 @@ class ConsistencyEvaluator {
 
  private:
   void SelectOutputs();
-  void Predict(std::optional<predictors::SelectivePredictor>& selected, const Eigen::MatrixXd& x,
-               Eigen::MatrixXd& y);
+  void DirectCalls(const Window& w);
+  void ComposedCalls(const Window& w);
+  void FillInputs(const Window& w, const double* states, std::ptrdiff_t column_stride,
+                  std::ptrdiff_t coordinate_stride, const int* first, int k, const int* columns,
+                  int n, double* dst) const;
 
   const NetModel* net_;
   std::vector<ConsistencySplit> splits_;
@@ -64,8 +67,8 @@ class ConsistencyEvaluator {
   // each start.
   std::vector<std::pair<int, int>> inner_;
   std::vector<std::vector<int>> inner_of_;
-  // Commands each direct and each composed call's column holds (those its outputs read).
-  std::vector<int> outer_commands_, inner_commands_;
+  // The first command each direct (start s) and each composed call reads: s, and s + h.
+  std::vector<int> outer_first_, inner_first_;
   Eigen::MatrixXd x_outer_, y_outer_, x_inner_, y_inner_;
   std::optional<predictors::SelectivePredictor> outer_selected_, inner_selected_;
   std::vector<Eigen::ArrayXd> delta_;

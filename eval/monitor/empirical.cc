@@ -26,28 +26,57 @@ double DifferenceNorm(const M& x, Eigen::Index i, int p) {
   }
 }
 
-// ||Delta^p x_i||_2^2 at row i: the square of DifferenceNorm's norm before its square root, with
-// the same operations in the same order (each coordinate's difference term by term in l, the
-// squares summed coordinate by coordinate from the first).
-template <typename M>
-double SquaredDifference(const M& x, Eigen::Index i, int p) {
-  const double* w = kWeights[p];
-  double sum = 0.0;
-  for (Eigen::Index c = 0; c < x.cols(); ++c) {
-    double d = w[0] * x(i, c) + w[1] * x(i + 1, c);
-    if (p >= 2) d = d + w[2] * x(i + 2, c);
-    if (p >= 3) d = d + w[3] * x(i + 3, c);
-    sum += d * d;
+// Rows are taken in chunks of at most kChunk, the squares of a chunk held on the stack, so that
+// the coordinates' terms are formed a column segment at a time (vectorized) and nothing is
+// allocated.
+constexpr Eigen::Index kChunk = 64;
+using ChunkArray = Eigen::Array<double, Eigen::Dynamic, 1, 0, kChunk, 1>;
+
+// The largest squared norm over rows i0 .. i0 + len - 1 of a difference whose coordinate c is
+// term(c, i0, len) (an array expression over the rows), the squares summed coordinate by
+// coordinate from the first: per row, the operations and order of Eigen's norm() of the row
+// expression before its square root.
+template <typename Term>
+double MaxSquaredNorm(Eigen::Index coordinates, Eigen::Index rows, const Term& term) {
+  double best = 0.0;
+  for (Eigen::Index i0 = 0; i0 < rows; i0 += kChunk) {
+    const Eigen::Index len = std::min(kChunk, rows - i0);
+    ChunkArray sum = term(0, i0, len).square();
+    for (Eigen::Index c = 1; c < coordinates; ++c) sum += term(c, i0, len).square();
+    best = std::max(best, sum.maxCoeff());
   }
-  return sum;
+  return best;
 }
 
-// max_i ||Delta^p x_i||_2. The square root is taken once, of the largest square: a correctly
+// max_i ||Delta^p x_i||_2, each coordinate's difference formed term by term in l as
+// DifferenceNorm forms it. The square root is taken once, of the largest square: a correctly
 // rounded square root is monotone, so sqrt(max_i s_i) = max_i sqrt(s_i) bit for bit.
 template <typename M>
 double MaxDifferenceNorm(const M& x, int p) {
+  const double* w = kWeights[p];
+  const Eigen::Index rows = x.rows() - p;
+  if (rows <= 0) return 0.0;
+  auto seg = [&](Eigen::Index c, Eigen::Index i, Eigen::Index len) {
+    return x.col(c).segment(i, len).array();
+  };
   double best = 0.0;
-  for (Eigen::Index i = 0; i + p < x.rows(); ++i) best = std::max(best, SquaredDifference(x, i, p));
+  switch (p) {
+    case 1:
+      best = MaxSquaredNorm(x.cols(), rows, [&](Eigen::Index c, Eigen::Index i, Eigen::Index n) {
+        return w[0] * seg(c, i, n) + w[1] * seg(c, i + 1, n);
+      });
+      break;
+    case 2:
+      best = MaxSquaredNorm(x.cols(), rows, [&](Eigen::Index c, Eigen::Index i, Eigen::Index n) {
+        return w[0] * seg(c, i, n) + w[1] * seg(c, i + 1, n) + w[2] * seg(c, i + 2, n);
+      });
+      break;
+    default:
+      best = MaxSquaredNorm(x.cols(), rows, [&](Eigen::Index c, Eigen::Index i, Eigen::Index n) {
+        return w[0] * seg(c, i, n) + w[1] * seg(c, i + 1, n) + w[2] * seg(c, i + 2, n) +
+               w[3] * seg(c, i + 3, n);
+      });
+  }
   return std::sqrt(best);
 }
 
@@ -59,15 +88,10 @@ double PairScore(const M& z, const ReferenceScales& s) {
   double pair = 0.0;
   const Eigen::Index n = z.rows();
   for (Eigen::Index gap = 1; gap < n; ++gap) {
-    double best = 0.0;
-    for (Eigen::Index i = 0; i + gap < n; ++i) {
-      double sum = 0.0;
-      for (Eigen::Index c = 0; c < z.cols(); ++c) {
-        const double d = z(i + gap, c) - z(i, c);
-        sum += d * d;
-      }
-      best = std::max(best, sum);
-    }
+    const double best =
+        MaxSquaredNorm(z.cols(), n - gap, [&](Eigen::Index c, Eigen::Index i, Eigen::Index len) {
+          return z.col(c).segment(i + gap, len).array() - z.col(c).segment(i, len).array();
+        });
     pair = std::max(pair, std::sqrt(best) / (static_cast<double>(gap) * s.cz[0] + s.eta));
   }
   return pair;

@@ -1,6 +1,7 @@
 // Online scoring speed: one 32-step proposal through Monitor::Score (standardize, every
-// empirical channel, the M-member ensemble's d_rms / r_spread / u, the plant channel, d_max and
-// the trigger), on one core.
+// empirical channel, the M-member ensemble's d_rms / r_spread / u, the plant channel, c_limit,
+// d_consist's direct/composed calls of the variable-horizon network, d_max and the trigger), on
+// one core.
 //
 // The model set comes from PCID_BENCH_MODEL (a file written by `pcid run`) or, when unset, from a
 // default run on the embedded simulator written to a temporary database first.

@@ -63,6 +63,12 @@ void ExpectSelectedBits(const Mlp& mlp, const std::vector<double>& theta, const 
   }
   EXPECT_GT(selected, 0);
   EXPECT_EQ(differing, 0) << "of " << selected << " selected outputs";
+  // The batch along the rows: the same bits, the same entries written.
+  const Eigen::MatrixXd xt = x.transpose();
+  Eigen::MatrixXd yt = Eigen::MatrixXd::Constant(full.cols(), full.rows(), sentinel);
+  selective.PredictTransposed(xt, yt);
+  EXPECT_TRUE(std::memcmp(yt.data(), Eigen::MatrixXd(y.transpose()).data(),
+                          sizeof(double) * y.size()) == 0);
 }
 
 // Dense networks of every shape the project uses (no hidden layer, one, two; tanh and silu; with

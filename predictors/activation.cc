@@ -13,8 +13,9 @@ bool HaveAvx2() {
 }
 
 // libgcc's feature test also checks that the operating system saves the AVX-512 state (XCR0).
+// The AVX-512 kernels hand their tails to the AVX2 ones, so both are required.
 bool HaveAvx512() {
-  static const bool have = __builtin_cpu_supports("avx512f");
+  static const bool have = __builtin_cpu_supports("avx512f") && HaveAvx2();
   return have;
 }
 

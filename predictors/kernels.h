@@ -8,8 +8,8 @@
 namespace pcid::predictors::internal {
 
 // The selected rows of a weight matrix, packed input by input: P[k np + i] is row i's weight on
-// input k, np a multiple of 16, rows past the selected ones zero; a bias likewise, bias[i] row
-// i's. For rows i < count (row_sums_kernel.inc):
+// input k, np a multiple of 16 (rows count .. np - 1 are read and their results discarded); a
+// bias likewise, bias[i] row i's. For rows i < count (row_sums_kernel.inc):
 //
 //   RowSums:        out[i ld + c] = sum_{k < prefix[i]} P[k np + i] X[k ld + c]
 //                   (+ bias[i] where bias is not null) (+ the previous out[i ld + c] where

@@ -16,7 +16,8 @@ inline V Load(const double* p) { return _mm_loadu_pd(p); }
 inline void Store(double* p, V v) { _mm_storeu_pd(p, v); }
 inline V Set1(double v) { return _mm_set1_pd(v); }
 inline V Zero() { return _mm_setzero_pd(); }
-inline V LoadFirst(const double* p, int) { return _mm_load_sd(p); }  // ld is even: never used
+// One lane (the last row of an odd count across the rows; an even ld never leaves one).
+inline V LoadFirst(const double* p, int) { return _mm_load_sd(p); }
 inline void StoreFirst(double* p, V v, int) { _mm_store_sd(p, v); }
 inline V Add(V a, V b) { return _mm_add_pd(a, b); }
 inline V Sub(V a, V b) { return _mm_sub_pd(a, b); }

@@ -3,7 +3,8 @@
 // StoreFirst (the first n < kLanes lanes), Set1, Add, Mul, Zero.
 //
 // P holds the selected rows of a weight matrix packed input by input: P[k np + i] is row i's
-// weight on input k (np >= count, a multiple of 16, rows past count zero; bias likewise padded). For each row i < count,
+// weight on input k (np >= count, a multiple of 16; rows count .. np - 1 are read and their
+// results discarded, so they may hold anything; bias likewise). For each row i < count,
 //
 //   s_i = sum_{k = 0}^{prefix[i] - 1} P[k np + i] x_k,   out_i = s_i (+ bias[i]) (+ out_i before)
 //

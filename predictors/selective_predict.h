@@ -35,7 +35,8 @@ class SelectivePredictor {
  public:
   // rows[c]: the output rows column c of every batch needs (any order, no duplicates; empty for a
   // column that needs none). The weights the selected rows read are copied (packed) from theta
-  // now; the network itself must outlive the predictor.
+  // now, except a layer's first rows in a matrix whose columns are a multiple of the packing,
+  // which are read in place: the network and theta must outlive the predictor, unchanged.
   SelectivePredictor(const Mlp& mlp, const double* theta,
                      const std::vector<std::vector<int>>& rows);
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include "eval/monitor/models.h"
 #include "eval/protocol/run.h"
 #include "predictors/pd_plant.h"
+#include "stats/random.h"
 #include "tests/test_util.h"
 
 namespace pcid::eval {
@@ -106,6 +108,64 @@ TEST(ChannelScorer, EnsembleStatisticsOnAHandComputedCase) {
   // derived from the base scores equals Score's.
   EXPECT_TRUE(std::isnan(s[ChannelId::kDConsist]));
   ExpectSameScores(derived, s, scorer.models());
+}
+
+// The ensemble channels as the Eigen expressions that define them (full Mlp::Predict calls on the
+// d_z x K transition matrix, colwise means over coordinates), bit for bit, in 2, 3, 4 and 7
+// dimensions: the scorer's batch layout and selective kernels change no bits.
+TEST(ChannelScorer, EnsembleChannelsHaveTheBitsOfTheirDefinitionInEveryDimension) {
+  for (const int d : {2, 3, 4, 7}) {
+    SCOPED_TRACE("d_z = " + std::to_string(d));
+    const ProposalShape shape{d, d, kHorizon, 4};
+    ModelSet m = HandModels(shape);
+    stats::Rng rng(static_cast<std::uint64_t>(40 + d));
+    m.ensemble.clear();
+    for (int k = 0; k < 4; ++k) {
+      predictors::Mlp mlp({2 * d, {8}, d, predictors::Activation::kTanh, true});
+      std::vector<double> theta(static_cast<std::size_t>(mlp.num_parameters()));
+      for (double& t : theta) t = 0.5 * rng.Normal();
+      m.ensemble.push_back(NetModel{mlp, theta});
+    }
+    ChannelScorer scorer(Shared(m));
+    Window w(shape);
+    int differing = 0;
+    for (int trial = 0; trial < 200; ++trial) {  // rounding differences show on some windows only
+      for (Eigen::Index i = 0; i < w.z.size(); ++i) w.z.data()[i] = rng.Normal();
+      for (Eigen::Index i = 0; i < w.a.size(); ++i) w.a.data()[i] = rng.Normal();
+      const WindowScores s = scorer.Score(w);
+
+      Eigen::MatrixXd x(2 * d, kHorizon), y(d, kHorizon), mean = Eigen::MatrixXd::Zero(d, kHorizon);
+      x.topRows(d) = w.z.topRows(kHorizon).transpose();
+      x.bottomRows(d) = w.a.transpose();
+      std::vector<Eigen::MatrixXd> preds;
+      predictors::Mlp::Workspace ws;
+      for (const NetModel& n : m.ensemble) {
+        n.mlp.Predict(n.theta.data(), x, y, ws);
+        preds.push_back(x.topRows(d) + y);
+        mean += preds.back();
+      }
+      mean /= static_cast<double>(preds.size());
+      Eigen::MatrixXd var = Eigen::MatrixXd::Zero(d, kHorizon);
+      for (const Eigen::MatrixXd& p : preds) var.array() += (p - mean).array().square();
+      var /= static_cast<double>(preds.size() - 1);
+      const auto next = w.z.bottomRows(kHorizon).transpose();
+      const auto resid = (next - mean).array();
+      const double d_rms = std::sqrt(resid.square().colwise().mean().maxCoeff());
+      const Eigen::Array<double, 1, Eigen::Dynamic> e_sr =
+          (resid / (var.array().sqrt() + m.lambda)).square().colwise().mean().sqrt();
+      const double u = std::sqrt(var.colwise().mean().maxCoeff());
+      auto bits = [](double v) {
+        std::uint64_t b;
+        std::memcpy(&b, &v, sizeof b);
+        return b;
+      };
+      differing += bits(s[ChannelId::kDRms]) != bits(d_rms);
+      differing += bits(s[ChannelId::kU]) != bits(u);
+      differing += bits(s.max_e_sr) != bits(e_sr.maxCoeff());
+      for (int i = 0; i < kHorizon; ++i) differing += bits(scorer.e_sr()[i]) != bits(e_sr[i]);
+    }
+    EXPECT_EQ(differing, 0);
+  }
 }
 
 TEST(ChannelScorer, PlantResidualVanishesOnPlantTrajectoriesOnly) {
@@ -202,6 +262,18 @@ TEST(Monitor, ScoresAnyShapeAndRejectsWrongOnes) {
   Proposal bad = p3;
   bad.commands(3, 1) = std::nan("");
   EXPECT_THROW(m3.Score(bad), std::invalid_argument);
+  // A finite value that standardizing (here by a standard deviation of 0.25) takes to Inf.
+  ModelSet narrow = HandModels(s3);
+  narrow.standardizer.z_std.setConstant(0.25);
+  Monitor mn(narrow);
+  Proposal huge = p3;
+  huge.states(5, 2) = 1e308;
+  try {
+    mn.Score(huge);
+    ADD_FAILURE() << "no error for a state that standardizes to Inf";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("too large to standardize"), std::string::npos);
+  }
 }
 
 TEST(Monitor, ParsesProposalLinesAndReportsErrors) {

@@ -326,7 +326,14 @@ int ScoreMain(const std::vector<std::string>& args) {
       ++bad;
       continue;
     }
-    const eval::MonitorResult r = monitor.Score(proposal);
+    eval::MonitorResult r;
+    try {
+      r = monitor.Score(proposal);
+    } catch (const std::invalid_argument& e) {  // a value that overflows when standardized
+      std::cerr << "pcid score: line " << line_no << ": " << e.what() << "\n";
+      ++bad;
+      continue;
+    }
     std::cout << line_no << "," << (r.trigger ? 1 : 0);
     for (eval::ChannelId id : channels) {
       if (id == eval::ChannelId::kTrigger) continue;

@@ -59,7 +59,8 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
   mean_.resize(K, dz);
   var_.resize(K, dz);
   resid_.resize(K, dz);
-  for (Eigen::ArrayXd* a : {&sum_sq_, &sum_sr_, &sum_var_}) a->resize(K);
+  var_columns_.resize(dz, K);
+  for (Eigen::ArrayXd* a : {&sum_sq_, &sum_sr_}) a->resize(K);
   preds_.assign(m_->ensemble.size(), Eigen::MatrixXd(K, dz));
   bool batched = true;
   for (const NetModel& n : m_->ensemble) {
@@ -94,8 +95,9 @@ void ChannelScorer::PredictMember(std::size_t k) {
   yt_ = y_.transpose();
 }
 
-// The K transitions run along the rows (K x d_z matrices); the means over coordinates are summed
-// coordinate by coordinate, then divided by d_z.
+// The K transitions run along the rows (K x d_z matrices); d_rms's and e^sr's means over
+// coordinates are summed coordinate by coordinate (as the expressions they replace, whose mixed
+// storage orders summed in sequence), then divided by d_z.
 void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
   const int dz = m_->shape.state_dim, K = m_->shape.horizon;
   // Members: z~^(m)_{i+1} = z~_i + f_m(z~_i, a~_i), i = 0..K-1 (eq. 8).
@@ -125,12 +127,13 @@ void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
         return (resid_.col(c).array() / (var_.col(c).array().sqrt() + m_->lambda)).square();
       },
       sum_sr_);
-  row_sums([&](int c) { return var_.col(c).array(); }, sum_var_);
   out[ChannelId::kDRms] = std::sqrt((sum_sq_ / dz).maxCoeff());  // eq. 13
   e_sr_ = (sum_sr_ / dz).sqrt().transpose();                     // eq. 11
   out.max_e_sr = e_sr_.maxCoeff();
-  const double max_var = (sum_var_ / dz).maxCoeff();
-  out[ChannelId::kU] = std::sqrt(max_var);  // eq. 15
+  // u sums contiguous coordinates, which Eigen's reduction adds in its packet order (not in
+  // sequence once d_z > 2): the sigma^2 columns of a d_z x K matrix keep that order's bits.
+  var_columns_ = var_.transpose();
+  out[ChannelId::kU] = std::sqrt(var_columns_.colwise().mean().maxCoeff());  // eq. 15
 }
 
 // Two-sample prediction of z~_{i+1}, i = 1..K-1, in the states' frame (plant_fit.h), as one

@@ -119,7 +119,8 @@ class ChannelScorer {
   // transposes for full Predict calls.
   Eigen::MatrixXd xt_, yt_, x_, y_;
   Eigen::MatrixXd mean_, var_, resid_;
-  Eigen::ArrayXd sum_sq_, sum_sr_, sum_var_;  // per transition, summed over coordinates
+  Eigen::MatrixXd var_columns_;     // sigma^2 as d_z x K, for u
+  Eigen::ArrayXd sum_sq_, sum_sr_;  // per transition, summed over coordinates
   std::vector<Eigen::MatrixXd> preds_;
   // The members' outputs computed batch-wide (predictors/selective_predict.h), with Predict's
   // bits; empty where those could not be promised (then each member is a full Predict call).

@@ -42,6 +42,10 @@ MonitorResult Monitor::Score(const ConstMatrixView& states, const ConstMatrixVie
   const Standardizer& s = models_->standardizer;
   s.StandardizeStates(states, window_.z);
   s.StandardizeCommands(commands, window_.a);
+  if (!window_.z.allFinite() || !window_.a.allFinite()) {
+    throw std::invalid_argument(
+        "the proposal holds a value too large to standardize (it overflows to Inf)");
+  }
   MonitorResult r;
   r.scores = scorer_.Score(window_);
   r.trigger = r.scores[ChannelId::kTrigger] > 0.5;

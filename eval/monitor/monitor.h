@@ -41,8 +41,9 @@ class Monitor {
   static Monitor Load(const std::string& path);
 
   // Standardizes with the model set's train statistics and scores every channel. Allocation-free.
-  // Throws std::invalid_argument when the shapes differ from the model set's or a value is not
-  // finite (the message says which, in the words `pcid score` uses).
+  // Throws std::invalid_argument when the shapes differ from the model set's, a value is not
+  // finite or standardizing overflows it (the message says which, in the words `pcid score`
+  // uses).
   MonitorResult Score(const Proposal& proposal);
   MonitorResult Score(const ConstMatrixView& states, const ConstMatrixView& commands);
 

@@ -38,12 +38,16 @@ ModelSet LoadOrFit() {
   return LoadModelSet(c.model_out);
 }
 
-void BM_MonitorScore(benchmark::State& state) {
+// Fitted (or loaded) once for every benchmark that uses it.
+const ModelSet& DefaultModels() {
   static const ModelSet models = LoadOrFit();
-  Monitor monitor(models);
-  // A smooth proposal in pixel units around the workspace centre.
-  const int K = models.shape.horizon;
-  Proposal p(models.shape);
+  return models;
+}
+
+// A smooth PushT proposal in pixel units around the workspace centre.
+Proposal SmoothProposal(const ProposalShape& shape) {
+  const int K = shape.horizon;
+  Proposal p(shape);
   pcid::stats::Rng rng(1);
   Eigen::RowVector2d x(256, 256);
   for (int i = 0; i <= K; ++i) {
@@ -51,6 +55,13 @@ void BM_MonitorScore(benchmark::State& state) {
     if (i < K) p.commands.row(i) = x + Eigen::RowVector2d(8 * rng.Normal(), 8 * rng.Normal());
     x += Eigen::RowVector2d(3.0, -2.0);
   }
+  return p;
+}
+
+void BM_MonitorScore(benchmark::State& state) {
+  const ModelSet& models = DefaultModels();
+  Monitor monitor(models);
+  const Proposal p = SmoothProposal(models.shape);
   double sink = 0;
   for (auto _ : state) {
     const MonitorResult r = monitor.Score(p);
@@ -60,6 +71,24 @@ void BM_MonitorScore(benchmark::State& state) {
   state.counters["members"] = static_cast<double>(models.ensemble.size());
 }
 BENCHMARK(BM_MonitorScore)->Unit(benchmark::kMicrosecond);
+
+// The same model set without its variable-horizon predictor (Monitor::Load's d_consist = false):
+// every channel but d_consist.
+void BM_MonitorScoreWithoutDConsist(benchmark::State& state) {
+  static const ModelSet models = [] {
+    ModelSet m = DefaultModels();
+    m.consistency = ConsistencyModel{};
+    return m;
+  }();
+  Monitor monitor(models);
+  const Proposal p = SmoothProposal(models.shape);
+  double sink = 0;
+  for (auto _ : state) {
+    sink += monitor.Score(p).scores[ChannelId::kDMax];
+    benchmark::DoNotOptimize(sink);
+  }
+}
+BENCHMARK(BM_MonitorScoreWithoutDConsist)->Unit(benchmark::kMicrosecond);
 
 ModelSet LoadOrFit7D() {
   if (const char* path = std::getenv("PCID_BENCH_MODEL_7D"); path && *path) {

@@ -2,7 +2,7 @@
 """Online scoring speed from Python: Monitor.score per call and Monitor.score_batch throughput.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/python_scoring.py [MODEL] [--calls 20000]
-        [--n 100000] [--threads 1,2]
+        [--n 100000] [--threads 1,2] [--no-d-consist]
 
 score: the median (and 10th / 90th percentile) wall time of one call over --calls calls after
 a warm-up, on one smooth PushT-like proposal (as bench/online_scoring_bench.cc scores), float64
@@ -82,10 +82,13 @@ def main(argv=None) -> int:
     parser.add_argument("--n", type=int, default=100000, help="proposals per score_batch call")
     parser.add_argument("--threads", default="1,2", help="thread counts for score_batch")
     parser.add_argument("--repeat", type=int, default=3, help="score_batch runs per thread count")
+    parser.add_argument("--no-d-consist", action="store_true",
+                        help="load the model without the d_consist channel (Monitor.load's "
+                             "d_consist=False)")
     args = parser.parse_args(argv)
 
     model = args.model or default_model()
-    monitor = pcid.Monitor.load(model)
+    monitor = pcid.Monitor.load(model, d_consist=not args.no_d_consist)
     print(f"model {model}: {monitor!r}")
     print(f"cores: {os.cpu_count()}, load average: "
           + " ".join(f"{x:.2f}" for x in os.getloadavg()))

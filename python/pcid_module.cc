@@ -204,7 +204,7 @@ class PyMonitor {
     }
   }
 
-  static PyMonitor Load(py::handle path_obj) {
+  static PyMonitor Load(py::handle path_obj, bool d_consist) {
     const std::string path = PathText(path_obj);
     return Translate([&] {
       std::error_code ec;
@@ -212,9 +212,11 @@ class PyMonitor {
         ThrowFileNotFound(path + ": cannot open model file (no such file)", path);
       }
       try {
-        return PyMonitor(pe::Monitor::Load(path));
+        return PyMonitor(pe::Monitor::Load(path, d_consist));
       } catch (const std::runtime_error& e) {
         ThrowValue(e.what());  // names the file and the field
+      } catch (const std::invalid_argument& e) {
+        ThrowValue(e.what());
       }
     });
   }
@@ -803,16 +805,24 @@ Made with ``Monitor.load(path)`` (or ``Monitor(path)``) from a model file writte
 or ``pcid.run``. The model set is shared and immutable: ``copy.copy(monitor)`` is cheap and the
 copies may be used in different threads at once (one monitor must not be used by two threads at
 once, but score() holds the GIL, so that only matters to C++).)doc")
-      .def(py::init([](py::handle path) { return PyMonitor::Load(path); }), py::arg("path"),
-           "Monitor(path)\n\nThe same as Monitor.load(path).")
-      .def_static("load", &PyMonitor::Load, py::arg("path"),
-                  R"doc(load(path) -> Monitor
+      .def(py::init(
+               [](py::handle path, bool d_consist) { return PyMonitor::Load(path, d_consist); }),
+           py::arg("path"), py::arg("d_consist") = true,
+           "Monitor(path, d_consist=True)\n\nThe same as Monitor.load(path, d_consist).")
+      .def_static("load", &PyMonitor::Load, py::arg("path"), py::arg("d_consist") = true,
+                  R"doc(load(path, d_consist=True) -> Monitor
 
 Loads a model file (JSON written by ``pcid run``) and validates it whole: every network's shape
 against the proposal shape, the trigger's channel, finite c_sr and tau, the format version.
 
+d_consist : bool
+    False leaves the direct/composed consistency channel out (it is then absent from channels
+    and from the results of score() and score_batch()). Its 69 network calls per proposal are
+    more than half of the scoring time: about 9 us per proposal with it, 4 us without, on one
+    core of the machine pcid is developed on. Not possible when the trigger reads d_consist.
+
 Raises FileNotFoundError for a missing file and ValueError for a malformed one, with pcid's
-message naming the file and the field.)doc")
+message naming the file and the field, or for d_consist=False with a d_consist trigger.)doc")
       .def_property_readonly("shape", &PyMonitor::Shape,
                              "ProposalShape(state_dim, command_dim, horizon, history): d_z, d_a, "
                              "K and H. A proposal has states (K + 1, d_z) and commands (K, d_a).")

@@ -14,8 +14,15 @@ Monitor::Monitor(std::shared_ptr<const ModelSet> models)
 
 Monitor::Monitor(ModelSet models) : Monitor(std::make_shared<const ModelSet>(std::move(models))) {}
 
-Monitor Monitor::Load(const std::string& path) {
-  return Monitor(std::make_shared<const ModelSet>(LoadModelSet(path)));
+Monitor Monitor::Load(const std::string& path, bool d_consist) {
+  ModelSet models = LoadModelSet(path);
+  if (!d_consist && models.consistency.enabled) {
+    if (models.trigger_score == Info(ChannelId::kDConsist).name) {
+      throw std::invalid_argument(path + ": the trigger reads d_consist, which cannot be left out");
+    }
+    models.consistency = ConsistencyModel{};
+  }
+  return Monitor(std::make_shared<const ModelSet>(std::move(models)));
 }
 
 std::optional<std::string> CheckProposal(const ProposalShape& shape, const ConstMatrixView& states,

@@ -37,8 +37,10 @@ class Monitor {
  public:
   explicit Monitor(std::shared_ptr<const ModelSet> models);
   explicit Monitor(ModelSet models);
-  // LoadModelSet(path), shared.
-  static Monitor Load(const std::string& path);
+  // LoadModelSet(path), shared. Without `d_consist`, the model set's variable-horizon predictor
+  // is dropped and d_consist is not scored (NaN): its 69 network calls are more than half of a
+  // proposal's cost. Throws std::invalid_argument when the trigger reads d_consist.
+  static Monitor Load(const std::string& path, bool d_consist = true);
 
   // Standardizes with the model set's train statistics and scores every channel. Allocation-free.
   // Throws std::invalid_argument when the shapes differ from the model set's, a value is not

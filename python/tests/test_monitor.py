@@ -241,6 +241,26 @@ def test_score_batch_threads_must_not_be_negative(monitor, windows):
         monitor.score_batch(S, C, threads=-1)
 
 
+def test_load_without_d_consist(monitor, small_run, windows, tmp_path):
+    """d_consist=False drops that channel only: every other channel has the same value."""
+    S, C = windows
+    lean = pcid.Monitor.load(small_run["model"], d_consist=False)
+    assert "d_consist" in monitor.channels and "d_consist" not in lean.channels
+    assert list(lean.keys) == [k for k in monitor.keys if k != "d_consist"]
+    full, fast = monitor.score_batch(S, C), lean.score_batch(S, C)
+    for k in lean.keys:
+        np.testing.assert_array_equal(fast[k], full[k])
+    assert lean.score(S[0], C[0]) == {k: v for k, v in monitor.score(S[0], C[0]).items()
+                                      if k != "d_consist"}
+    model = json.loads(pathlib.Path(small_run["model"]).read_text())
+    model["trigger"]["score"] = "d_consist"
+    consist_trigger = tmp_path / "consist_trigger.model.json"
+    consist_trigger.write_text(json.dumps(model))
+    assert "d_consist" in pcid.Monitor.load(consist_trigger).channels
+    with pytest.raises(ValueError, match="trigger reads d_consist"):
+        pcid.Monitor.load(consist_trigger, d_consist=False)
+
+
 def test_copies_share_the_model_set(monitor, windows):
     S, C = windows
     other = copy.copy(monitor)

@@ -44,32 +44,37 @@ const ModelSet& DefaultModels() {
   return models;
 }
 
-// A smooth PushT proposal in pixel units around the workspace centre.
-Proposal SmoothProposal(const ProposalShape& shape) {
-  const int K = shape.horizon;
-  Proposal p(shape);
+// A smooth proposal in data units around the workspace centre (pixels for PushT): steps of
+// (3, -2, 3, -2, ...) per coordinate, goals near the path with 8-unit noise.
+Proposal SmoothProposal(const ProposalShape& s) {
+  Proposal p(s);
   pcid::stats::Rng rng(1);
-  Eigen::RowVector2d x(256, 256);
-  for (int i = 0; i <= K; ++i) {
+  Eigen::RowVectorXd x = Eigen::RowVectorXd::Constant(s.state_dim, 256.0);
+  Eigen::RowVectorXd step(s.state_dim);
+  for (int j = 0; j < s.state_dim; ++j) step[j] = j % 2 ? -2.0 : 3.0;
+  for (int i = 0; i <= s.horizon; ++i) {
     p.states.row(i) = x;
-    if (i < K) p.commands.row(i) = x + Eigen::RowVector2d(8 * rng.Normal(), 8 * rng.Normal());
-    x += Eigen::RowVector2d(3.0, -2.0);
+    if (i < s.horizon) {
+      for (int j = 0; j < s.command_dim; ++j) p.commands(i, j) = x[j] + 8 * rng.Normal();
+    }
+    x += step;
   }
   return p;
 }
 
-void BM_MonitorScore(benchmark::State& state) {
-  const ModelSet& models = DefaultModels();
+// The timed loop every benchmark here shares: Monitor::Score of the smooth proposal.
+void ScoreLoop(benchmark::State& state, const ModelSet& models) {
   Monitor monitor(models);
   const Proposal p = SmoothProposal(models.shape);
   double sink = 0;
   for (auto _ : state) {
-    const MonitorResult r = monitor.Score(p);
-    sink += r.scores[ChannelId::kDMax];
+    sink += monitor.Score(p).scores[ChannelId::kDMax];
     benchmark::DoNotOptimize(sink);
   }
   state.counters["members"] = static_cast<double>(models.ensemble.size());
 }
+
+void BM_MonitorScore(benchmark::State& state) { ScoreLoop(state, DefaultModels()); }
 BENCHMARK(BM_MonitorScore)->Unit(benchmark::kMicrosecond);
 
 // The same model set without its variable-horizon predictor (Monitor::Load's d_consist = false):
@@ -80,13 +85,7 @@ void BM_MonitorScoreWithoutDConsist(benchmark::State& state) {
     m.consistency = ConsistencyModel{};
     return m;
   }();
-  Monitor monitor(models);
-  const Proposal p = SmoothProposal(models.shape);
-  double sink = 0;
-  for (auto _ : state) {
-    sink += monitor.Score(p).scores[ChannelId::kDMax];
-    benchmark::DoNotOptimize(sink);
-  }
+  ScoreLoop(state, models);
 }
 BENCHMARK(BM_MonitorScoreWithoutDConsist)->Unit(benchmark::kMicrosecond);
 
@@ -121,28 +120,8 @@ ModelSet LoadOrFit7D() {
 
 void BM_MonitorScore7D(benchmark::State& state) {
   static const ModelSet models = LoadOrFit7D();
-  Monitor monitor(models);
+  ScoreLoop(state, models);
   const ProposalShape& s = models.shape;
-  // A smooth proposal in data units around the workspace centre, goals near the path.
-  Proposal p(s);
-  pcid::stats::Rng rng(1);
-  Eigen::RowVectorXd x = Eigen::RowVectorXd::Constant(s.state_dim, 256.0);
-  Eigen::RowVectorXd step(s.state_dim);
-  for (int j = 0; j < s.state_dim; ++j) step[j] = j % 2 ? -2.0 : 3.0;
-  for (int i = 0; i <= s.horizon; ++i) {
-    p.states.row(i) = x;
-    if (i < s.horizon) {
-      for (int j = 0; j < s.command_dim; ++j) p.commands(i, j) = x[j] + 8 * rng.Normal();
-    }
-    x += step;
-  }
-  double sink = 0;
-  for (auto _ : state) {
-    const MonitorResult r = monitor.Score(p);
-    sink += r.scores[ChannelId::kDMax];
-    benchmark::DoNotOptimize(sink);
-  }
-  state.counters["members"] = static_cast<double>(models.ensemble.size());
   state.counters["d_z"] = s.state_dim;
   state.counters["d_a"] = s.command_dim;
   state.counters["K"] = s.horizon;

@@ -5,6 +5,7 @@
 #   app       config files and the pcid CLI      (protocol, reports, TOML, Boost)
 configure_file(pcid_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/pcid_version.h @ONLY)
 add_subdirectory(data)
+add_subdirectory(physics)
 add_subdirectory(monitor)
 add_subdirectory(protocol)
 add_subdirectory(app)

@@ -109,6 +109,29 @@ CREATE INDEX IF NOT EXISTS windows_by_run_role ON windows(run_id, role);
 CREATE INDEX IF NOT EXISTS scores_by_channel ON scores(channel);
 )sql";
 
+// Tables new in version 3: checks of a simulator against recorded episodes (`pcid replay`). A
+// replay is not a run: it fits and scores nothing. Each row is one named deviation quantity of one
+// episode (the simulator defines the names, e.g. PushT's pusher_px, block_px, block_rad).
+const char* kVersion3Additions = R"sql(
+CREATE TABLE IF NOT EXISTS replays(
+  replay_id INTEGER PRIMARY KEY,
+  simulator TEXT NOT NULL,
+  data_source TEXT,
+  data_sha256 TEXT,
+  code_version TEXT,
+  created_at TEXT);
+
+CREATE TABLE IF NOT EXISTS replay_deviations(
+  replay_id INTEGER NOT NULL REFERENCES replays(replay_id) ON DELETE CASCADE,
+  episode INTEGER NOT NULL,
+  quantity TEXT NOT NULL,
+  frames INTEGER NOT NULL,
+  max_deviation REAL NOT NULL,
+  tolerance REAL NOT NULL,
+  first_exceeding_frame INTEGER,
+  PRIMARY KEY (replay_id, episode, quantity));
+)sql";
+
 // The tables of schema version 2; @NAME@ stands for a vocabulary list or a shared table.
 const char* kVersion2Tables = R"sql(
 CREATE TABLE runs(
@@ -212,6 +235,8 @@ std::string Version2Schema() {
   return sql + kLabeledScoresView + kVersion2Additions;
 }
 
+std::string Version3Schema() { return Version2Schema() + kVersion3Additions; }
+
 // Version 1 -> 2: new run columns (every existing run gets a UUID), windows rebuilt with the new
 // role and the source column, rollouts rebuilt without the predictor list, new tables. Run with
 // foreign keys off, as SQLite's table-rebuild procedure asks.
@@ -280,7 +305,7 @@ void CreateOrUpgradeSchema(Database& db) {
                     ", newer than this pcid understands (" + std::to_string(kSchemaVersion) + ")");
     }
     if (found == 0) {
-      db.Exec(Version2Schema());
+      db.Exec(Version3Schema());
       SetVersion(db);
       tx.Commit();
       return;
@@ -293,6 +318,7 @@ void CreateOrUpgradeSchema(Database& db) {
     Transaction tx(db);
     const int found = StoredVersion(db);
     if (found == 1) UpgradeFrom1(db);
+    if (found <= 2) db.Exec(kVersion3Additions);  // version 2 -> 3: new tables only
     if (db.Prepare("PRAGMA foreign_key_check").Step()) {
       throw DbError("database '" + db.path() + "': foreign keys broken by the schema upgrade");
     }

@@ -10,9 +10,9 @@
 namespace pcid::db {
 
 // Bumped whenever a table or column changes meaning; stored in schema_info. Version 2 added
-// runs.host / pid / heartbeat_at, and the channels, stages and fitted_models tables; a version 1
-// file is upgraded in place when opened.
-inline constexpr int kSchemaVersion = 2;
+// runs.host / pid / heartbeat_at, and the channels, stages and fitted_models tables; version 3 the
+// replays and replay_deviations tables. An older file is upgraded in place when opened.
+inline constexpr int kSchemaVersion = 3;
 
 namespace role {
 inline constexpr std::string_view kCalibration = "calibration";               // B windows for tau

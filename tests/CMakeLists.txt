@@ -57,3 +57,4 @@ pcid_test(float_fit_test float_fit_test.cc)
 pcid_test(any_robot_test any_robot_test.cc test_util.cc)
 target_link_libraries(any_robot_test PRIVATE HDF5::HDF5)  # the test writes its HDF5 file
 add_subdirectory(physics)
+add_subdirectory(protocol)

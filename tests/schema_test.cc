@@ -57,7 +57,8 @@ TEST(Schema, Version1FilesAreUpgradedInPlaceKeepingEveryRow) {
   }
   ResultsStore store(path);  // upgrades
   Database& d = store.db();
-  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"), 2);
+  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
   // Every stored row is still there, unchanged.
   EXPECT_EQ(DumpRun(d, 1), before);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM labeled_scores WHERE label = 1"), 1);
@@ -75,7 +76,24 @@ TEST(Schema, Version1FilesAreUpgradedInPlaceKeepingEveryRow) {
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows"), 0);
   // Opening again is a no-op.
   ResultsStore again(path);
-  EXPECT_EQ(Count(again.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"), 2);
+  EXPECT_EQ(Count(again.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
+}
+
+TEST(Schema, Version2FilesGetTheReplayTables) {
+  const std::string path = testing::MakeTempDir("pcid-schema-v2") + "/v2.sqlite";
+  {
+    ResultsStore store(path);
+    store.db().Exec(
+        "DROP TABLE replay_deviations; DROP TABLE replays;"
+        "UPDATE schema_info SET value = '2' WHERE key = 'schema_version'");
+  }
+  ResultsStore store(path);  // upgrades 2 -> 3
+  EXPECT_EQ(Count(store.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"), 3);
+  EXPECT_EQ(Count(store.db(),
+                  "SELECT COUNT(*) FROM sqlite_master WHERE name IN ('replays', "
+                  "'replay_deviations')"),
+            2);
 }
 
 TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {

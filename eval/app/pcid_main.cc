@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <boost/program_options.hpp>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "db/dump.h"
 #include "db/merge.h"
 #include "db/queries.h"
+#include "db/results_store.h"
 #include "eval/app/config.h"
 #include "eval/app/replicate.h"
 #include "eval/app/run_command.h"
@@ -24,6 +26,7 @@
 #include "eval/monitor/channel_catalogue.h"
 #include "eval/monitor/monitor.h"
 #include "eval/protocol/interrupt.h"
+#include "eval/protocol/physics_replay.h"
 #include "pcid_version.h"
 #include "reports/compare.h"
 #include "reports/replication.h"
@@ -53,6 +56,8 @@ Commands:
             and see which tasks are done, failed, running or missing (status)
   merge     copy the complete runs of several databases (a sweep's shards) into one
   dump      print a run's rows in a canonical form without ids, to diff runs across files
+  replay    replay recorded PushT episodes in pcid's Chipmunk2D physics and store how far each
+            frame lies from the recording (pusher, block position, block angle)
   config    print the built-in default configuration (configs/pusht.toml)
   version   print the code version recorded in each run
 
@@ -715,6 +720,57 @@ int DumpMain(const std::vector<std::string>& args) {
   return 0;
 }
 
+void PrintReplaySummary(const std::vector<eval::EpisodeReplay>& replays) {
+  double worst[3] = {0, 0, 0};
+  for (const eval::EpisodeReplay& r : replays) {
+    for (int q = 0; q < 3; ++q) worst[q] = std::max(worst[q], r.deviation.quantity[q].max);
+  }
+  const std::size_t n = replays.size();
+  std::printf("episodes replayed: %zu\n", n);
+  std::printf("block within 1e-3 px and 1e-5 rad over the whole episode: %lld of %zu\n",
+              static_cast<long long>(eval::CountBlockWithin(replays, 1e-3, 1e-5)), n);
+  std::printf("block within 1 px and 0.01 rad over the whole episode:    %lld of %zu\n",
+              static_cast<long long>(eval::CountBlockWithin(replays, 1.0, 0.01)), n);
+  std::printf("worst deviation: pusher %.3g px, block %.3g px, block %.3g rad\n", worst[0],
+              worst[1], worst[2]);
+}
+
+int ReplayMain(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "pcid replay --data PATH [--db FILE] [--config FILE]\n\n"
+      "Replays every recorded episode in pcid's PushT physics (Chipmunk2D, set up as the\n"
+      "environment that recorded the demonstrations): the first recorded state is set, the\n"
+      "recorded commands are executed, and every frame is compared with the recording. The\n"
+      "per-episode maxima (pusher_px, block_px, block_rad; angles modulo 2 pi) go into the\n"
+      "replays and replay_deviations tables; a summary is printed. The data must hold PushT's\n"
+      "full state: for the zarr replay buffer pcid takes all five state columns; with --config\n"
+      "the [data] keys choose them.\n\n"
+      "  pcid replay --data ../shared/data/pusht/pusht_cchi_v7_replay.zarr --db replay.sqlite\n"
+      "  sqlite3 replay.sqlite \"SELECT quantity, MAX(max_deviation) FROM replay_deviations\n"
+      "                          GROUP BY quantity\"\n\nOptions");
+  std::string data, db_path = "results.sqlite", config_path;
+  opts.add_options()("help,h", "show this help")("data", po::value(&data)->required(),
+                                                 "a .zarr, .csv or .hdf5 data set")(
+      "db", po::value(&db_path), "results database (default results.sqlite)")(
+      "config", po::value(&config_path), "TOML configuration whose [data] keys are used");
+  po::variables_map vm;
+  if (!ParseOptions(args, opts, vm)) return 0;
+  eval::LoadOptions load;
+  if (!config_path.empty()) {
+    load = eval::LoadConfigFile(config_path).load;
+  } else {
+    load.zarr_state_columns = {0, 1, 2, 3, 4};
+  }
+  load.min_frames = 2;
+  const eval::Dataset dataset = eval::LoadDataset(data, load);
+  const std::vector<eval::EpisodeReplay> replays = eval::ReplayDataset(dataset);
+  db::ResultsStore store(db_path);
+  const std::int64_t id = eval::StoreReplay(store.db(), dataset, replays);
+  PrintReplaySummary(replays);
+  std::cout << "replay_id " << id << " stored in " << db_path << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -735,6 +791,7 @@ int main(int argc, char** argv) {
     if (command == "sweep") return SweepMain(args);
     if (command == "merge") return MergeMain(args);
     if (command == "dump") return DumpMain(args);
+    if (command == "replay") return ReplayMain(args);
     if (command == "config") {
       std::cout << eval::DefaultConfigText();
       return 0;

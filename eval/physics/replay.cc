@@ -8,7 +8,7 @@
 namespace pcid::physics {
 
 ReplayDeviation ReplayEpisode(const Eigen::MatrixXd& states, const Eigen::MatrixXd& commands,
-                              const PushTOptions& options, const ReplayTolerance& exact) {
+                              const PushTOptions& options, const std::array<double, 3>& tolerance) {
   if (states.cols() != kStateDim || commands.cols() != kCommandDim ||
       states.rows() != commands.rows() || states.rows() == 0) {
     throw std::invalid_argument(
@@ -25,13 +25,13 @@ ReplayDeviation ReplayEpisode(const Eigen::MatrixXd& states, const Eigen::Matrix
     if (t > 0) env.Step(commands.row(t - 1).transpose());
     const PushTState s = env.State();
     const PushTState r = states.row(t).transpose();
-    const double block_px = (s.segment<2>(2) - r.segment<2>(2)).norm();
-    const double block_rad = std::abs(AngleDifference(s(4), r(4)));
-    out.pusher_px = std::max(out.pusher_px, (s.head<2>() - r.head<2>()).norm());
-    out.block_px = std::max(out.block_px, block_px);
-    out.block_rad = std::max(out.block_rad, block_rad);
-    if (out.first_inexact_frame < 0 && (block_px > exact.px || block_rad > exact.rad)) {
-      out.first_inexact_frame = t;
+    const std::array<double, 3> deviation = {(s.head<2>() - r.head<2>()).norm(),
+                                             (s.segment<2>(2) - r.segment<2>(2)).norm(),
+                                             std::abs(AngleDifference(s(4), r(4)))};
+    for (std::size_t q = 0; q < deviation.size(); ++q) {
+      ReplayQuantity& rq = out.quantity[q];
+      rq.max = std::max(rq.max, deviation[q]);
+      if (rq.first_exceeding < 0 && deviation[q] > tolerance[q]) rq.first_exceeding = t;
     }
   }
   return out;

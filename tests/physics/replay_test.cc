@@ -29,13 +29,15 @@ TEST(Replay, RealEpisodesAreReproducedByThePhysics) {
   for (const eval::Episode& e : data.episodes) {
     const ReplayDeviation d = ReplayEpisode(e.z, e.a);
     EXPECT_EQ(d.frames, e.frames());
-    worst_pusher = std::max(worst_pusher, d.pusher_px);
-    exact += d.block_px <= 1e-3 && d.block_rad <= 1e-5;
-    within_1px += d.block_px <= 1.0 && d.block_rad <= 0.01;
-    if (d.block_px > 1e-3 || d.block_rad > 1e-5) {
+    worst_pusher = std::max(worst_pusher, d.pusher_px().max);
+    exact += d.BlockWithin(1e-3, 1e-5);
+    within_1px += d.BlockWithin(1.0, 0.01);
+    if (!d.BlockWithin(1e-3, 1e-5)) {
       std::printf("episode %lld: block %.3g px %.3g rad from frame %lld of %lld\n",
-                  static_cast<long long>(e.id), d.block_px, d.block_rad,
-                  static_cast<long long>(d.first_inexact_frame), static_cast<long long>(d.frames));
+                  static_cast<long long>(e.id), d.block_px().max, d.block_rad().max,
+                  static_cast<long long>(
+                      std::max(d.block_px().first_exceeding, d.block_rad().first_exceeding)),
+                  static_cast<long long>(d.frames));
     }
   }
   std::printf("exact %d, within 1 px %d of %zu; worst pusher %.3g px\n", exact, within_1px,

@@ -1,0 +1,107 @@
+// The physics replay check stored in SQLite: ReplayDataset and StoreReplay on the real replay,
+// read back from the database, and the same through `pcid replay`.
+#include "eval/protocol/physics_replay.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <map>
+#include <string>
+
+#include "db/replay_store.h"
+#include "db/results_store.h"
+#include "tests/test_util.h"
+
+namespace pcid::eval {
+namespace {
+
+Dataset FullState(const std::string& dir) {
+  LoadOptions options;
+  options.zarr_state_columns = {0, 1, 2, 3, 4};
+  options.min_frames = 2;
+  return LoadDataset(dir + "/pusht_cchi_v7_replay.zarr", options);
+}
+
+// Episodes whose stored block rows are both within the given bounds.
+int BlockWithin(const std::vector<db::ReplayDeviationRow>& rows, double px, double rad) {
+  std::map<std::int64_t, int> ok;
+  for (const db::ReplayDeviationRow& r : rows) {
+    if (r.quantity == "block_px") ok[r.episode] += r.max_deviation <= px;
+    if (r.quantity == "block_rad") ok[r.episode] += r.max_deviation <= rad;
+  }
+  int n = 0;
+  for (const auto& [episode, count] : ok) n += count == 2;
+  return n;
+}
+
+TEST(PhysicsReplay, StoredDeviationsMeetTheExactReplayTargets) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const Dataset data = FullState(dir);
+  const std::vector<EpisodeReplay> replays = ReplayDataset(data);
+  const std::string path = testing::MakeTempDir("pcid-replay") + "/r.sqlite";
+  std::int64_t id = 0;
+  {
+    db::ResultsStore store(path);
+    id = StoreReplay(store.db(), data, replays);
+  }
+  db::Database db(path, db::OpenMode::kReadOnly);
+  const std::vector<db::ReplayDeviationRow> rows = db::ReplayDeviations(db, id);
+  ASSERT_EQ(rows.size(), 206u * 3);
+  EXPECT_GE(BlockWithin(rows, 1e-3, 1e-5), 200);
+  EXPECT_EQ(BlockWithin(rows, 1.0, 0.01), 206);
+  for (const db::ReplayDeviationRow& r : rows) {
+    if (r.quantity == "pusher_px") {
+      EXPECT_LT(r.max_deviation, 1e-4) << "episode " << r.episode;
+    }
+    // first_exceeding_frame is set exactly where the maximum is beyond the tolerance
+    EXPECT_EQ(r.first_exceeding_frame.has_value(), r.max_deviation > r.tolerance);
+  }
+  db::Statement source =
+      db.Prepare("SELECT data_sha256, simulator FROM replays WHERE replay_id = ?");
+  source.Bind(1, id);
+  ASSERT_TRUE(source.Step());
+  EXPECT_EQ(source.ColumnText(0), data.sha256);
+  EXPECT_EQ(source.ColumnText(1), kPushTSimulator);
+}
+
+TEST(PhysicsReplay, RefusesDataWithoutTheBlock) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  LoadOptions options;  // the default: the pusher's two columns only
+  const Dataset pusher_only = LoadDataset(dir + "/pusht_cchi_v7_replay.zarr", options);
+  try {
+    ReplayDataset(pusher_only);
+    ADD_FAILURE() << "a 2-D data set was replayed";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("zarr_state_columns = [0, 1, 2, 3, 4]"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(PhysicsReplay, TheCommandStoresTheSameRows) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const std::string path = testing::MakeTempDir("pcid-replay-cli") + "/r.sqlite";
+  const std::string command = std::string(PCID_BINARY) + " replay --data " + dir +
+                              "/pusht_cchi_v7_replay.zarr --db " + path + " > /dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  db::Database db(path, db::OpenMode::kReadOnly);
+  const std::vector<db::ReplayDeviationRow> cli = db::ReplayDeviations(db, 1);
+  const std::vector<EpisodeReplay> replays = ReplayDataset(FullState(dir));
+  ASSERT_EQ(cli.size(), replays.size() * 3);
+  for (std::size_t i = 0; i < replays.size(); ++i) {
+    for (std::size_t q = 0; q < 3; ++q) {  // rows come by episode, then quantity by name
+      const db::ReplayDeviationRow& row = cli[3 * i + q];
+      EXPECT_EQ(row.episode, replays[i].episode);
+      const auto named = std::find(physics::kReplayQuantities.begin(),
+                                   physics::kReplayQuantities.end(), row.quantity);
+      ASSERT_NE(named, physics::kReplayQuantities.end()) << row.quantity;
+      EXPECT_EQ(row.max_deviation,
+                replays[i]
+                    .deviation.quantity[std::size_t(named - physics::kReplayQuantities.begin())]
+                    .max);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pcid::eval

@@ -21,21 +21,23 @@ message(STATUS "pcid Python module: ${Python3_EXECUTABLE} (Python ${Python3_VERS
 set(PCID_PYTHON_PACKAGE_DIR ${PROJECT_BINARY_DIR}/python/pcid)
 
 # NO_EXTRAS: no link-time optimization (it would cover this one file only), stripped below.
-pybind11_add_module(_pcid MODULE NO_EXTRAS pcid_module.cc)
+pybind11_add_module(_pcid MODULE NO_EXTRAS pcid_module.cc physics_binding.cc)
 if(NOT CMAKE_BUILD_TYPE MATCHES "^(Debug|RelWithDebInfo)$")
   pybind11_strip(_pcid)
 endif()
-target_link_libraries(_pcid PRIVATE pcid_app tomlplusplus::tomlplusplus Threads::Threads
-                                    pcid_warnings)
+target_link_libraries(_pcid PRIVATE pcid_app pcid_physics tomlplusplus::tomlplusplus
+                                    Threads::Threads pcid_warnings)
 set_target_properties(_pcid PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PCID_PYTHON_PACKAGE_DIR})
 
 # The package's Python part beside the extension; CMake re-copies it when the source changes.
-configure_file(pcid/__init__.py ${PCID_PYTHON_PACKAGE_DIR}/__init__.py COPYONLY)
+foreach(file __init__.py physics.py)
+  configure_file(pcid/${file} ${PCID_PYTHON_PACKAGE_DIR}/${file} COPYONLY)
+endforeach()
 
 set(PCID_PYTHON_INSTALL_DIR "lib/python3/dist-packages"
     CACHE STRING "Where `cmake --install` puts the pcid package (relative: under the prefix)")
 install(TARGETS _pcid LIBRARY DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
-install(FILES pcid/__init__.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
+install(FILES pcid/__init__.py pcid/physics.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
 
 if(PCID_BUILD_TESTS)
   add_test(NAME python_tests

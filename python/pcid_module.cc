@@ -44,6 +44,7 @@
 #include "eval/monitor/monitor.h"
 #include "eval/protocol/interrupt.h"
 #include "pcid_version.h"
+#include "python/physics_binding.h"
 
 namespace py = pybind11;
 namespace pe = pcid::eval;
@@ -920,4 +921,5 @@ PYBIND11_MODULE(_pcid, m) {
 
   BindMonitor(m);
   BindFunctions(m);
+  pcid::python::BindPhysics(m);
 }

@@ -32,6 +32,8 @@ default_config     the built-in default configuration (configs/pusht.toml), as T
 simulate           episodes of the embedded PushT pusher simulator, as arrays
 catalogue          the channel catalogue (definitions, equations, what each channel supports)
 Results            the results database as pandas DataFrames
+PushTEnv           PushT's rigid-body physics (Chipmunk2D) with gymnasium's reset/step API
+reset_state        the state the reference PushT's reset draws for a seed
 DIAGNOSTIC_VECTOR  the channel names of the diagnostic vector g, in the paper's order
 ProposalShape      the namedtuple of ``Monitor.shape``
 code_version       the pcid code version of this build
@@ -56,6 +58,7 @@ from ._pcid import (
     run,
     simulate,
 )
+from .physics import PushTEnv, reset_state
 
 __version__ = code_version.split("+", 1)[0]
 
@@ -63,12 +66,14 @@ __all__ = [
     "DIAGNOSTIC_VECTOR",
     "Monitor",
     "ProposalShape",
+    "PushTEnv",
     "Results",
     "catalogue",
     "code_version",
     "config_text",
     "default_config",
     "run",
+    "reset_state",
     "simulate",
 ]
 

@@ -8,13 +8,14 @@ std::int64_t InsertReplay(Database& db, const ReplayInfo& info,
                           const std::vector<ReplayDeviationRow>& rows) {
   Transaction tx(db);
   db.Prepare(
-        "INSERT INTO replays(simulator, data_source, data_sha256, code_version, created_at) "
-        "VALUES (?,?,?,?,?)")
+        "INSERT INTO replays(simulator, initial_state, data_source, data_sha256, code_version, "
+        "created_at) VALUES (?,?,?,?,?,?)")
       .Bind(1, info.simulator)
-      .Bind(2, info.data_source)
-      .Bind(3, info.data_sha256)
-      .Bind(4, info.code_version)
-      .Bind(5, UtcNow())
+      .Bind(2, info.initial_state)
+      .Bind(3, info.data_source)
+      .Bind(4, info.data_sha256)
+      .Bind(5, info.code_version)
+      .Bind(6, UtcNow())
       .Run();
   const std::int64_t id = db.LastInsertRowId();
   Statement insert = db.Prepare(

@@ -13,7 +13,8 @@
 namespace pcid::db {
 
 struct ReplayInfo {
-  std::string simulator;  // e.g. "pusht_chipmunk"
+  std::string simulator;      // e.g. "pusht_chipmunk"
+  std::string initial_state;  // how each episode was started, in the simulator's words
   std::string data_source, data_sha256, code_version;
 };
 

@@ -116,6 +116,7 @@ const char* kVersion3Additions = R"sql(
 CREATE TABLE IF NOT EXISTS replays(
   replay_id INTEGER PRIMARY KEY,
   simulator TEXT NOT NULL,
+  initial_state TEXT,
   data_source TEXT,
   data_sha256 TEXT,
   code_version TEXT,

@@ -748,11 +748,15 @@ int ReplayMain(const std::vector<std::string>& args) {
       "  pcid replay --data ../shared/data/pusht/pusht_cchi_v7_replay.zarr --db replay.sqlite\n"
       "  sqlite3 replay.sqlite \"SELECT quantity, MAX(max_deviation) FROM replay_deviations\n"
       "                          GROUP BY quantity\"\n\nOptions");
-  std::string data, db_path = "results.sqlite", config_path;
+  std::string data, db_path = "results.sqlite", config_path, initial = "first_frame";
   opts.add_options()("help,h", "show this help")("data", po::value(&data)->required(),
                                                  "a .zarr, .csv or .hdf5 data set")(
       "db", po::value(&db_path), "results database (default results.sqlite)")(
-      "config", po::value(&config_path), "TOML configuration whose [data] keys are used");
+      "config", po::value(&config_path), "TOML configuration whose [data] keys are used")(
+      "initial", po::value(&initial),
+      "how each episode starts: first_frame (its first recorded state), reset_seed (the reset "
+      "state of seed = episode id, set in the reference's legacy order, as diffusion_policy's "
+      "recorder began each episode), or auto (reset_seed where it reproduces the first frame)");
   po::variables_map vm;
   if (!ParseOptions(args, opts, vm)) return 0;
   eval::LoadOptions load;
@@ -762,10 +766,13 @@ int ReplayMain(const std::vector<std::string>& args) {
     load.zarr_state_columns = {0, 1, 2, 3, 4};
   }
   load.min_frames = 2;
+  const std::optional<physics::InitialState> start = physics::ParseInitialState(initial);
+  if (!start)
+    throw po::error("--initial takes first_frame, reset_seed or auto, not '" + initial + "'");
   const eval::Dataset dataset = eval::LoadDataset(data, load);
-  const std::vector<eval::EpisodeReplay> replays = eval::ReplayDataset(dataset);
+  const std::vector<eval::EpisodeReplay> replays = eval::ReplayDataset(dataset, *start);
   db::ResultsStore store(db_path);
-  const std::int64_t id = eval::StoreReplay(store.db(), dataset, replays);
+  const std::int64_t id = eval::StoreReplay(store.db(), dataset, replays, *start);
   PrintReplaySummary(replays);
   std::cout << "replay_id " << id << " stored in " << db_path << "\n";
   return 0;

@@ -219,10 +219,27 @@ void PushTEnv::Reset(const PushTState& state) {
   SetState(state);
 }
 
-void PushTEnv::SetState(const PushTState& state) {
+void PushTEnv::PlacePose(const PushTState& state) {
   cpBodySetPosition(table_->pusher, cpv(state(0), state(1)));
   cpBodySetAngle(table_->block, state(4));
   cpBodySetPosition(table_->block, cpv(state(2), state(3)));
+}
+
+void PushTEnv::ResetLegacy(const PushTState& state) {
+  table_.reset();
+  table_ = std::make_unique<Table>(options_);
+  cpBodySetPosition(table_->pusher, cpv(state(0), state(1)));
+  cpBodySetPosition(table_->block, cpv(state(2), state(3)));
+  cpBodySetAngle(table_->block, state(4));
+  block_touched_ = false;
+  cpSpaceStep(table_->space, options_.substep_seconds);
+  cpBodyEachArbiter(
+      table_->block, [](cpBody*, cpArbiter*, void* flag) { *static_cast<bool*>(flag) = true; },
+      &block_touched_);
+}
+
+void PushTEnv::SetState(const PushTState& state) {
+  PlacePose(state);
   block_touched_ = false;
   cpSpaceStep(table_->space, options_.substep_seconds);
   cpBodyEachArbiter(

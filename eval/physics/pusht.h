@@ -101,6 +101,15 @@ class PushTEnv {
   // Sets `state` on the current table, keeping velocities and cached contacts (the reference's
   // set_state, which `Reset` calls on a fresh table).
   void SetState(const PushTState& state);
+  // Moves the pusher and the block to `state` (the block's angle, then its position, as SetState)
+  // without stepping: velocities and Chipmunk's cached contact impulses stay. For putting a
+  // replayed table on a recorded pose, keeping the physical state a pose does not carry.
+  void PlacePose(const PushTState& state);
+  // Rebuilds the table and sets `state` as the reference's legacy set_state (legacy=True) does:
+  // the block's position before its angle, so that the angle turns the block about its centre of
+  // gravity after it was placed; then one 0.01 s step. For reconstructing states that were set
+  // this way (see InitialState in replay.h).
+  void ResetLegacy(const PushTState& state);
   // One control step toward the position goal (10 substeps of the PD law).
   void Step(const Eigen::Vector2d& goal);
 

@@ -5,7 +5,7 @@
 
 namespace pcid::eval {
 
-std::vector<EpisodeReplay> ReplayDataset(const Dataset& data,
+std::vector<EpisodeReplay> ReplayDataset(const Dataset& data, physics::InitialState start,
                                          const physics::PushTOptions& options) {
   if (data.state_dim != physics::kStateDim || data.command_dim != physics::kCommandDim) {
     throw DataError(data.source + ": the physics replay needs PushT's full state (5 columns: " +
@@ -16,13 +16,17 @@ std::vector<EpisodeReplay> ReplayDataset(const Dataset& data,
   std::vector<EpisodeReplay> out;
   out.reserve(data.episodes.size());
   for (const Episode& e : data.episodes) {
-    out.push_back({e.id, physics::ReplayEpisode(e.z, e.a, options)});
+    physics::ReplayOptions ro;
+    ro.physics = options;
+    ro.start = start;
+    ro.episode = e.id;
+    out.push_back({e.id, physics::ReplayEpisode(e.z, e.a, ro)});
   }
   return out;
 }
 
 std::int64_t StoreReplay(db::Database& db, const Dataset& data,
-                         const std::vector<EpisodeReplay>& replays) {
+                         const std::vector<EpisodeReplay>& replays, physics::InitialState start) {
   std::vector<db::ReplayDeviationRow> rows;
   for (const EpisodeReplay& r : replays) {
     for (std::size_t q = 0; q < physics::kReplayQuantities.size(); ++q) {
@@ -37,7 +41,9 @@ std::int64_t StoreReplay(db::Database& db, const Dataset& data,
       rows.push_back(row);
     }
   }
-  return db::InsertReplay(db, {kPushTSimulator, data.source, data.sha256, kPcidCodeVersion}, rows);
+  const db::ReplayInfo info{kPushTSimulator, std::string(physics::InitialStateName(start)),
+                            data.source, data.sha256, kPcidCodeVersion};
+  return db::InsertReplay(db, info, rows);
 }
 
 std::int64_t CountBlockWithin(const std::vector<EpisodeReplay>& replays, double px, double rad) {

@@ -22,14 +22,16 @@ struct EpisodeReplay {
   physics::ReplayDeviation deviation;
 };
 
-// Replays every episode; throws DataError unless the data set has d_z = 5 and d_a = 2.
-std::vector<EpisodeReplay> ReplayDataset(const Dataset& data,
-                                         const physics::PushTOptions& options = {});
+// Replays every episode, each started as `start` says (its id is its reset seed); throws DataError
+// unless the data set has d_z = 5 and d_a = 2.
+std::vector<EpisodeReplay> ReplayDataset(
+    const Dataset& data, physics::InitialState start = physics::InitialState::kFirstFrame,
+    const physics::PushTOptions& options = {});
 
 // Writes the replay (one row per episode and quantity, with the exact-replay tolerances) in one
-// transaction; returns its replay_id.
+// transaction; `start` is stored as replays.initial_state. Returns its replay_id.
 std::int64_t StoreReplay(db::Database& db, const Dataset& data,
-                         const std::vector<EpisodeReplay>& replays);
+                         const std::vector<EpisodeReplay>& replays, physics::InitialState start);
 
 // Episodes whose block stays within (px, rad) at every frame.
 std::int64_t CountBlockWithin(const std::vector<EpisodeReplay>& replays, double px, double rad);

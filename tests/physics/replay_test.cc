@@ -27,7 +27,10 @@ TEST(Replay, RealEpisodesAreReproducedByThePhysics) {
   int exact = 0, within_1px = 0;
   double worst_pusher = 0;
   for (const eval::Episode& e : data.episodes) {
-    const ReplayDeviation d = ReplayEpisode(e.z, e.a);
+    ReplayOptions options;
+    options.episode = e.id;
+    const ReplayDeviation d = ReplayEpisode(e.z, e.a, options);
+    EXPECT_EQ(d.start, InitialState::kFirstFrame);
     EXPECT_EQ(d.frames, e.frames());
     worst_pusher = std::max(worst_pusher, d.pusher_px().max);
     exact += d.BlockWithin(1e-3, 1e-5);
@@ -45,6 +48,23 @@ TEST(Replay, RealEpisodesAreReproducedByThePhysics) {
   EXPECT_GE(exact, 200);
   EXPECT_EQ(within_1px, 206);
   EXPECT_LT(worst_pusher, 1e-4);  // float32 storage of ~500 px
+}
+
+TEST(Replay, AutoStartFallsBackToTheFirstFrameWhereTheIdIsNoSeed) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const eval::Dataset data = LoadFullState(dir);
+  const eval::Episode& e = data.episodes[5];
+  ReplayOptions options;
+  options.start = InitialState::kAuto;
+  options.episode = e.id;
+  EXPECT_EQ(ReplayEpisode(e.z, e.a, options).start, InitialState::kResetSeed);
+  options.episode = e.id + 1;  // another episode's seed: its state is not this first frame
+  const ReplayDeviation d = ReplayEpisode(e.z, e.a, options);
+  EXPECT_EQ(d.start, InitialState::kFirstFrame);
+  options.episode = -1;
+  EXPECT_EQ(ReplayEpisode(e.z, e.a, options).start, InitialState::kFirstFrame);
+  options.start = InitialState::kResetSeed;
+  EXPECT_THROW(ReplayEpisode(e.z, e.a, options), std::invalid_argument);
 }
 
 }  // namespace

@@ -43,7 +43,7 @@ TEST(PhysicsReplay, StoredDeviationsMeetTheExactReplayTargets) {
   std::int64_t id = 0;
   {
     db::ResultsStore store(path);
-    id = StoreReplay(store.db(), data, replays);
+    id = StoreReplay(store.db(), data, replays, physics::InitialState::kFirstFrame);
   }
   db::Database db(path, db::OpenMode::kReadOnly);
   const std::vector<db::ReplayDeviationRow> rows = db::ReplayDeviations(db, id);
@@ -63,6 +63,21 @@ TEST(PhysicsReplay, StoredDeviationsMeetTheExactReplayTargets) {
   ASSERT_TRUE(source.Step());
   EXPECT_EQ(source.ColumnText(0), data.sha256);
   EXPECT_EQ(source.ColumnText(1), kPushTSimulator);
+}
+
+TEST(PhysicsReplay, StartingFromTheResetSeedReproducesEveryEpisode) {
+  // Episode i was recorded from seed i's reset state; its first frame holds that state in
+  // float32. Started from the seed, every episode replays to float32 storage precision.
+  PCID_REQUIRE_REAL_DATA(dir);
+  const std::vector<EpisodeReplay> seeded =
+      ReplayDataset(FullState(dir), physics::InitialState::kAuto);
+  ASSERT_EQ(seeded.size(), 206u);
+  for (const EpisodeReplay& r : seeded) {
+    EXPECT_EQ(r.deviation.start, physics::InitialState::kResetSeed) << "episode " << r.episode;
+    EXPECT_LT(r.deviation.block_px().max, 1e-4) << "episode " << r.episode;
+    EXPECT_LT(r.deviation.block_rad().max, 1e-6) << "episode " << r.episode;
+  }
+  EXPECT_EQ(CountBlockWithin(seeded, 1e-3, 1e-5), 206);
 }
 
 TEST(PhysicsReplay, RefusesDataWithoutTheBlock) {

@@ -297,3 +297,52 @@ TEST(Zarr, SelectedColumnsGiveAnyStateAndCommandDimension) {
 
 }  // namespace
 }  // namespace pcid::eval
+
+namespace pcid::eval {
+namespace {
+
+TEST(Dataset, AngleColumnsAreUnwrappedAlongEachEpisode) {
+  constexpr double kTwoPi = 2 * 3.14159265358979323846;
+  Episode e;
+  e.id = 3;
+  e.z.resize(4, 2);
+  e.z << 1, 6.2, 2, 0.05, 3, 6.25, 4, 0.1;  // column 1 wraps at 2 pi twice
+  e.a = Eigen::MatrixXd::Zero(4, 1);
+  LoadOptions options;
+  options.angle_columns = {1};
+  options.min_frames = 2;
+  Dataset out;
+  FinishDataset({e}, options, "test", out);
+  const Eigen::MatrixXd& z = out.episodes.at(0).z;
+  EXPECT_EQ(z(0, 1), 6.2);  // frame 0 keeps its value
+  EXPECT_NEAR(z(1, 1), 0.05 + kTwoPi, 1e-12);
+  EXPECT_NEAR(z(2, 1), 6.25, 1e-12);
+  EXPECT_NEAR(z(3, 1), 0.1 + kTwoPi, 1e-12);
+  EXPECT_EQ(z.col(0), e.z.col(0));  // other columns untouched
+  options.angle_columns = {2};
+  try {
+    FinishDataset({e}, options, "test", out);
+    ADD_FAILURE() << "a column past the state was accepted";
+  } catch (const DataError& err) {
+    EXPECT_NE(std::string(err.what()).find("data.angle_columns names state column 2"),
+              std::string::npos);
+  }
+}
+
+TEST(RealData, BlockAngleUnwrapsToAContinuousStream) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  LoadOptions options;
+  options.zarr_state_columns = {0, 1, 2, 3, 4};
+  options.angle_columns = {4};
+  const Dataset data = LoadDataset(dir + "/pusht_cchi_v7_replay.zarr", options);
+  double largest_step = 0;
+  for (const Episode& e : data.episodes) {
+    for (Eigen::Index t = 1; t < e.frames(); ++t) {
+      largest_step = std::max(largest_step, std::abs(e.z(t, 4) - e.z(t - 1, 4)));
+    }
+  }
+  EXPECT_LT(largest_step, 1.0);  // recorded wraps jump by 2 pi; the block turns far less a step
+}
+
+}  // namespace
+}  // namespace pcid::eval

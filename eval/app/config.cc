@@ -243,6 +243,7 @@ void AddDataKeys(std::vector<Key>& keys) {
   PCID_KEY("data", "hdf5_state_keys", load.hdf5_state_keys);
   PCID_KEY("data", "hdf5_action_key", load.hdf5_action_key);
   PCID_KEY("data", "hdf5_action_columns", load.hdf5_action_columns);
+  PCID_KEY("data", "angle_columns", load.angle_columns);
 }
 
 void AddSimulatorKeys(std::vector<Key>& keys) {

@@ -1,5 +1,6 @@
 #include "eval/data/dataset.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include "eval/data/csv.h"
@@ -32,8 +33,25 @@ bool LoadOptions::IsValid(std::string* error) const {
   for (int c : hdf5_action_columns) {
     if (c < 0) return fail("data.hdf5_action_columns: column indices must be >= 0");
   }
+  for (int c : angle_columns) {
+    if (c < 0) return fail("data.angle_columns: column indices must be >= 0");
+  }
   return true;
 }
+
+namespace {
+
+// theta_{t+1} <- theta_t + remainder(theta_{t+1} - theta_t, 2 pi), down the column.
+void UnwrapAngles(Eigen::MatrixXd& z, int column) {
+  constexpr double kTwoPi = 6.283185307179586476925;
+  for (Eigen::Index t = 1; t < z.rows(); ++t) {
+    const double recorded = z(t, column);
+    const double previous_recorded = z(t - 1, column);  // already unwrapped
+    z(t, column) = previous_recorded + std::remainder(recorded - previous_recorded, kTwoPi);
+  }
+}
+
+}  // namespace
 
 void FinishDataset(std::vector<Episode> raw, const LoadOptions& options, const std::string& where,
                    Dataset& out) {
@@ -67,6 +85,13 @@ void FinishDataset(std::vector<Episode> raw, const LoadOptions& options, const s
         throw DataError(where + ": non-finite value (NaN or Inf) in episode " +
                         std::to_string(e.id) + " at frame " + std::to_string(t));
       }
+    }
+    for (int c : options.angle_columns) {
+      if (c >= out.state_dim) {
+        throw DataError(where + ": data.angle_columns names state column " + std::to_string(c) +
+                        ", but the state has " + std::to_string(out.state_dim) + " columns");
+      }
+      UnwrapAngles(e.z, c);
     }
     if (e.frames() < options.min_frames) {
       ++out.episodes_dropped_short;

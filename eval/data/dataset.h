@@ -65,6 +65,12 @@ struct LoadOptions {
   std::string hdf5_action_key = "actions";
   std::vector<int> hdf5_action_columns = {};  // empty: every column
 
+  // State columns (indices into the selected state) that are angles in radians. Each is unwrapped
+  // along its episode: frame t + 1 becomes frame t plus the recorded step taken modulo 2 pi into
+  // [-pi, pi), so that forward differences, standardization and the predictors see a continuous
+  // angle (PushT's replay stores the block angle wrapped into [0, 2 pi)). Frame 0 keeps its value.
+  std::vector<int> angle_columns = {};
+
   // True when every option is usable; otherwise false with the reason in *error (naming the
   // key as `data.<name>`).
   bool IsValid(std::string* error) const;
@@ -77,7 +83,8 @@ struct LoadOptions {
 Dataset LoadDataset(const std::string& path, const LoadOptions& options);
 
 // Shared by the loaders: applies max_frames to already-split raw episodes (all with the same
-// dimensions), rejects non-finite values, drops short episodes. `where` names the input in errors.
+// dimensions), rejects non-finite values, unwraps the angle columns, drops short episodes. `where`
+// names the input in errors.
 void FinishDataset(std::vector<Episode> raw, const LoadOptions& options, const std::string& where,
                    Dataset& out);
 

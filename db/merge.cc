@@ -70,11 +70,13 @@ bool Contains(const std::vector<std::string>& v, const std::string& x) {
   return std::find(v.begin(), v.end(), x) != v.end();
 }
 
-// The tables of a database that hold rows: all but SQLite's own and schema_info.
+// The tables of a database that hold a run's rows: all but SQLite's own, schema_info, and the
+// simulator replays (`pcid replay`), which are checks of a data set, not runs: a merge leaves them
+// out, and `pcid replay` on the merged file makes them again.
 std::vector<std::string> Tables(Database& db) {
   Statement st = db.Prepare(
       "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' "
-      "AND name <> 'schema_info' ORDER BY rowid");
+      "AND name NOT IN ('schema_info', 'replays', 'replay_deviations') ORDER BY rowid");
   std::vector<std::string> out;
   while (st.Step()) out.push_back(st.ColumnText(0));
   return out;

@@ -100,6 +100,9 @@ inline constexpr std::string_view kAboveTau = "above_tau";
 inline constexpr std::string_view kMedian = "median";
 inline constexpr std::string_view kQ95 = "q95";
 inline constexpr std::string_view kRows = "n_rows";
+// The audit with physics, for channels normalised by a calibrated tolerance (d_sim and its
+// parts): the fraction of rows at most 1, within tolerance of the simulated physics.
+inline constexpr std::string_view kRealisable = "realisable";
 }  // namespace metric
 inline constexpr std::array<std::string_view, 5> kOperatingPointMetrics = {
     metric::kFprAt95Tpr, metric::kTprAt5Fpr, metric::kAuprIn, metric::kAuprOut,

@@ -200,6 +200,11 @@ class PyMonitor {
     keys_.push_back(Interned("trigger"));
     for (pe::ChannelId id : channels_) {
       if (id == pe::ChannelId::kTrigger) continue;
+      if (pe::IsSimulationChannel(id)) {  // only with the physical state: score(pusher_velocity=)
+        sim_values_.push_back(id);
+        sim_keys_.push_back(Interned(pe::Info(id).name));
+        continue;
+      }
       values_.push_back(id);
       keys_.push_back(Interned(pe::Info(id).name));
     }
@@ -244,7 +249,7 @@ class PyMonitor {
   const pe::ModelSet& models() const { return monitor_.models(); }
   const pe::Monitor& monitor() const { return monitor_; }
 
-  py::dict Score(py::handle states_obj, py::handle commands_obj) {
+  py::dict Score(py::handle states_obj, py::handle commands_obj, py::handle velocity_obj) {
     const py::array states = AsFloat64(states_obj, "states", false);
     const py::array commands = AsFloat64(commands_obj, "commands", false);
     RequireOneProposal(states, "states", "(K + 1, d_z)", monitor_.shape().states(),
@@ -253,7 +258,15 @@ class PyMonitor {
                        monitor_.shape().command_dim);
     pe::MonitorResult r;
     try {
-      r = monitor_.Score(View2(states), View2(commands));
+      if (velocity_obj.is_none()) {
+        r = monitor_.Score(View2(states), View2(commands));
+      } else {
+        const py::array v = AsFloat64(velocity_obj, "pusher_velocity", false);
+        if (v.ndim() != 1 || v.shape(0) != 2) ThrowValue("pusher_velocity must have shape (2,)");
+        const Eigen::Vector2d velocity(*static_cast<const double*>(v.data(0)),
+                                       *static_cast<const double*>(v.data(1)));
+        r = monitor_.Score(View2(states), View2(commands), velocity);
+      }
     } catch (const std::invalid_argument& e) {
       ThrowValue(e.what());
     }
@@ -269,6 +282,10 @@ class PyMonitor {
       const int rc = PyDict_SetItem(d, keys_[i + 1].ptr(), v);
       Py_DECREF(v);
       if (rc != 0) throw py::error_already_set();
+    }
+    if (!velocity_obj.is_none()) {
+      for (std::size_t i = 0; i < sim_values_.size(); ++i)
+        out[sim_keys_[i]] = r.scores[sim_values_[i]];
     }
     return out;
   }
@@ -404,6 +421,9 @@ class PyMonitor {
   std::vector<pe::ChannelId> channels_;  // active, catalogue order (trigger included)
   std::vector<pe::ChannelId> values_;    // the float outputs: channels_ without the trigger
   std::vector<py::str> keys_;            // output keys: "trigger", then values_' names
+  // d_sim and its parts: scored only with the physical state (score's pusher_velocity)
+  std::vector<pe::ChannelId> sim_values_;
+  std::vector<py::str> sim_keys_;
 };
 
 // For the tests: whether the monitor would read `a` (a 2-D array) in place, and the matrix it
@@ -696,7 +716,7 @@ py::tuple Catalogue() {
   return out;
 }
 
-constexpr const char* kScoreDoc = R"doc(score(states, commands) -> dict
+constexpr const char* kScoreDoc = R"doc(score(states, commands, pusher_velocity=None) -> dict
 
 Scores one proposal with every channel of the model set.
 
@@ -706,6 +726,12 @@ states : array_like, shape (K + 1, d_z)
     The K + 1 proposed states, in the data's units (pixels for PushT: (33, 2)).
 commands : array_like, shape (K, d_a)
     The K proposed commands, in the data's units (PushT: (32, 2), position goals).
+pusher_velocity : array_like, shape (2,), optional
+    The pusher's velocity (px/s) at the first state (``PushTEnv.pusher_velocity``). Given, and
+    with a model set whose physics is on, d_sim and its groups are scored and returned after the
+    other keys: the commands run on a fresh PushT table at the first state. Exact for the
+    pusher; with the T-block approximate (a fresh table holds no contact history). Without it,
+    the d_sim keys are absent (``Monitor.keys`` never lists them; ``Monitor.channels`` does).
 
 float64 arrays are read in place whatever their strides (C or Fortran order, slices); float32
 is converted; any other dtype raises ValueError.
@@ -845,7 +871,8 @@ message naming the file and the field, or for d_consist=False with a d_consist t
       .def_property_readonly(
           "code_version", [](const PyMonitor& p) { return p.models().code_version; },
           "The pcid code version that wrote the model file.")
-      .def("score", &PyMonitor::Score, py::arg("states"), py::arg("commands"), kScoreDoc)
+      .def("score", &PyMonitor::Score, py::arg("states"), py::arg("commands"),
+           py::arg("pusher_velocity") = py::none(), kScoreDoc)
       .def("score_batch", &PyMonitor::ScoreBatch, py::arg("states"), py::arg("commands"),
            py::arg("threads") = 0, kScoreBatchDoc)
       .def("__copy__", [](const PyMonitor& p) { return PyMonitor(p.monitor()); })

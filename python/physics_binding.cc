@@ -84,10 +84,13 @@ void BindPhysics(py::module_& m) {
           "reset_seed(seed) -> (5,) state: a fresh table in the reference's random state for seed")
       .def(
           "reset_state",
-          [](ph::PushTEnv& env, py::handle state) {
-            env.Reset(ph::PushTState(Vector(state, 5, "state")));
+          [](ph::PushTEnv& env, py::handle state, bool legacy) {
+            const ph::PushTState s(Vector(state, 5, "state"));
+            legacy ? env.ResetLegacy(s) : env.Reset(s);
           },
-          py::arg("state"), "reset_state(state): a fresh table, then set_state(state)")
+          py::arg("state"), py::arg("legacy") = false,
+          "reset_state(state, legacy=False): a fresh table, then set_state(state) (legacy: the "
+          "block's position before its angle, as gym-pusht sets a state)")
       .def(
           "set_state",
           [](ph::PushTEnv& env, py::handle state) {

@@ -253,14 +253,16 @@ Figure RolloutBars(db::Database& db, const RunFacts& facts) {
               "-step rollout RMSE with one standard deviation (as the paper's Figure 3)."};
 }
 
-// The predicted-dynamics audit: per score channel, the fraction of the nominal test rows (grey)
-// and of each predictor's forecasts above the channel's tau, with their cluster-bootstrap
-// intervals, all from the metrics and intervals tables.
-Figure AuditBars(db::Database& db, const RunFacts& facts) {
-  const std::string prefix(db::subset::kPredictedPrefix), above(db::metric::kAboveTau);
+// Bars of an audit metric (a fraction): per channel, the nominal test rows (grey) and each
+// predictor's forecasts, with their cluster-bootstrap intervals, all from the metrics and
+// intervals tables. `keep` selects the channels.
+template <typename Keep>
+std::string FractionBars(db::Database& db, const RunFacts& facts, const std::string& metric,
+                         const std::string& axis, Keep keep) {
+  const std::string prefix(db::subset::kPredictedPrefix), above = metric;
   std::vector<std::string> channels, groups = {std::string(db::subset::kNominal)};
   for (const db::ChannelRow& c : facts.channels) {
-    if (c.kind != "score") continue;
+    if (!keep(c)) continue;
     const std::map<std::string, double> v = db::MetricBySubset(db, facts.run_id, c.channel, above);
     if (v.size() < 2) continue;
     channels.push_back(c.channel);
@@ -275,7 +277,7 @@ Figure AuditBars(db::Database& db, const RunFacts& facts) {
   const double width = std::max(1.0, group_w * double(channels.size()));
   Frame f{70, 20, width, 240, 0, width, 0.0, 1.0};
   std::ostringstream o;
-  Axes(o, f, "", "fraction above tau", 0, 5);
+  Axes(o, f, "", axis, 0, 5);
   for (std::size_t k = 0; k < channels.size(); ++k) {
     const std::map<std::string, double> v =
         db::MetricBySubset(db, facts.run_id, channels[k], above);
@@ -301,8 +303,15 @@ Figure AuditBars(db::Database& db, const RunFacts& facts) {
       << (g == 0 ? "#666" : kColors[(g - 1) % 8]) << "'>"
       << (g == 0 ? groups[g] : groups[g].substr(prefix.size())) << "</text>";
   }
+  return Svg(f.x0 + f.w + 150, 300, o.str());
+}
+
+// The predicted-dynamics audit: per score channel, the fraction of the nominal test rows (grey)
+// and of each predictor's forecasts above the channel's tau.
+Figure AuditBars(db::Database& db, const RunFacts& facts) {
   return {"audit", "Predicted-dynamics audit: forecasts above each channel's tau",
-          Svg(f.x0 + f.w + 150, 300, o.str()),
+          FractionBars(db, facts, std::string(db::metric::kAboveTau), "fraction above tau",
+                       [](const db::ChannelRow& c) { return c.kind == "score"; }),
           "Fraction of the nominal test rows (grey) and of each predictor's " +
               std::to_string(facts.horizon) +
               "-step forecasts, paired with the recorded commands, whose score exceeds the "
@@ -312,10 +321,26 @@ Figure AuditBars(db::Database& db, const RunFacts& facts) {
 
 }  // namespace
 
+// The audit with physics: per d_sim group, the fraction of the nominal test rows (grey) and of
+// each predictor's forecasts within the group's calibrated tolerance of the simulated physics.
+Figure PhysicsAuditBars(db::Database& db, const RunFacts& facts) {
+  return {"physics_audit", "Audit with physics: forecasts within tolerance of PushT's physics",
+          FractionBars(db, facts, std::string(db::metric::kRealisable), "fraction realisable",
+                       [](const db::ChannelRow& c) { return c.channel.rfind("d_sim", 0) == 0; }),
+          "Fraction of the nominal test rows (grey) and of each predictor's " +
+              std::to_string(facts.horizon) +
+              "-step forecasts whose states lie within d_sim's tolerance of what PushT's "
+              "physics does under the recorded commands (d_sim: every group; d_sim_pusher, "
+              "d_sim_block, d_sim_angle: one group each), with " +
+              facts.interval_phrase + "."};
+}
+
 std::vector<Figure> BuildFigures(db::Database& db, const RunFacts& facts) {
   const double tau = db::Param(db, facts.run_id, "tau").value_or(1.0);
-  return {Distributions(db, facts, tau), Detection(db, facts), Roc(db, facts),
-          RolloutBars(db, facts), AuditBars(db, facts)};
+  std::vector<Figure> out = {Distributions(db, facts, tau), Detection(db, facts), Roc(db, facts),
+                             RolloutBars(db, facts), AuditBars(db, facts)};
+  if (db::Param(db, facts.run_id, "sim_tol_pusher")) out.push_back(PhysicsAuditBars(db, facts));
+  return out;
 }
 
 }  // namespace pcid::reports

@@ -354,6 +354,48 @@ Table AuditTable(db::Database& db, const RunFacts& f) {
   return t;
 }
 
+// The audit with physics: per predictor and d_sim group, the fraction of its forecasts within the
+// calibrated tolerance of PushT's simulated physics (realisable), beside the nominal test rows.
+Table PhysicsAuditTable(db::Database& db, const RunFacts& f) {
+  Table t{"physics_audit",
+          "Audit with physics: are the predictors' forecasts physically realisable?",
+          {"Predictor", "Group", "tolerance", "realisable", "nominal realisable", "median / tol",
+           "q95 / tol"},
+          {},
+          "Each forecast of the predicted-dynamics audit (recorded first state and commands, the "
+          "predictor's states) is simulated from the replayed physical state at its first frame; "
+          "realisable: the fraction whose largest deviation from the simulation lies within the "
+          "group's tolerance tol_g (d_sim_g <= 1; tol_g = max(the calibration windows' d_(k), the "
+          "exact-replay tolerance); pixels for pusher and block, radians for the angle), with " +
+              f.interval_phrase +
+              ". d_sim supports: the proposed states do not follow from the proposed commands "
+              "under the simulator's physics. It does not establish that the real system's "
+              "physics equals the simulator's, or task failure."};
+  const std::string nominal(db::subset::kNominal), realisable(db::metric::kRealisable);
+  const std::pair<const char*, const char*> groups[] = {{"d_sim", "sim_tol_pusher"},
+                                                        {"d_sim_pusher", "sim_tol_pusher"},
+                                                        {"d_sim_block", "sim_tol_block"},
+                                                        {"d_sim_angle", "sim_tol_angle"}};
+  for (const std::string& source : AuditSources(db, f)) {
+    const std::string subset = db::PredictedSubset(source);
+    for (const auto& [channel, tol] : groups) {
+      if (!db::Metric(db, f.run_id, channel, subset, realisable)) continue;
+      const auto metric = [&](std::string_view m) {
+        return db::Metric(db, f.run_id, channel, subset, std::string(m)).value_or(std::nan(""));
+      };
+      const bool all = std::string_view(channel) == "d_sim";
+      t.rows.push_back({Cell::Text(source), Cell::Text(all ? "all (d_sim)" : channel + 6),
+                        all ? Cell::Text("per group")
+                            : Cell::Number(db::Param(db, f.run_id, tol).value_or(NAN), -1),
+                        Stored(db, f, channel, subset, realisable),
+                        Stored(db, f, channel, nominal, realisable),
+                        Cell::Number(metric(db::metric::kMedian), -1),
+                        Cell::Number(metric(db::metric::kQ95), -1)});
+    }
+  }
+  return t;
+}
+
 }  // namespace
 
 std::int64_t ResolveRun(db::Database& db, std::int64_t run_id) {
@@ -413,6 +455,7 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
   rep.tables = {DetectionTable(db, f), SemanticsTable(f),  PairedTable(db, f),
                 RolloutTable(db, f),   FamilyTable(db, f), CellTable(db, f),
                 TriggerTable(db, f),   PlantTable(db, f),  AuditTable(db, f)};
+  if (db::Param(db, f.run_id, "sim_tol_pusher")) rep.tables.push_back(PhysicsAuditTable(db, f));
   if (figures) rep.figures = BuildFigures(db, f);
   return rep;
 }

@@ -13,6 +13,8 @@
 
 #include "eval/monitor/channels.h"
 #include "eval/monitor/models.h"
+#include "eval/monitor/simulation.h"
+#include "eval/physics/pusht.h"
 #include "eval/protocol/run.h"
 #include "predictors/pd_plant.h"
 #include "stats/random.h"
@@ -240,12 +242,13 @@ TEST(Monitor, ScoresAnyShapeAndRejectsWrongOnes) {
   const MonitorResult r = m3.Score(p3);
   EXPECT_TRUE(std::isfinite(r.scores[ChannelId::kDRms]));
   EXPECT_TRUE(std::isfinite(r.scores[ChannelId::kDPlant]));
-  // Commands of another dimension than the states are not position goals: no plant channel; and
-  // the hand models have no variable-horizon predictor: no d_consist. Every other channel is on.
+  // Commands of another dimension than the states are not position goals: no plant channel; the
+  // hand models have no variable-horizon predictor: no d_consist; and a 7-D state is not PushT's:
+  // no d_sim (four channels). Every other channel is on.
   const ProposalShape s72{7, 2, 16, 4};
   Monitor m72(HandModels(s72));
   const std::vector<ChannelId> active = ActiveChannels(m72.models());
-  EXPECT_EQ(active.size(), kNumChannels - 2);
+  EXPECT_EQ(active.size(), kNumChannels - 6);
   EXPECT_EQ(std::count(active.begin(), active.end(), ChannelId::kDPlant), 0);
   EXPECT_EQ(std::count(active.begin(), active.end(), ChannelId::kDConsist), 0);
   EXPECT_EQ(std::count(active.begin(), active.end(), ChannelId::kCLimit), 1);
@@ -384,6 +387,93 @@ TEST_F(ModelFileTest, RejectsEveryUnusableField) {
   ModelSet m = HandModels();
   m.trigger_score = "nothing";
   EXPECT_THROW(SaveModelSet(m, dir_ + "/x.json"), std::invalid_argument);
+}
+
+// A proposal that PushT's physics produces: the table's states under goals, from `table`.
+Proposal Simulated(physics::PushTEnv& table, int dz, int K) {
+  Proposal p;
+  p.states.resize(K + 1, dz);
+  p.commands.resize(K, 2);
+  for (int i = 0; i <= K; ++i) {
+    if (i > 0) {
+      p.commands.row(i - 1) << 200 + 3.0 * i, 180 + 40 * std::sin(0.3 * i);
+      table.Step(p.commands.row(i - 1).transpose());
+    }
+    p.states.row(i) = table.State().head(dz).transpose();
+  }
+  return p;
+}
+
+ModelSet PhysicsModels(const ProposalShape& shape) {
+  ModelSet m = HandModels(shape);
+  m.physics.enabled = true;
+  m.physics.tolerance = {1e-3, 1e-3, 1e-5};
+  return m;
+}
+
+TEST(Monitor, DSimIsZeroForWhatThePhysicsDoesAndLargeForAnEdit) {
+  const ProposalShape shape{2, 2, 32, 4};
+  Monitor monitor(PhysicsModels(shape));
+  physics::PushTEnv table;
+  physics::PushTState start;
+  start << 150, 120, 420, 420, 0.0;
+  table.Reset(start);
+  for (int i = 0; i < 3; ++i) table.Step(Eigen::Vector2d(190, 160));  // moving at the first frame
+  const Eigen::Vector2d v = table.PusherVelocity();
+  Proposal p = Simulated(table, 2, 32);
+  const MonitorResult ok = monitor.Score(p.states, p.commands, v);
+  EXPECT_LT(ok.scores[ChannelId::kDSim], 1e-6);  // the pusher alone: exact up to rounding
+  EXPECT_EQ(ok.scores[ChannelId::kDSim], ok.scores[ChannelId::kDSimPusher]);
+  EXPECT_TRUE(std::isnan(ok.scores[ChannelId::kDSimBlock]));
+  // From rest instead of at the table's velocity, the same states do not follow.
+  EXPECT_GT(monitor.Score(p.states, p.commands, Eigen::Vector2d::Zero()).scores[ChannelId::kDSim],
+            1.0);
+  p.states(20, 0) += 1.0;  // one pixel off at one frame: 1 / tol = 1000
+  EXPECT_NEAR(monitor.Score(p.states, p.commands, v).scores[ChannelId::kDSim], 1000.0, 1.0);
+  EXPECT_TRUE(std::isnan(monitor.Score(p.states, p.commands).scores[ChannelId::kDSim]));
+  Monitor off(HandModels(shape));
+  EXPECT_THROW(off.Score(p.states, p.commands, v), std::invalid_argument);
+}
+
+TEST(Monitor, DSimWithTheBlockIsExactOnACarriedTable) {
+  const ProposalShape shape{5, 2, 32, 4};
+  Monitor monitor(PhysicsModels(shape));
+  physics::PushTState start;
+  start << 200, 150, 230, 210, 0.4;  // the pusher below the T: the goals push it
+  physics::PushTEnv recorder, replay;
+  recorder.Reset(start);
+  replay.Reset(start);
+  const Proposal p = Simulated(recorder, 5, 32);
+  const MonitorResult r = monitor.Score(p.states, p.commands, replay);
+  EXPECT_EQ(r.scores[ChannelId::kDSim], 0.0);  // the same table, the same commands: same bits
+  EXPECT_GT((p.states.row(32).segment<2>(2) - p.states.row(0).segment<2>(2)).norm(), 1.0)
+      << "the block should have been pushed";
+  Proposal edited = p;
+  edited.states(25, 4) += 0.01;  // the block turned by 0.01 rad that the physics did not turn
+  physics::PushTEnv again;
+  again.Reset(start);
+  const MonitorResult e = monitor.Score(edited.states, edited.commands, again);
+  EXPECT_NEAR(e.scores[ChannelId::kDSimAngle], 0.01 / 1e-5, 1.0);
+  EXPECT_EQ(e.scores[ChannelId::kDSimBlock], 0.0);
+  EXPECT_EQ(e.scores[ChannelId::kDSim], e.scores[ChannelId::kDSimAngle]);
+}
+
+TEST(PhysicsModelFile, TolerancesRoundTripAndBadOnesAreRefused) {
+  const std::string dir = testing::MakeTempDir("pcid-physics-model");
+  ModelSet m = PhysicsModels({2, 2, 32, 4});
+  m.physics.tolerance = {2.5e-3, std::nan(""), std::nan("")};  // the pusher's layout
+  SaveModelSet(m, dir + "/m.json");
+  const ModelSet back = LoadModelSet(dir + "/m.json");
+  EXPECT_TRUE(back.physics.enabled);
+  EXPECT_EQ(back.physics.tolerance[0], 2.5e-3);
+  EXPECT_TRUE(std::isnan(back.physics.tolerance[1]) && std::isnan(back.physics.tolerance[2]));
+  m.physics.tolerance[0] = 0;
+  EXPECT_THROW(SaveModelSet(m, dir + "/bad.json"), std::invalid_argument);
+  m = PhysicsModels({7, 2, 32, 4});  // not PushT's layout
+  EXPECT_THROW(SaveModelSet(m, dir + "/bad.json"), std::invalid_argument);
+  m = PhysicsModels({2, 2, 32, 4});
+  m.trigger_score = "d_sim";  // an online trigger has no physical state
+  EXPECT_THROW(SaveModelSet(m, dir + "/bad.json"), std::invalid_argument);
 }
 
 }  // namespace

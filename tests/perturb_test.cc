@@ -136,6 +136,7 @@ TEST(Perturb, ShiftAddsScaledDirection) {
 TEST(Perturb, DrawsStayInRangeAndDirectionsAreUnit) {
   Rng rng(11);
   for (Family f : kAllFamilies) {
+    if (EditsBlock(f)) continue;  // they need PushT's full state: BlockFamilies below
     for (double rho : {0.5, 2.5, 24.0}) {
       const auto [lo, hi] = StartRange(f, rho, kHorizon);
       ASSERT_LE(lo, hi);
@@ -160,6 +161,66 @@ TEST(Perturb, DrawsStayInRangeAndDirectionsAreUnit) {
   }
   Window w = HandWindow();
   EXPECT_THROW(ApplyOperator(Family::kPulse, 1.0, HandScales(), {26, {}}, w),
+               std::invalid_argument);
+}
+
+// PushT's full state (pusher x, y, block x, y, angle), standardized-like numbers.
+const ProposalShape kFullState{5, 2, kHorizon, 4};
+Window FullStateWindow() {
+  Window w(kFullState);
+  for (int i = 0; i <= kHorizon; ++i) {
+    w.z.row(i) << 0.1 * i, -0.3 + 0.01 * i, 1.0 - 0.02 * i, 0.5, 0.05 * i;
+  }
+  for (int i = 0; i < kHorizon; ++i) w.a.row(i) << 0.2 * i, -0.1 * i;
+  return w;
+}
+
+TEST(Perturb, BlockFamiliesEditTheBlockOnly) {
+  Rng rng(5);
+  const Eigen::RowVectorXd sd = Eigen::RowVectorXd::Constant(5, 2.0);  // z_std + eps
+  for (Family f : {Family::kFreeMotion, Family::kPenetrate, Family::kBlockJump}) {
+    const OperatorDraw d = DrawOperator(f, 1.5, kFullState, rng);
+    const Window before = FullStateWindow();
+    Window w = before;
+    ApplyOperator(f, 1.5, HandScales(), d, w, DelayRounding::kHalfAway, sd);
+    EXPECT_EQ(w.a, before.a) << FamilyName(f);                          // commands untouched
+    EXPECT_EQ(w.z.leftCols(2), before.z.leftCols(2)) << FamilyName(f);  // the pusher too
+    const int last = f == Family::kBlockJump ? kHorizon : d.j + 6;
+    const int first = f == Family::kBlockJump ? d.j : d.j + 1;
+    ExpectUnchangedOutside(before.z, w.z, first, last);
+    EXPECT_GT((w.z.row(first) - before.z.row(first)).norm(), 0.0) << FamilyName(f);
+    if (f == Family::kPenetrate) {  // every edited frame: the block nearer the pusher
+      for (int k = first; k <= last; ++k) {
+        const double was = (before.z.row(k).head<2>() - before.z.row(k).segment<2>(2)).norm();
+        const double now = (w.z.row(k).head<2>() - w.z.row(k).segment<2>(2)).norm();
+        EXPECT_LT(now, was) << "frame " << k;
+      }
+    }
+    if (f == Family::kBlockJump) {  // the jump is held to the end
+      EXPECT_TRUE((w.z.row(kHorizon) - before.z.row(kHorizon))
+                      .isApprox(w.z.row(first) - before.z.row(first)));
+    }
+    Window planar = HandWindow();
+    EXPECT_THROW(ApplyOperator(f, 1.5, HandScales(), d, planar, DelayRounding::kHalfAway, sd),
+                 std::invalid_argument);
+  }
+}
+
+TEST(Perturb, ContactFamiliesStartWhereTheContactIsWhatTheyNeed) {
+  std::vector<bool> contact(kHorizon, false);
+  for (int t = 10; t <= 20; ++t) contact[std::size_t(t)] = true;  // touching over 10..20
+  const std::pair<int, int> range = StartRange(Family::kPenetrate, 1.0, kHorizon);
+  const std::vector<int> every = StartsWithContact(range, ContactNeed::kEvery, contact);
+  EXPECT_EQ(every, (std::vector<int>{10, 11, 12, 13, 14}));  // j..j+6 inside 10..20
+  for (int j : StartsWithContact(range, ContactNeed::kNone, contact)) {
+    EXPECT_TRUE(j + 6 < 10 || j > 20) << j;
+  }
+  EXPECT_EQ(StartsWithContact(range, ContactNeed::kNone, contact).front(), range.first);
+  EXPECT_EQ(NeedsContact(Family::kFreeMotion), ContactNeed::kNone);
+  EXPECT_EQ(NeedsContact(Family::kPulse), ContactNeed::kAny);
+  Rng rng(3);
+  EXPECT_EQ(DrawOperator(Family::kPenetrate, kFullState, std::vector<int>{12}, rng).j, 12);
+  EXPECT_THROW(DrawOperator(Family::kPenetrate, kFullState, std::vector<int>{}, rng),
                std::invalid_argument);
 }
 

@@ -10,6 +10,7 @@
 #include "db/dump.h"
 #include "db/results_store.h"
 #include "db/schema.h"
+#include "eval/app/config.h"
 #include "eval/app/run_command.h"
 #include "eval/data/simulator.h"
 #include "eval/monitor/monitor.h"
@@ -21,6 +22,9 @@
 
 namespace pcid::eval {
 namespace {
+
+// Channels of a run on the pusher (d_z = 2): all but d_sim's block and angle parts.
+constexpr std::size_t kPusherChannels = kNumChannels - 2;
 
 // The paper's window counts with light predictor fits, so protocol tests run in seconds.
 Config FastConfig(const std::string& db) {
@@ -79,9 +83,10 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
                          " AND (role = 'predicted') != "
                          "(source IS NOT NULL)"),
             0);
-  // Every scored window, the predicted ones included, has every channel (plant and d_consist on).
+  // Every scored window, the predicted ones included, has every channel of the pusher's layout
+  // (plant, d_consist and d_sim on; d_sim's block and angle parts need the T-block).
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores JOIN windows USING (window_id)" + r),
-            (600 + 600 + 700 + 5250 + 50 * 4) * kNumChannels);
+            (600 + 600 + 700 + 5250 + 50 * 4) * kPusherChannels);
   // c_limit and d_consist on every scored window (every role but the unscored rollout windows),
   // and every predicted window with every channel.
   for (const char* ch : {"c_limit", "d_consist"}) {
@@ -97,7 +102,7 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
                   "USING (window_id) WHERE w.run_id = " +
                       std::to_string(run) +
                       " AND w.role = 'predicted' GROUP BY w.window_id HAVING COUNT(*) = " +
-                      std::to_string(kNumChannels) + ")"),
+                      std::to_string(kPusherChannels) + ")"),
             50 * 4);
   // 5 ensemble members, history, direct, variable_horizon and the plant law.
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r), 5 + 4);
@@ -207,13 +212,14 @@ TEST(Protocol, SavedModelsReproduceStoredScoresExactly) {
     while (q.Step()) {
       const std::string ch = q.ColumnText(0);
       const ChannelId id = *ChannelByName(ch);
+      ++channels;
+      if (IsSimulationChannel(id)) continue;  // needs the carried physical state: d_sim tests
       EXPECT_EQ(s[id], q.ColumnDouble(1)) << ch;
-      if (ch != "trigger" && ch != "d_plant") {
+      if (ch != "trigger" && ch != "d_plant" && ch.rfind("d_sim", 0) != 0) {
         EXPECT_NEAR(online.scores[id], q.ColumnDouble(1), 1e-8 * (1 + q.ColumnDouble(1))) << ch;
       }
-      ++channels;
     }
-    EXPECT_EQ(channels, kNumChannels);
+    EXPECT_EQ(channels, kPusherChannels);
     ++n;
   }
   EXPECT_EQ(n, 400);
@@ -557,6 +563,76 @@ TEST(RealData, PlantIdentifiesPushTGainsAndSeparatesPerturbations) {
   EXPECT_GE(st.ColumnDouble(0), 0.999);
   EXPECT_EQ(*store.Param(run, "episodes_read"), 206);
   EXPECT_EQ(*store.Param(run, "frames_read"), 25650);
+}
+
+}  // namespace
+}  // namespace pcid::eval
+
+namespace pcid::eval {
+namespace {
+
+// PushT's full state on the real replay (configs/pusht_block.toml's data and families, light
+// fits): d_sim reproduces every nominal window to float32 storage, flags every edit of every
+// family, and the plant law runs on the pusher's two coordinates.
+TEST(Protocol, BlockRunOnTheRealReplaySimulatesEveryWindowExactly) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const std::string db = testing::MakeTempDir("pcid-block") + "/r.sqlite";
+  Config c = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_block.toml");
+  c.db = db;
+  c.data = dir + "/pusht_cchi_v7_replay.zarr";
+  for (PredictorOptions* p : {&c.ensemble, &c.history, &c.direct, &c.variable_horizon}) {
+    p->samples = 256;
+    p->hidden = {4};
+    p->fit.max_iterations = 3;
+  }
+  c.protocol.calibration_windows = c.channels.spread_calibration_windows = 60;
+  c.protocol.nominal_windows = 80;
+  c.protocol.windows_per_cell = 10;
+  c.rollout_windows = 20;
+  c.intervals.replicates = 20;
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(c, log);
+  db::Database d(db);
+  const std::string r = " AND w.run_id = " + std::to_string(run);
+  const auto scores = [&](const std::string& channel, const std::string& where) {
+    return "SELECT COUNT(*) FROM scores s JOIN windows w USING (window_id) WHERE s.channel = '" +
+           channel + "'" + r + " AND " + where;
+  };
+  // Every episode started from its reset seed; nominal windows within float32 storage of the
+  // physics in every group (2.4e-5 px and 2.4e-7 rad measured: d_sim <= 0.03 with tol = 1e-3 px,
+  // 1e-5 rad).
+  EXPECT_EQ(Count(d,
+                  "SELECT value FROM run_params WHERE name = 'physics_seeded_episodes' AND "
+                  "run_id = " +
+                      std::to_string(run)),
+            206);
+  EXPECT_EQ(Count(d, scores("d_sim", "w.role IN ('nominal', 'calibration') AND s.value > 0.03")),
+            0);
+  EXPECT_EQ(Count(d, scores("d_sim", "w.role IN ('nominal', 'calibration')")), 140);
+  // Every perturbed window, of every family, the block ones included, is beyond tolerance.
+  EXPECT_EQ(Count(d, scores("d_sim", "w.role = 'perturbed' AND s.value <= 1")), 0);
+  EXPECT_EQ(Count(d, "SELECT COUNT(DISTINCT family) FROM windows w WHERE w.role = 'perturbed'" + r),
+            9);
+  db::Statement auc = d.Prepare(
+      "SELECT COUNT(*), MIN(value) FROM metrics WHERE channel = 'd_sim' AND metric = 'auc' AND "
+      "subset LIKE 'family:%' AND run_id = ?");
+  auc.Bind(1, run);
+  ASSERT_TRUE(auc.Step());
+  EXPECT_EQ(auc.ColumnInt(0), 9);
+  EXPECT_EQ(auc.ColumnDouble(1), 1.0);
+  // The plant on the pusher (two gains), d_plant scored on every scored window.
+  EXPECT_GT(Count(d, scores("d_plant", "s.value IS NOT NULL")), 0);
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM run_params WHERE name = 'plant_off_reason' AND "
+                  "run_id = " +
+                      std::to_string(run)),
+            0);
+  // The audit with physics: a realisable fraction per predictor and group.
+  EXPECT_EQ(Count(d,
+                  "SELECT COUNT(*) FROM metrics WHERE metric = 'realisable' AND subset LIKE "
+                  "'predicted:%' AND run_id = " +
+                      std::to_string(run)),
+            4 * 4);
 }
 
 }  // namespace

@@ -119,9 +119,9 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
   db::Database d(db_path);
   const std::string r = std::to_string(run_);
   const auto table3 = ReadCsv(*dir_ + "/csv/table3_detection.csv");
-  // One row per score channel: u, d_rms, r_spread, r_state, d_max, r_cmd, d_plant, c_limit and
-  // d_consist.
-  ASSERT_EQ(table3.size(), 9u);
+  // One row per score channel: u, d_rms, r_spread, r_state, d_max, r_cmd, d_plant, c_limit,
+  // d_consist and d_sim.
+  ASSERT_EQ(table3.size(), 10u);
   const std::map<std::string, std::string> label_to_channel = {
       {"Transition RMSE d_rms", "d_rms"},
       {"Heterogeneous maximum d_max", "d_max"},
@@ -268,8 +268,8 @@ TEST_F(ReportsTest, AuditNumbersEqualSqlOverThePredictedRows) {
   db::Database d(db_path);
   const std::string r = std::to_string(run_);
   const auto rows = ReadCsv(*dir_ + "/csv-audit/audit.csv");
-  // Four predictors times the nine score channels.
-  ASSERT_EQ(rows.size(), 4u * 9u);
+  // Four predictors times the ten score channels.
+  ASSERT_EQ(rows.size(), 4u * 10u);
   std::set<std::string> predictors;
   for (const auto& row : rows) {
     const std::string ch = row.at("Channel"), src = row.at("Predictor");
@@ -326,8 +326,8 @@ TEST_F(ReportsTest, HtmlRendersInHeadlessChromium) {
   std::ifstream in(dom);
   const std::string rendered((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(rendered.find("data-rendered=\"ok\""), std::string::npos) << rendered.substr(0, 400);
-  EXPECT_NE(rendered.find("data-figures=\"5/5\""), std::string::npos);
-  EXPECT_EQ(rendered.find("data-error=\""), std::string::npos);  // set by window.onerror
+  EXPECT_NE(rendered.find("data-figures=\"6/6\""), std::string::npos);  // with d_sim's audit
+  EXPECT_EQ(rendered.find("data-error=\""), std::string::npos);         // set by window.onerror
   ASSERT_EQ(std::system(("timeout 120 " + chromium + flags +
                          "--window-size=1200,2400 --screenshot=" + shot + " file://" + html[0] +
                          " > /dev/null 2>&1")

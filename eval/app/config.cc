@@ -326,6 +326,11 @@ void AddPlantKeys(std::vector<Key>& keys) {
   PCID_KEY("plant", "max_iterations", plant.fit.max_iterations);
 }
 
+void AddPhysicsKeys(std::vector<Key>& keys) {
+  PCID_KEY("physics", "mode", physics.mode);
+  PCID_KEY("physics", "initial_state", physics.initial_state);
+}
+
 void AddChannelKeys(std::vector<Key>& keys) {
   PCID_KEY("channels", "lambda", channels.lambda);
   PCID_KEY("channels", "spread_margin", channels.spread_margin);
@@ -364,6 +369,7 @@ std::vector<Key> BuildKeys() {
   AddPredictorKeys(keys);
   AddConsistencyKeys(keys);
   AddPlantKeys(keys);
+  AddPhysicsKeys(keys);
   AddLimitKeys(keys);
   AddChannelKeys(keys);
   AddTriggerKeys(keys);

@@ -82,8 +82,12 @@ std::string CompactList(const std::vector<int>& tasks) {
   for (std::size_t i = 0; i < tasks.size();) {
     std::size_t j = i;
     while (j + 1 < tasks.size() && tasks[j + 1] == tasks[j] + 1) ++j;
-    out += (out.empty() ? "" : ",") + std::to_string(tasks[i]);
-    if (j > i) out += "-" + std::to_string(tasks[j]);
+    if (!out.empty()) out += ',';  // piecewise, as RunCommand's (GCC 12's false -Wrestrict)
+    out += std::to_string(tasks[i]);
+    if (j > i) {
+      out += '-';
+      out += std::to_string(tasks[j]);
+    }
     i = j + 1;
   }
   return out;
@@ -102,7 +106,10 @@ struct CommandResult {
 
 CommandResult RunCommand(const std::vector<std::string>& argv) {
   std::string cmd;
-  for (const std::string& a : argv) cmd += (cmd.empty() ? "" : " ") + ShellQuote(a);
+  for (const std::string& a : argv) {  // appended piecewise: GCC 12 reports a false -Wrestrict
+    if (!cmd.empty()) cmd += ' ';      // on `(... ? "" : " ") + std::string` once inlined here
+    cmd += ShellQuote(a);
+  }
   CommandResult r;
   FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
   if (!pipe) return r;

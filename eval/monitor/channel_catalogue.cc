@@ -12,7 +12,13 @@ constexpr std::string_view kConsistency = "Direct/composed consistency";
 constexpr std::string_view kEmpirical = "Empirical difference scale";
 constexpr std::string_view kTransition = "Transition residual / ensemble spread";
 constexpr std::string_view kPlant = "Physical plant (pcid)";
+constexpr std::string_view kSimulation = "Physical simulation (pcid)";
 constexpr std::string_view kComposite = "Composite trigger";
+
+constexpr std::string_view kSimSupports =
+    "the proposed states do not follow from the proposed commands under the simulator's physics";
+constexpr std::string_view kSimNot =
+    "that the real system's physics equals the simulator's, or task failure";
 
 constexpr std::string_view kEmpiricalSupports =
     "at least one standardized sample-index difference is large relative to a train-split "
@@ -25,9 +31,9 @@ constexpr std::string_view kTransitionNot =
 
 }  // namespace
 
-const std::array<std::string_view, 6>& Table1Rows() {
-  static const std::array<std::string_view, 6> k = {kConstraint,  kEmpirical, kTransition,
-                                                    kConsistency, kPlant,     kComposite};
+const std::array<std::string_view, 7>& Table1Rows() {
+  static const std::array<std::string_view, 7> k = {
+      kConstraint, kEmpirical, kTransition, kConsistency, kPlant, kSimulation, kComposite};
   return k;
 }
 
@@ -116,8 +122,28 @@ const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
        "a calibrated operating point: S = 1 follows from the normalizations, not from the "
        "nominal scores' distribution",
        false, true, kNone, kNone},
+      {ChannelId::kDSim, ChannelKind::kScore, "d_sim", "Physics deviation d_sim (pcid)",
+       "max over coordinate groups g of dev_g / tol_g, dev_g = max_{0<=i<=K} of the group's "
+       "distance between the proposed state and the state PushT's physics (Chipmunk2D) reaches "
+       "under the proposed commands from the physical state at the first frame; tol_g = "
+       "max(d_(k) of dev_g over the calibration windows, the exact-replay tolerance)",
+       "", kSimulation, kSimSupports, kSimNot, false, false, kNone, kNone},
+      {ChannelId::kDSimPusher, ChannelKind::kComponent, "d_sim_pusher", "d_sim, pusher",
+       "max_i ||p_i - p^sim_i|| / tol_pusher (pixels over pixels)", "", kSimulation, kSimSupports,
+       kSimNot, false, false, kNone, kNone},
+      {ChannelId::kDSimBlock, ChannelKind::kComponent, "d_sim_block", "d_sim, block position",
+       "max_i ||b_i - b^sim_i|| / tol_block, b the T-block's position", "", kSimulation,
+       kSimSupports, kSimNot, false, false, kNone, kNone},
+      {ChannelId::kDSimAngle, ChannelKind::kComponent, "d_sim_angle", "d_sim, block angle",
+       "max_i |wrap(theta_i - theta^sim_i)| / tol_angle, modulo 2 pi", "", kSimulation,
+       kSimSupports, kSimNot, false, false, kNone, kNone},
   }};
   return k;
+}
+
+bool IsSimulationChannel(ChannelId id) {
+  return id == ChannelId::kDSim || id == ChannelId::kDSimPusher || id == ChannelId::kDSimBlock ||
+         id == ChannelId::kDSimAngle;
 }
 
 std::string_view KindName(ChannelKind k) {

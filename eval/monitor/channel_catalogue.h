@@ -33,8 +33,12 @@ enum class ChannelId : int {
   kRa2,
   kRPair,
   kTriggerS1,
+  kDSim,
+  kDSimPusher,
+  kDSimBlock,
+  kDSimAngle,
 };
-inline constexpr std::size_t kNumChannels = 17;
+inline constexpr std::size_t kNumChannels = 21;
 
 // How reports treat a channel: a score of its own (summary tables), a component of one (the
 // diagnostic-vector entries rz1..ra2 and r_pair), or a decision (the binary trigger).
@@ -59,8 +63,13 @@ struct ChannelInfo {
 
 // The signal rows channels belong to, in report order: the paper's Table 1 rows (engineering
 // constraint, empirical difference scale, transition residual / ensemble spread, direct/composed
-// consistency), then pcid's physical plant row and the composite trigger.
-const std::array<std::string_view, 6>& Table1Rows();
+// consistency), then pcid's physical plant and physical simulation rows and the composite
+// trigger.
+const std::array<std::string_view, 7>& Table1Rows();
+
+// d_sim and its per-group parts: scores normalised by calibrated tolerances, so that a value <= 1
+// means "within tolerance of the simulated physics" (the audit's realisable fraction).
+bool IsSimulationChannel(ChannelId id);
 
 const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue();
 const ChannelInfo& Info(ChannelId id);

@@ -19,6 +19,18 @@ void SetConsistencyReference(const std::vector<double>& tolerance, WindowScores&
   s[ChannelId::kDConsist] = ConsistencyScore(s.max_delta.data(), tolerance);
 }
 
+void SetSimulationReference(const std::array<double, 3>& tolerance, WindowScores& s) {
+  constexpr std::array<ChannelId, 3> kParts = {ChannelId::kDSimPusher, ChannelId::kDSimBlock,
+                                               ChannelId::kDSimAngle};
+  double worst = -std::numeric_limits<double>::infinity();
+  for (std::size_t g = 0; g < kParts.size(); ++g) {
+    if (std::isnan(s.sim_deviation[g])) continue;
+    s[kParts[g]] = s.sim_deviation[g] / tolerance[g];
+    worst = std::max(worst, s[kParts[g]]);
+  }
+  s[ChannelId::kDSim] = std::isinf(worst) ? std::numeric_limits<double>::quiet_NaN() : worst;
+}
+
 void SetTrigger(ChannelId channel, double tau, WindowScores& s) {
   s[ChannelId::kTrigger] = s[channel] > tau ? 1.0 : 0.0;
 }
@@ -28,6 +40,11 @@ std::vector<ChannelId> ActiveChannels(const ModelSet& models) {
   for (const ChannelInfo& c : ChannelCatalogue()) {
     if (c.id == ChannelId::kDPlant && !models.plant.enabled) continue;
     if (c.id == ChannelId::kDConsist && !models.consistency.enabled) continue;
+    if (IsSimulationChannel(c.id) && !models.physics.enabled) continue;
+    if ((c.id == ChannelId::kDSimBlock || c.id == ChannelId::kDSimAngle) &&
+        models.shape.state_dim != 5) {
+      continue;
+    }
     out.push_back(c.id);
   }
   return out;
@@ -42,8 +59,9 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
   const int dz = shape.state_dim, K = shape.horizon;
   trigger_channel_ = *ChannelByName(m_->trigger_score);
   if (m_->plant.enabled) {
-    for (auto* v : {&a11_, &a12_, &a21_, &a22_, &b1_, &b2_}) v->resize(dz);
-    for (int c = 0; c < dz; ++c) {
+    const int dp = PlantDims(shape);  // the pusher's coordinates in PushT's full state
+    for (auto* v : {&a11_, &a12_, &a21_, &a22_, &b1_, &b2_}) v->resize(dp);
+    for (int c = 0; c < dp; ++c) {
       const auto pm =
           predictors::ComputePeriodMap<double>(m_->plant.Kp(c), m_->plant.Kv(c), m_->plant.options);
       a11_[c] = pm.a11, a12_[c] = pm.a12, a21_[c] = pm.a21, a22_[c] = pm.a22;
@@ -51,8 +69,8 @@ ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::m
     }
     // a in z-standardized units: (a - m_z) / (s_z + eps) with a = a~ (s_a + eps) + m_a.
     const Standardizer& s = m_->standardizer;
-    goal_scale_ = (s.a_std.array() + s.epsilon) / (s.z_std.array() + s.epsilon);
-    goal_offset_ = (s.a_mean - s.z_mean).array() / (s.z_std.array() + s.epsilon);
+    goal_scale_ = (s.a_std.array() + s.epsilon) / (s.z_std.head(dp).array() + s.epsilon);
+    goal_offset_ = (s.a_mean - s.z_mean.head(dp)).array() / (s.z_std.head(dp).array() + s.epsilon);
   }
   xt_.resize(K, shape.one_step_inputs());
   yt_.resize(K, dz);
@@ -142,15 +160,16 @@ void ChannelScorer::ScoreEnsemble(const Window& w, WindowScores& out) {
 //   a_{i-1}, z^_{i+1} = a11 z_i + a12 v_i + b1 a_i.
 double ChannelScorer::PlantResidual(const Window& w) const {
   double worst = 0.0;
+  const Eigen::Index dp = a11_.size();  // PlantDims: the coordinates the law governs
   for (int i = 1; i < w.horizon(); ++i) {
     const auto a_prev = w.a.row(i - 1).array() * goal_scale_ + goal_offset_;
     const auto a_now = w.a.row(i).array() * goal_scale_ + goal_offset_;
-    const auto x_prev = w.z.row(i - 1).array();
-    const auto x = w.z.row(i).array();
+    const auto x_prev = w.z.row(i - 1).head(dp).array();
+    const auto x = w.z.row(i).head(dp).array();
     const auto v_prev = (x - a11_ * x_prev - b1_ * a_prev) / a12_;
     const auto v = a21_ * x_prev + a22_ * v_prev + b2_ * a_prev;
     const auto pred = a11_ * x + a12_ * v + b1_ * a_now;
-    worst = std::max(worst, (w.z.row(i + 1).array() - pred).square().mean());
+    worst = std::max(worst, (w.z.row(i + 1).head(dp).array() - pred).square().mean());
   }
   return std::sqrt(worst);
 }

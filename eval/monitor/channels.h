@@ -36,6 +36,13 @@
 //              Supports: direct and composed calls of the same variable-horizon predictor
 //              disagree. Does not establish: violation of a physical law or an unsafe task outcome.
 //
+//   d_sim      max_g dev_g / tol_g over the coordinate groups g (pusher; with d_z = 5 also block
+//              position and block angle), dev_g the largest distance between the proposed states
+//              and the states PushT's physics reaches under the proposed commands from the
+//              physical state at the first frame (simulation.h). Supports: the proposed states do
+//              not follow from the proposed commands under the simulator's physics. Does not
+//              establish: that the real system's physics equals the simulator's, or task failure.
+//
 //   d_max      max{r_state, r_cmd, r_spread}                                              (eq. 16)
 //   trigger    1 if the selected score exceeds tau = d_(k) over the calibration windows, k = 1 +
 //              ceil(0.95 (B - 1)) (eqs. 17-18); a calibration-sample operating point, not a
@@ -49,6 +56,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string_view>
@@ -68,6 +76,11 @@ struct WindowScores {
   double max_e_sr = 0.0;  // max_i e^sr_i before division by c_sr
   // max_s Delta_{h,k,s} per split before division by eps_{h,k} (consistency.h)
   std::array<double, kMaxConsistencySplits> max_delta{};
+  // d_sim's deviations dev_g before division by tol_g (simulation.h): pusher px, block px, block
+  // rad; NaN for groups the layout lacks, or when the window was not simulated.
+  std::array<double, 3> sim_deviation = {std::numeric_limits<double>::quiet_NaN(),
+                                         std::numeric_limits<double>::quiet_NaN(),
+                                         std::numeric_limits<double>::quiet_NaN()};
 
   double operator[](ChannelId id) const { return value[Index(id)]; }
   double& operator[](ChannelId id) { return value[Index(id)]; }
@@ -78,11 +91,14 @@ struct WindowScores {
 void SetSpreadReference(double c_sr, WindowScores& scores);
 // d_consist = max_q max_delta[q] / tolerance[q] (consistency.h).
 void SetConsistencyReference(const std::vector<double>& tolerance, WindowScores& scores);
+// d_sim_g = sim_deviation[g] / tolerance[g] for the layout's groups, d_sim = their maximum.
+void SetSimulationReference(const std::array<double, 3>& tolerance, WindowScores& scores);
 // trigger = 1 if scores[channel] > tau else 0 (eq. 18).
 void SetTrigger(ChannelId channel, double tau, WindowScores& scores);
 
 // The channels a model set scores, in catalogue order: every channel, but d_plant only when the
-// plant is on and d_consist only with a variable-horizon predictor.
+// plant is on, d_consist only with a variable-horizon predictor, and d_sim only with the physics
+// on (its block and angle parts only for d_z = 5).
 std::vector<ChannelId> ActiveChannels(const ModelSet& models);
 
 // Scores standardized windows with one model set, which it shares (copies of a scorer share the

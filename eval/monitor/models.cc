@@ -176,6 +176,10 @@ json ToJson(const ModelSet& m) {
         {"substeps", m.plant.options.substeps}}},
       {"limits", LimitsToJson(m.limits)},
       {"variable_horizon", ConsistencyToJson(m.consistency)},
+      {"physics",
+       {{"enabled", m.physics.enabled},
+        {"off_reason", m.physics.off_reason},
+        {"tolerance", m.physics.tolerance}}},
       {"channels", {{"lambda", m.lambda}, {"c_sr", m.c_sr}}},
       {"trigger", {{"score", m.trigger_score}, {"tau", m.tau}}}};
 }
@@ -277,6 +281,21 @@ ModelSet FromJson(const json& j) {
     Field("limits", [&] { ReadLimits(j.at("limits"), m.limits); });
     Field("variable_horizon", [&] { ReadConsistency(j.at("variable_horizon"), m.consistency); });
   }
+  if (version >= 4) {  // older files: no d_sim
+    Field("physics", [&] {
+      const json& p = j.at("physics");
+      m.physics.enabled = p.at("enabled").get<bool>();
+      m.physics.off_reason = p.value("off_reason", "");
+      const json& tol = p.at("tolerance");  // null: a group the layout lacks (NaN)
+      if (!tol.is_array() || tol.size() != 3) {
+        throw std::invalid_argument("physics.tolerance: three numbers or nulls");
+      }
+      for (std::size_t g = 0; g < 3; ++g) {
+        m.physics.tolerance[g] =
+            tol[g].is_null() ? std::numeric_limits<double>::quiet_NaN() : tol[g].get<double>();
+      }
+    });
+  }
   Field("channels", [&] {
     m.lambda = j.at("channels").at("lambda").get<double>();
     m.c_sr = j.at("channels").at("c_sr").get<double>();
@@ -346,10 +365,8 @@ bool NetworksAreValid(const ModelSet& m, std::string* error) {
 bool PlantIsValid(const ModelSet& m, std::string* error) {
   const PlantModel& plant = m.plant;
   if (!plant.enabled) return true;
-  const int dz = m.shape.state_dim;
-  if (m.shape.command_dim != dz) {
-    return Fail(error, "plant: enabled, but commands are not goals of the states");
-  }
+  const int dz = PlantDims(m.shape);
+  if (dz == 0) return Fail(error, "plant: enabled, but commands are not goals of the states");
   const auto n = static_cast<std::size_t>(dz);
   if ((plant.kp.size() != 1 && plant.kp.size() != n) ||
       (plant.kv.size() != 1 && plant.kv.size() != n)) {
@@ -413,6 +430,22 @@ bool ConsistencyIsValid(const ModelSet& m, std::string* error, bool calibrated) 
   return true;
 }
 
+// d_sim needs PushT's layout (d_a = 2; d_z = 2 or 5) and, calibrated, finite tolerances > 0
+// for its groups.
+bool PhysicsIsValid(const ModelSet& m, std::string* error, bool calibrated) {
+  if (!m.physics.enabled) return true;
+  const int groups = m.shape.state_dim == 5 ? 3 : 1;
+  if (m.shape.command_dim != 2 || (m.shape.state_dim != 2 && m.shape.state_dim != 5)) {
+    return Fail(error, "physics: enabled, but the proposal is not PushT's (d_a = 2; d_z = 2 or 5)");
+  }
+  if (!calibrated) return true;
+  for (int g = 0; g < groups; ++g) {
+    const double t = m.physics.tolerance[std::size_t(g)];
+    if (!(t > 0) || !std::isfinite(t)) return Fail(error, "physics.tolerance: finite, > 0");
+  }
+  return true;
+}
+
 bool ChannelsAreValid(const ModelSet& m, std::string* error, bool calibrated) {
   if (!(m.lambda > 0) || !std::isfinite(m.lambda)) {
     return Fail(error, "channels.lambda: finite, > 0");
@@ -422,6 +455,10 @@ bool ChannelsAreValid(const ModelSet& m, std::string* error, bool calibrated) {
       (*trig == ChannelId::kDConsist && !m.consistency.enabled)) {
     return Fail(error, "trigger.score: unknown channel \"" + m.trigger_score + "\"");
   }
+  if (IsSimulationChannel(*trig)) {
+    return Fail(error, "trigger.score: " + m.trigger_score +
+                           " needs the physical state, which an online trigger does not have");
+  }
   if (!calibrated) return true;
   if (!(m.c_sr > 0) || !std::isfinite(m.c_sr)) return Fail(error, "channels.c_sr: finite, > 0");
   if (!std::isfinite(m.tau)) return Fail(error, "trigger.tau: must be finite");
@@ -430,13 +467,19 @@ bool ChannelsAreValid(const ModelSet& m, std::string* error, bool calibrated) {
 
 }  // namespace
 
+int PlantDims(const ProposalShape& shape) {
+  if (shape.command_dim == shape.state_dim) return shape.state_dim;
+  if (shape.state_dim == 5 && shape.command_dim == 2) return 2;  // PushT: the pusher's goals
+  return 0;
+}
+
 bool ModelSet::IsValid(std::string* error, bool calibrated) const {
   std::string why;
   if (!shape.IsValid(&why)) return Fail(error, "shape: " + why);
   if (!limits.IsValid(shape.state_dim, shape.command_dim, &why)) return Fail(error, why);
   return StandardizationIsValid(*this, error) && NetworksAreValid(*this, error) &&
          PlantIsValid(*this, error) && ConsistencyIsValid(*this, error, calibrated) &&
-         ChannelsAreValid(*this, error, calibrated);
+         PhysicsIsValid(*this, error, calibrated) && ChannelsAreValid(*this, error, calibrated);
 }
 
 void SaveModelSet(const ModelSet& m, const std::string& path) {

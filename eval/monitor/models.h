@@ -6,6 +6,7 @@
 // can be scored.
 #pragma once
 
+#include <array>
 #include <limits>
 #include <string>
 #include <vector>
@@ -20,9 +21,10 @@
 namespace pcid::eval {
 
 // 1: PushT only (d_z = d_a = 2, K = 32, H = 4, shared plant gains); 2: any shape; 3: adds the
-// declared limits of c_limit and the variable-horizon direct predictor of d_consist. Files of
-// versions 1 and 2 still load: no declared limits (c_limit = 0) and no d_consist channel.
-inline constexpr int kModelFormatVersion = 3;
+// declared limits of c_limit and the variable-horizon direct predictor of d_consist; 4: adds the
+// physics channel d_sim's tolerances. Older files still load: no declared limits (c_limit = 0),
+// no d_consist, no d_sim.
+inline constexpr int kModelFormatVersion = 4;
 // The most direct/composed splits (h, k) a model set may declare.
 inline constexpr int kMaxConsistencySplits = 16;
 
@@ -34,6 +36,10 @@ struct NetModel {
 // The PD position-goal law of the plant channel (predictors/pd_plant.h), per state coordinate.
 // It applies only where commands are position goals of the states; otherwise it is off and
 // `off_reason` says why.
+//
+// The state coordinates the law governs (PlantDims): all of them where d_a = d_z, the first two
+// (the pusher) in PushT's full state (d_z = 5, d_a = 2: the block is not driven by the goals).
+int PlantDims(const ProposalShape& shape);  // 0 where the law applies to none
 struct PlantModel {
   bool enabled = true;
   std::string off_reason;
@@ -61,6 +67,18 @@ struct ConsistencyModel {
   std::vector<double> tolerance;  // eps_{h,k}, one per split
 };
 
+// The physics channel d_sim (eval/monitor/simulation.h): on for PushT-shaped proposals, d_a = 2
+// and d_z = 2 (the pusher) or d_z = 5 (pusher and T-block); the per-group tolerances tol_g
+// (pusher px, block px, block rad) are set by calibration. Off (no d_sim channels) otherwise, with
+// the reason.
+struct PhysicsModel {
+  bool enabled = false;
+  std::string off_reason;
+  std::array<double, 3> tolerance = {std::numeric_limits<double>::quiet_NaN(),
+                                     std::numeric_limits<double>::quiet_NaN(),
+                                     std::numeric_limits<double>::quiet_NaN()};
+};
+
 struct ModelSet {
   ProposalShape shape;
   Standardizer standardizer;
@@ -71,6 +89,7 @@ struct ModelSet {
   PlantModel plant;
   ConstraintLimits limits;  // c_limit's declared limits, in data units
   ConsistencyModel consistency;
+  PhysicsModel physics;
   double lambda = 0.03;  // spread floor of e^sr (eq. 11)
   // Calibration, fixed by the protocol after fitting: the spread reference (eq. 12) and the
   // trigger's score and threshold (eq. 17).

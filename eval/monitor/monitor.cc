@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "eval/monitor/simulation.h"
+
 namespace pcid::eval {
 
 Monitor::Monitor(std::shared_ptr<const ModelSet> models)
@@ -60,6 +62,32 @@ MonitorResult Monitor::Score(const ConstMatrixView& states, const ConstMatrixVie
 }
 
 MonitorResult Monitor::Score(const Proposal& p) { return Score(p.states, p.commands); }
+
+MonitorResult Monitor::Score(const ConstMatrixView& states, const ConstMatrixView& commands,
+                             const Eigen::Vector2d& pusher_velocity) {
+  if (!models_->physics.enabled) {  // before the table, whose pose needs PushT's layout
+    throw std::invalid_argument(
+        "this model set has no d_sim (physics off: " + models_->physics.off_reason + ")");
+  }
+  if (!pusher_velocity.allFinite()) throw std::invalid_argument("pusher_velocity must be finite");
+  if (auto error = CheckProposal(models_->shape, states, commands)) {
+    throw std::invalid_argument(*error);
+  }
+  physics::PushTEnv table = TableAt(states.row(0), pusher_velocity);
+  return Score(states, commands, table);
+}
+
+MonitorResult Monitor::Score(const ConstMatrixView& states, const ConstMatrixView& commands,
+                             physics::PushTEnv& table) {
+  if (!models_->physics.enabled) {
+    throw std::invalid_argument(
+        "this model set has no d_sim (physics off: " + models_->physics.off_reason + ")");
+  }
+  MonitorResult r = Score(states, commands);
+  r.scores.sim_deviation = SimulateAndCompare(table, states, commands);
+  SetSimulationReference(models_->physics.tolerance, r.scores);
+  return r;
+}
 
 std::optional<std::string> ParseProposalLine(std::string_view line, const ProposalShape& shape,
                                              Proposal& out) {

@@ -11,6 +11,7 @@
 
 #include "eval/monitor/channels.h"
 #include "eval/monitor/models.h"
+#include "eval/physics/pusht.h"
 
 namespace pcid::eval {
 
@@ -48,6 +49,18 @@ class Monitor {
   // uses).
   MonitorResult Score(const Proposal& proposal);
   MonitorResult Score(const ConstMatrixView& states, const ConstMatrixView& commands);
+  // Score with d_sim as well (model sets whose physics is on, PushT's layouts): the proposal's
+  // commands run on a fresh PushT table placed at its first state, the pusher moving at
+  // `pusher_velocity` (px/s, the physical state a proposal does not carry; PushTEnv's
+  // PusherVelocity() in a policy loop). Exact for the pusher; with the block, approximate,
+  // because a fresh table holds no contact history (eval/monitor/simulation.h gives the
+  // measured error). Throws std::invalid_argument when the physics is off.
+  MonitorResult Score(const ConstMatrixView& states, const ConstMatrixView& commands,
+                      const Eigen::Vector2d& pusher_velocity);
+  // The same on a table the caller holds at the proposal's first frame, e.g. one carried along
+  // the episode, which holds the contact state too: exact. The table is advanced K steps.
+  MonitorResult Score(const ConstMatrixView& states, const ConstMatrixView& commands,
+                      physics::PushTEnv& table);
 
   const ModelSet& models() const { return *models_; }
   const std::shared_ptr<const ModelSet>& shared_models() const { return models_; }

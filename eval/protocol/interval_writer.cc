@@ -308,6 +308,27 @@ void WriteDecisionRates(const LabeledRows& rows, const Subset& sub, IntervalRows
   }
 }
 
+// The audit with physics: per subset ('nominal', 'predicted:<source>') the fraction of a d_sim
+// channel's rows at most 1, counted per test episode, with the same intervals as above_tau.
+void WriteRealisable(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
+                     const std::map<std::int64_t, std::int32_t>& cluster_of, IntervalRows& out) {
+  const auto clusters = static_cast<std::int32_t>(cluster_of.size());
+  const std::vector<std::string> roles = {std::string(db::role::kNominal),
+                                          std::string(db::role::kPredicted)};
+  std::map<std::string, ClusterCounts> counts;
+  for (const db::ScoreRow& r : store.Scores(run_id, channel, roles)) {
+    const auto it = cluster_of.find(r.episode);
+    if (it == cluster_of.end()) continue;
+    const std::string subset = r.role == db::role::kNominal
+                                   ? std::string(db::subset::kNominal)
+                                   : db::PredictedSubset(r.source.value_or(""));
+    counts.try_emplace(subset, clusters).first->second.Add(it->second, r.value <= 1.0 ? 1.0 : 0.0);
+  }
+  for (const auto& [subset, c] : counts) {
+    WriteRate(channel, subset, c, clusters, out, std::string(db::metric::kRealisable));
+  }
+}
+
 // The audit's fractions: per channel, the rows of subset 'nominal' and of each
 // 'predicted:<source>' above the channel's tau (for binary channels: that trigger), counted per
 // test episode; cluster-bootstrap (the same replicates as every other interval) and Wilson
@@ -338,6 +359,7 @@ void WriteAuditIntervals(db::ResultsStore& store, std::int64_t run_id, IntervalR
       WriteRate(channel, subset, c, clusters, out,
                 binary ? std::string("rate") : std::string(db::metric::kAboveTau));
     }
+    if (id && IsSimulationChannel(*id)) WriteRealisable(store, run_id, channel, cluster_of, out);
   }
 }
 

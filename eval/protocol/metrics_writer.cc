@@ -53,6 +53,11 @@ void WriteSubset(db::ResultsStore& store, std::int64_t run_id, const std::string
       stats::DetectionError(positives, negatives));
 }
 
+bool IsSimulation(const std::string& channel) {
+  const std::optional<ChannelId> id = ChannelByName(channel);
+  return id && IsSimulationChannel(*id);
+}
+
 // The audit's rows of one channel: the nominal test rows and each predictor's predicted rows.
 std::map<std::string, std::vector<double>> AuditGroups(db::ResultsStore& store, std::int64_t run,
                                                        const std::string& channel) {
@@ -68,7 +73,8 @@ std::map<std::string, std::vector<double>> AuditGroups(db::ResultsStore& store, 
 }
 
 // Per channel and audit subset: the fraction above the channel's tau, the median, the 0.95
-// quantile and the row count; for binary channels the rate on each predictor's rows.
+// quantile and the row count; for binary channels the rate on each predictor's rows; for d_sim
+// and its parts also the realisable fraction (values <= 1).
 void WriteAuditMetrics(db::ResultsStore& store, std::int64_t run_id) {
   for (const std::string& channel : store.Channels(run_id)) {
     const std::map<std::string, std::vector<double>> groups = AuditGroups(store, run_id, channel);
@@ -80,6 +86,11 @@ void WriteAuditMetrics(db::ResultsStore& store, std::int64_t run_id) {
         if (subset != db::subset::kNominal)
           store.InsertMetric(run_id, channel, subset, "rate", Sum(v) / double(v.size()));
         continue;
+      }
+      if (IsSimulation(channel)) {
+        double within = 0;
+        for (double x : v) within += x <= 1.0 ? 1.0 : 0.0;
+        Put(store, run_id, channel, subset, db::metric::kRealisable, within / double(v.size()));
       }
       if (!tau) continue;
       double above = 0;

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "eval/monitor/channel_catalogue.h"
+#include "eval/physics/replay.h"
 #include "eval/protocol/perturb.h"
 
 namespace pcid::eval {
@@ -107,6 +108,19 @@ bool PlantOptions::IsValid(std::string* error) const {
   return true;
 }
 
+bool PhysicsOptions::IsValid(std::string* error) const {
+  if (mode != "auto" && mode != "off") {
+    return Fail(error, "physics.mode must be \"auto\" or \"off\", not \"" + mode + "\"");
+  }
+  if (!physics::ParseInitialState(initial_state)) {
+    return Fail(error,
+                "physics.initial_state must be \"auto\", \"reset_seed\" or "
+                "\"first_frame\", not \"" +
+                    initial_state + "\"");
+  }
+  return true;
+}
+
 bool ConsistencyOptions::IsValid(int horizon, std::string* error) const {
   if (!(margin > 0) || !std::isfinite(margin)) return Fail(error, "consistency.margin must be > 0");
   if (!(quantile > 0 && quantile <= 1)) {
@@ -187,8 +201,8 @@ bool RunOptions::IsValid(std::string* error) const {
     std::string why;
     if (!p->IsValid(&why)) return Fail(error, std::string(name) + "." + why);
   }
-  if (!plant.IsValid(error) || !channels.IsValid(error) || !trigger.IsValid(error) ||
-      !intervals.IsValid(error) || !compat.IsValid(error) ||
+  if (!plant.IsValid(error) || !physics.IsValid(error) || !channels.IsValid(error) ||
+      !trigger.IsValid(error) || !intervals.IsValid(error) || !compat.IsValid(error) ||
       !consistency.IsValid(protocol.horizon, error)) {
     return false;
   }

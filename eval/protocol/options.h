@@ -76,6 +76,21 @@ struct PlantOptions {
   bool operator==(const PlantOptions&) const = default;
 };
 
+// The physics channel d_sim (eval/monitor/simulation.h): every proposal's commands run on PushT's
+// Chipmunk2D table from the physical state at its first frame.
+struct PhysicsOptions {
+  // "auto": on for PushT-shaped data (d_a = 2 and d_z = 2, the pusher, or d_z = 5, pusher and
+  // T-block); "off": no d_sim channels.
+  std::string mode = "auto";
+  // How each episode's table starts before it is carried along the recorded commands to a
+  // window's first frame (eval/physics/replay.h): "auto" (the reset state of seed = episode id
+  // where it reproduces the recorded first frame, else the first frame), "reset_seed" or
+  // "first_frame". With d_z = 2 only the pusher is simulated and every start is exact.
+  std::string initial_state = "auto";
+  bool IsValid(std::string* error) const;
+  bool operator==(const PhysicsOptions&) const = default;
+};
+
 // The direct/composed consistency channel d_consist (eq. 1): the declared splits (h, k) of the
 // variable-horizon direct predictor and how each split's tolerance is calibrated,
 //   eps_{h,k} = margin Q^lin_quantile(V_{h,k}) + scores.epsilon,
@@ -191,6 +206,7 @@ struct RunOptions {
   }();
   ConsistencyOptions consistency;
   PlantOptions plant;
+  PhysicsOptions physics;
   // c_limit's declared limits in data units: PushT's 512 x 512 workspace for the pusher position
   // and the position goal, no per-step displacement limit.
   ConstraintLimits limits = {{0.0}, {512.0}, {0.0}, {512.0}, 0.0};

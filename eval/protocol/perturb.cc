@@ -48,6 +48,45 @@ void Rotate(double rho, int j, const Eigen::MatrixXd& z, Window& w) {
   }
 }
 
+// v (eq. 26) for the families that draw a direction, after j.
+void DrawDirection(Family f, const ProposalShape& shape, stats::Rng& rng, OperatorDraw& d) {
+  if (f == Family::kPulse || f == Family::kShift || f == Family::kFreeMotion ||
+      f == Family::kBlockJump) {
+    const int dims = f == Family::kPulse   ? shape.state_dim
+                     : f == Family::kShift ? shape.command_dim
+                                           : 3;
+    Eigen::VectorXd g(dims);
+    for (int c = 0; c < dims; ++c) g[c] = rng.Normal();
+    d.v = g / (g.norm() + 1e-8);
+  }
+}
+
+constexpr int kBlock = 2;  // the block's first coordinate in PushT's full state
+
+void FreeMotion(double rho, const ReferenceScales& scales, const OperatorDraw& draw,
+                const Eigen::MatrixXd& z, Window& w) {
+  for (int r = 1; r <= 6; ++r) {  // r = 0 and r = 7 unchanged, as pulse
+    w.z.row(draw.j + r).segment<3>(kBlock) =
+        z.row(draw.j + r).segment<3>(kBlock) +
+        rho * scales.cz[1] * std::sin(std::numbers::pi * r / 7.0) * draw.v.transpose();
+  }
+}
+
+// The block's position toward the pusher's, the direction taken in data units.
+void Penetrate(double rho, const ReferenceScales& scales, int j, const Eigen::RowVectorXd& sd,
+               const Eigen::MatrixXd& z, Window& w) {
+  if (sd.size() != z.cols()) throw std::invalid_argument("penetrate needs the state's stds");
+  for (int r = 1; r <= 6; ++r) {
+    const Eigen::RowVector2d to_pusher =
+        z.row(j + r).head<2>().cwiseProduct(sd.head<2>()) -
+        z.row(j + r).segment<2>(kBlock).cwiseProduct(sd.segment<2>(kBlock));
+    const Eigen::RowVector2d u = to_pusher / (to_pusher.norm() + 1e-8);  // data units
+    w.z.row(j + r).segment<2>(kBlock) = z.row(j + r).segment<2>(kBlock) +
+                                        rho * scales.cz[1] * std::sin(std::numbers::pi * r / 7.0) *
+                                            u.cwiseQuotient(sd.segment<2>(kBlock)).normalized();
+  }
+}
+
 }  // namespace
 
 std::string_view FamilyName(Family f) {
@@ -64,6 +103,12 @@ std::string_view FamilyName(Family f) {
       return "reorder";
     case Family::kShift:
       return "shift";
+    case Family::kFreeMotion:
+      return "free_motion";
+    case Family::kPenetrate:
+      return "penetrate";
+    case Family::kBlockJump:
+      return "block_jump";
   }
   return "?";
 }
@@ -76,6 +121,30 @@ std::optional<Family> ParseFamily(std::string_view name) {
 }
 
 bool EditsCommands(Family f) { return f == Family::kReorder || f == Family::kShift; }
+
+bool EditsBlock(Family f) {
+  return f == Family::kFreeMotion || f == Family::kPenetrate || f == Family::kBlockJump;
+}
+
+ContactNeed NeedsContact(Family f) {
+  return f == Family::kFreeMotion  ? ContactNeed::kNone
+         : f == Family::kPenetrate ? ContactNeed::kEvery
+                                   : ContactNeed::kAny;
+}
+
+std::vector<int> StartsWithContact(std::pair<int, int> range, ContactNeed need,
+                                   const std::vector<bool>& contact) {
+  std::vector<int> out;
+  for (int j = range.first; j <= range.second; ++j) {
+    bool ok = true;
+    for (int t = j; ok && t <= j + 6; ++t) {
+      const bool touched = std::size_t(t) < contact.size() && contact[std::size_t(t)];
+      ok = need == ContactNeed::kAny || (need == ContactNeed::kNone ? !touched : touched);
+    }
+    if (ok) out.push_back(j);
+  }
+  return out;
+}
 
 double MaxRho(int horizon) { return horizon - 8.0; }
 
@@ -98,7 +167,11 @@ std::pair<int, int> StartRange(Family f, double rho, int K, DelayRounding roundi
       return {4, K - 9};
     case Family::kReorder:
     case Family::kShift:
+    case Family::kFreeMotion:
+    case Family::kPenetrate:
       return {2, K - 8};
+    case Family::kBlockJump:
+      return {4, K - 4};
   }
   return {0, -1};
 }
@@ -116,17 +189,23 @@ OperatorDraw DrawOperator(Family f, const ProposalShape& shape, std::pair<int, i
     throw std::invalid_argument("rho too large for family " + std::string(FamilyName(f)));
   }
   d.j = static_cast<int>(rng.UniformInt(lo, hi));
-  if (f == Family::kPulse || f == Family::kShift) {
-    const int dims = f == Family::kPulse ? shape.state_dim : shape.command_dim;
-    Eigen::VectorXd g(dims);
-    for (int c = 0; c < dims; ++c) g[c] = rng.Normal();
-    d.v = g / (g.norm() + 1e-8);
+  DrawDirection(f, shape, rng, d);
+  return d;
+}
+
+OperatorDraw DrawOperator(Family f, const ProposalShape& shape, const std::vector<int>& starts,
+                          stats::Rng& rng) {
+  if (starts.empty()) {
+    throw std::invalid_argument("no start for family " + std::string(FamilyName(f)));
   }
+  OperatorDraw d;
+  d.j = starts[std::size_t(rng.UniformInt(0, std::int64_t(starts.size()) - 1))];
+  DrawDirection(f, shape, rng, d);
   return d;
 }
 
 void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const OperatorDraw& draw,
-                   Window& w, DelayRounding rounding) {
+                   Window& w, DelayRounding rounding, const Eigen::RowVectorXd& state_std) {
   const auto [lo, hi] = StartRange(f, rho, w.horizon(), rounding);
   const int j = draw.j;
   if (j < lo || j > hi) {
@@ -136,6 +215,10 @@ void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const Op
   }
   if (f == Family::kRotate && w.z.cols() < 2) {
     throw std::invalid_argument("rotate needs at least two state coordinates");
+  }
+  if (EditsBlock(f) && w.z.cols() != 5) {
+    throw std::invalid_argument(std::string(FamilyName(f)) +
+                                " edits the T-block: it needs PushT's full state (d_z = 5)");
   }
   const Eigen::MatrixXd z = w.z;  // the original entries; every formula reads the unedited window
   const Eigen::MatrixXd a = w.a;
@@ -160,6 +243,18 @@ void ApplyOperator(Family f, double rho, const ReferenceScales& scales, const Op
     case Family::kShift:
       for (int r = 0; r <= 5; ++r) {
         w.a.row(j + r) = a.row(j + r) + 2.5 * rho * scales.ca[0] * draw.v.transpose();
+      }
+      break;
+    case Family::kFreeMotion:
+      FreeMotion(rho, scales, draw, z, w);
+      break;
+    case Family::kPenetrate:
+      Penetrate(rho, scales, j, state_std, z, w);
+      break;
+    case Family::kBlockJump:
+      for (int k = j; k <= w.horizon(); ++k) {
+        w.z.row(k).segment<3>(kBlock) =
+            z.row(k).segment<3>(kBlock) + rho * scales.cz[0] * draw.v.transpose();
       }
       break;
   }

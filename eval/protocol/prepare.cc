@@ -6,6 +6,8 @@
 #include <stdexcept>
 
 #include "db/schema.h"
+#include "eval/physics/replay.h"
+#include "eval/protocol/perturb.h"
 #include "stats/metrics.h"
 #include "stats/random.h"
 
@@ -125,6 +127,29 @@ std::vector<const Episode*> PreparedData::TrainingPool() const {
   return train;
 }
 
+// Whether each transition of each episode touches the block, from the physics' replay (the block
+// families free_motion and penetrate choose their segments by it).
+std::map<std::int64_t, std::vector<bool>> ContactFlags(const Dataset& data, const RunOptions& o) {
+  std::map<std::int64_t, std::vector<bool>> out;
+  bool needed = false;
+  for (const std::string& name : o.protocol.families) {
+    const std::optional<Family> f = ParseFamily(name);
+    needed = needed || (f && NeedsContact(*f) != ContactNeed::kAny);
+  }
+  if (!needed || data.state_dim != physics::kStateDim) return out;
+  const physics::InitialState start = *physics::ParseInitialState(o.physics.initial_state);
+  for (const Episode& e : data.episodes) {
+    physics::PushTEnv env;
+    physics::StartEpisode(env, e.id, e.z.row(0).transpose(), start);
+    std::vector<bool>& touched = out[e.id];
+    for (Eigen::Index t = 0; t + 1 < e.frames(); ++t) {
+      env.Step(e.a.row(t).transpose());
+      touched.push_back(env.BlockTouched());
+    }
+  }
+  return out;
+}
+
 PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
   PreparedData p;
   p.shape = {data.state_dim, data.command_dim, o.protocol.horizon, o.history_length};
@@ -148,6 +173,8 @@ PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
     if (p.split[i] == db::split::kTrain) raw_train.push_back(&data.episodes[i]);
   }
   p.standardizer = FitStandardizer(raw_train, o.scores.epsilon, o.compat);
+  p.raw = data.episodes;
+  p.contact = ContactFlags(data, o);
   p.standardized.reserve(n);
   for (const Episode& e : data.episodes) {
     p.standardized.push_back(

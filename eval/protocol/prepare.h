@@ -5,6 +5,7 @@
 // ("index"), then floor(0.70 N) train, floor(0.15 N) calibration, the rest test.
 #pragma once
 
+#include <map>
 #include <span>
 #include <string>
 #include <vector>
@@ -21,7 +22,11 @@ namespace pcid::eval {
 struct PreparedData {
   ProposalShape shape;                // d_z, d_a from the data; K, H from the options
   std::vector<Episode> standardized;  // every retained episode, standardized, in dataset order
-  std::vector<std::string> split;     // split name of standardized[i]
+  std::vector<Episode> raw;           // the same in data units, as read (the physics replays them)
+  // PushT's full state with a contact family configured: per episode id, whether transition t
+  // (frame t to t + 1) had a contact involving the block in the physics' replay of the episode.
+  std::map<std::int64_t, std::vector<bool>> contact;
+  std::vector<std::string> split;                        // split name of standardized[i]
   std::vector<const Episode*> train, calibration, test;  // in permutation order
   Standardizer standardizer;
   ReferenceScales scales;

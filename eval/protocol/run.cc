@@ -8,6 +8,7 @@
 #include "db/schema.h"
 #include "eval/monitor/channel_catalogue.h"
 #include "eval/monitor/channels.h"
+#include "eval/monitor/simulation.h"
 #include "eval/protocol/crash_point.h"
 #include "eval/protocol/interrupt.h"
 #include "eval/protocol/interval_writer.h"
@@ -15,6 +16,7 @@
 #include "eval/protocol/prepare.h"
 #include "eval/protocol/sampling.h"
 #include "eval/protocol/scoring.h"
+#include "eval/protocol/simulation_scoring.h"
 #include "pcid_version.h"
 #include "stats/random.h"
 
@@ -105,12 +107,16 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
   for (const auto& [name, value] : compat) store.SetTextParam(run, name, *value);
   const std::string off = PlantOffReason(p.shape, o.plant);
   if (!off.empty()) store.SetTextParam(run, "plant_off_reason", off);
+  const std::string physics_off = PhysicsOffReason(p.shape, o.physics);
+  if (!physics_off.empty()) store.SetTextParam(run, "physics_off_reason", physics_off);
   for (std::size_t i = 0; i < data.episodes.size(); ++i) {
     store.InsertEpisode(run, data.episodes[i].id, p.split[i], data.episodes[i].frames());
   }
   ModelSet shape_only;
+  shape_only.shape = p.shape;
   shape_only.plant.enabled = off.empty();
   shape_only.consistency.enabled = o.consistency.enabled;
+  shape_only.physics.enabled = physics_off.empty();
   WriteChannelCatalogue(io, shape_only);
 }
 
@@ -220,6 +226,10 @@ db::WindowRow ToRow(std::int64_t run, const Window& w, std::string_view role) {
   return row;
 }
 
+// run_params names of d_sim's tolerances tol_g (pusher px, block px, block rad).
+constexpr std::array<std::string_view, 3> kSimToleranceNames = {"sim_tol_pusher", "sim_tol_block",
+                                                                "sim_tol_angle"};
+
 // run_params name of split (h, k)'s tolerance eps_{h,k}.
 std::string ConsistencyParam(const ConsistencySplit& s) {
   return "consistency_eps_" + std::to_string(s.h) + "_" + std::to_string(s.k);
@@ -285,12 +295,21 @@ void WriteCalibration(const RunIo& io, const ModelSet& models, const Calibration
   for (std::size_t q = 0; q < c.consistency.size(); ++q) {
     store.SetParam(io.run_id, ConsistencyParam(models.consistency.splits[q]), c.consistency[q]);
   }
+  for (std::size_t g = 0; g < kSimToleranceNames.size(); ++g) {
+    if (!std::isnan(c.sim_tolerance[g])) {
+      store.SetParam(io.run_id, std::string(kSimToleranceNames[g]), c.sim_tolerance[g]);
+    }
+  }
 }
 
 // The calibration a committed score stage stored, back into the model set.
 void ReadCalibration(const RunIo& io, ModelSet& models) {
   models.c_sr = *io.store.Param(io.run_id, "c_sr");
   models.tau = *io.store.Param(io.run_id, "tau");
+  for (std::size_t g = 0; g < kSimToleranceNames.size(); ++g) {
+    const std::optional<double> t = io.store.Param(io.run_id, std::string(kSimToleranceNames[g]));
+    if (t) models.physics.tolerance[g] = *t;
+  }
   models.consistency.tolerance.clear();
   for (const ConsistencySplit& s : models.consistency.splits) {
     const std::optional<double> eps = io.store.Param(io.run_id, ConsistencyParam(s));
@@ -317,20 +336,34 @@ void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, co
   CalibrationValues values;
   std::vector<WindowScores> scores =
       ScoreWindows(shared, pending, o.num_threads, io.progress, values);
+  SimulationSummary simulation;
+  if (models.physics.enabled) {
+    Progress(io, "simulate windows", 0, 1);
+    simulation = SimulateWindows(p, o.physics, pending, o.num_threads, scores);
+    Progress(io, "simulate windows", 1, 1);
+  }
   const Calibration c = Calibrate(o, models, pending, values, scores);
   models.c_sr = c.c_sr;
   models.consistency.tolerance = c.consistency;
+  models.physics.tolerance = c.sim_tolerance;
   models.tau = c.tau.at(*ChannelByName(models.trigger_score));
   const std::vector<RolloutWindow> rollout_windows = SampleRolloutWindows(o, p);
   RolloutResults rollouts = EvaluateRollouts(shared, rollout_windows, o.num_threads);
-  const std::vector<WindowScores> predicted =
+  std::vector<WindowScores> predicted =
       ScoreCalibrated(std::make_shared<const ModelSet>(models), rollouts.predicted, o.num_threads);
+  if (models.physics.enabled) {  // the audit with physics: the forecasts against the simulation
+    SimulateWindows(p, o.physics, rollouts.predicted, o.num_threads, predicted);
+    for (WindowScores& s : predicted) SetSimulationReference(models.physics.tolerance, s);
+  }
   ThrowIfInterrupted();
   CommitStage(io, db::stage::kScore, [&] {
     summary.score_rows = WriteScoredWindows(io, models, pending, scores);
     WriteRollouts(io, models, rollout_windows, rollouts.errors);
     summary.score_rows += WriteScoredWindows(io, models, rollouts.predicted, predicted);
     WriteCalibration(io, models, c, o.trigger.level);
+    if (models.physics.enabled) {
+      io.store.SetParam(io.run_id, "physics_seeded_episodes", double(simulation.seeded_episodes));
+    }
   });
   summary.windows = static_cast<std::int64_t>(pending.size() + rollout_windows.size() +
                                               rollouts.predicted.size());

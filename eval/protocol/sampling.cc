@@ -47,6 +47,26 @@ std::pair<int, int> DrawRange(Family f, double rho, const RunOptions& o, bool re
   return common;
 }
 
+// Transition t of a window touches the block (the recorded episode's contact flags).
+std::vector<bool> WindowContact(const PreparedData& p, const Window& w) {
+  const std::vector<bool>& episode = p.contact.at(w.episode);
+  return std::vector<bool>(episode.begin() + w.start, episode.begin() + w.start + w.horizon());
+}
+
+// The operator's draw for one window: j on the family's range or, for the contact families, among
+// the starts the window's contact admits (none: an empty draw, j = -1).
+OperatorDraw DrawFor(Family f, double rho, const RunOptions& o, const PreparedData& p,
+                     const Window& w, bool rerun, Rng& op_rng) {
+  const std::pair<int, int> range = DrawRange(f, rho, o, rerun);
+  if (NeedsContact(f) == ContactNeed::kAny) return DrawOperator(f, p.shape, range, op_rng);
+  const std::vector<int> starts = StartsWithContact(range, NeedsContact(f), WindowContact(p, w));
+  if (starts.empty()) return OperatorDraw{-1, {}};
+  return DrawOperator(f, p.shape, starts, op_rng);
+}
+
+// A contact family's window is redrawn until one admits a start (at most this many times).
+constexpr int kContactRedraws = 1000;
+
 // The perturbed rows of every (family, rho) cell.
 void SampleCells(const RunOptions& o, const PreparedData& p, std::int64_t bank_begin,
                  std::vector<PendingWindow>& out) {
@@ -73,9 +93,20 @@ void SampleCells(const RunOptions& o, const PreparedData& p, std::int64_t bank_b
               DeriveSeed(seed, {Tag("operator"), fam, RhoBits(rho), static_cast<std::uint64_t>(n)});
         }
         Rng op_rng(op_seed);
-        const OperatorDraw draw =
-            DrawOperator(f, p.shape, DrawRange(f, rho, o, bank_begin >= 0), op_rng);
-        ApplyOperator(f, rho, p.scales, draw, pw.window, rounding);
+        OperatorDraw draw = DrawFor(f, rho, o, p, pw.window, bank_begin >= 0, op_rng);
+        // A contact family: the fixed protocol redraws the window; the rerun protocol, whose
+        // cells share the base bank, gives that base window no row of the family.
+        if (draw.j < 0 && bank_begin >= 0) continue;
+        for (int redraw = 0; draw.j < 0; ++redraw) {
+          if (redraw == kContactRedraws) {
+            throw std::runtime_error("family " + name +
+                                     ": no test window has a segment with the contact it needs");
+          }
+          pw.window = SampleWindow(p.test, p.shape, window_rng);
+          draw = DrawFor(f, rho, o, p, pw.window, false, op_rng);
+        }
+        const Eigen::RowVectorXd state_std = p.standardizer.z_std.array() + p.standardizer.epsilon;
+        ApplyOperator(f, rho, p.scales, draw, pw.window, rounding, state_std);
         out.push_back(std::move(pw));
       }
     }

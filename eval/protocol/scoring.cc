@@ -5,6 +5,7 @@
 #include <mutex>
 
 #include "db/schema.h"
+#include "eval/monitor/simulation.h"
 #include "eval/protocol/interrupt.h"
 #include "eval/protocol/parallel.h"
 #include "stats/metrics.h"
@@ -89,6 +90,26 @@ std::vector<WindowScores> ScoreCalibrated(const std::shared_ptr<const ModelSet>&
   return scores;
 }
 
+namespace {
+
+// tol_g = max(d_(k) of dev_g over the calibration windows, the exact-replay tolerance).
+std::array<double, 3> SimulationTolerance(const std::vector<PendingWindow>& windows,
+                                          const std::vector<WindowScores>& scores, std::int64_t k) {
+  std::array<double, 3> tol{};
+  for (std::size_t g = 0; g < tol.size(); ++g) {
+    std::vector<double> cal;
+    for (std::size_t i = 0; i < windows.size(); ++i) {
+      if (windows[i].role == db::role::kCalibration) cal.push_back(scores[i].sim_deviation[g]);
+    }
+    tol[g] = std::isnan(cal.front())
+                 ? std::numeric_limits<double>::quiet_NaN()
+                 : std::max(stats::OrderStatistic(cal, std::size_t(k)), kSimToleranceFloor[g]);
+  }
+  return tol;
+}
+
+}  // namespace
+
 std::int64_t ThresholdIndex(std::int64_t b, double level) {
   // Guard the ceiling against representation error (0.95 * 599 = 569.05 exactly in decimal).
   const double x = level * static_cast<double>(b - 1);
@@ -114,6 +135,10 @@ Calibration Calibrate(const RunOptions& o, const ModelSet& models,
   }
   c.B = o.protocol.calibration_windows;
   c.k = ThresholdIndex(c.B, o.trigger.level);
+  if (models.physics.enabled) {
+    c.sim_tolerance = SimulationTolerance(windows, scores, c.k);
+    for (WindowScores& s : scores) SetSimulationReference(c.sim_tolerance, s);
+  }
   for (ChannelId ch : ActiveChannels(models)) {
     if (ch == ChannelId::kTrigger) continue;
     std::vector<double> cal;

@@ -7,6 +7,8 @@
 //   eps_{h,k} = consistency.margin Q^lin_consistency.quantile(V_{h,k}) + eps, V_{h,k} every
 //               direct/composed Delta_{h,k,s} of the same spread-calibration windows (eq. 1;
 //               consistency.h)
+//   tol_g     = max(d_(k) of d_sim's dev_g over the B calibration windows, the exact-replay
+//               tolerance of group g) (eval/monitor/simulation.h)
 //   tau_d     = d_(k) over the B calibration windows, k = 1 + ceil(level (B - 1)) (eq. 17), for
 //               every channel d; the trigger uses the selected score's
 //
@@ -29,6 +31,11 @@ namespace pcid::eval {
 
 struct Calibration {
   double c_sr = 0.0;
+  // d_sim's tol_g = max(d_(k) of dev_g over the calibration windows, kSimToleranceFloor[g]), for
+  // the layout's groups (NaN for the others, and without the physics).
+  std::array<double, 3> sim_tolerance = {std::numeric_limits<double>::quiet_NaN(),
+                                         std::numeric_limits<double>::quiet_NaN(),
+                                         std::numeric_limits<double>::quiet_NaN()};
   std::vector<double> consistency;  // eps_{h,k}, one per split (empty without d_consist)
   std::map<ChannelId, double> tau;  // every active channel but the trigger
   std::int64_t k = 0, B = 0;
@@ -46,9 +53,9 @@ std::vector<WindowScores> ScoreWindows(const std::shared_ptr<const ModelSet>& mo
                                        const std::vector<PendingWindow>& windows, int threads,
                                        const ProgressFn& progress, CalibrationValues& values);
 
-// c_sr and the consistency tolerances from the calibration values, tau from the calibration
-// windows' scores; applies them to every window's derived channels (r_spread, d_consist, d_max,
-// trigger).
+// c_sr and the consistency tolerances from the calibration values, d_sim's tolerances and tau
+// from the calibration windows' scores (sim_deviation filled by SimulateWindows); applies them to
+// every window's derived channels (r_spread, d_consist, d_sim, d_max, trigger).
 Calibration Calibrate(const RunOptions& options, const ModelSet& models,
                       const std::vector<PendingWindow>& windows, const CalibrationValues& values,
                       std::vector<WindowScores>& scores);

@@ -6,6 +6,7 @@
 #include "eval/monitor/rollout.h"
 #include "eval/protocol/interrupt.h"
 #include "eval/protocol/parallel.h"
+#include "eval/protocol/simulation_scoring.h"
 #include "predictors/causal_fit.h"
 #include "stats/random.h"
 
@@ -23,7 +24,7 @@ predictors::MlpArchitecture Architecture(const PredictorOptions& p, int inputs, 
 
 std::string PlantOffReason(const ProposalShape& shape, const PlantOptions& options) {
   if (options.mode == "off") return "plant.mode = \"off\"";
-  if (shape.command_dim != shape.state_dim) {
+  if (PlantDims(shape) == 0) {
     return "commands (d_a = " + std::to_string(shape.command_dim) +
            ") are not position goals of the states (d_z = " + std::to_string(shape.state_dim) + ")";
   }
@@ -141,8 +142,9 @@ FitRecord FitNet(const NetTask& task, const RunOptions& o, const PreparedData& d
 // Raw (unstandardized) train transition triples: the prepared episodes, de-standardized.
 std::vector<predictors::PlantSample> PlantSamples(const PreparedData& data) {
   std::vector<predictors::PlantSample> samples;
+  const int dp = PlantDims(data.shape);  // the coordinates the goals drive
   for (const Episode* e : data.train) {
-    const Eigen::MatrixXd z = data.standardizer.RestoreStates(e->z);
+    const Eigen::MatrixXd z = data.standardizer.RestoreStates(e->z).leftCols(dp);
     const Eigen::MatrixXd a = data.standardizer.RestoreCommands(e->a);
     for (Eigen::Index i = 1; i + 1 < e->frames(); ++i) {
       samples.push_back({z.row(i - 1).transpose(), z.row(i).transpose(), z.row(i + 1).transpose(),
@@ -157,7 +159,7 @@ std::vector<predictors::PlantSample> PlantSamples(const PreparedData& data) {
 double StandardizedPlantRms(const std::vector<predictors::PlantSample>& samples,
                             const predictors::PlantFitResult& fit,
                             const predictors::PdPlantOptions& options, const Standardizer& s) {
-  const auto d = static_cast<int>(s.z_std.size());
+  const auto d = static_cast<int>(samples.empty() ? 0 : samples.front().x.size());
   std::vector<predictors::PeriodMap<double>> maps;
   for (int c = 0; c < d; ++c) {
     const std::size_t g = fit.kp.size() == 1 ? 0 : static_cast<std::size_t>(c);
@@ -248,6 +250,8 @@ TrainingResult TrainModels(const RunOptions& o, const PreparedData& data, const 
   m.plant.options = o.plant.fit.plant;
   m.plant.off_reason = PlantOffReason(data.shape, o.plant);
   m.plant.enabled = m.plant.off_reason.empty();
+  m.physics.off_reason = PhysicsOffReason(data.shape, o.physics);
+  m.physics.enabled = m.physics.off_reason.empty();
   m.limits = o.limits;
   std::string error;
   if (!m.limits.IsValid(data.shape.state_dim, data.shape.command_dim, &error)) {

@@ -38,6 +38,10 @@ class PushTEnv:
         ``step`` returns ``truncated=True`` from this step on (300, as Sentinel's PushT episodes).
     block_scale, mass_scale, moment_scale, k_p, k_v : float
         The physics' parameters (``pcid::physics::PushTOptions``); the defaults are the reference.
+    legacy_set_state : bool
+        How a state is set: False (default) as diffusion_policy's PushTEnv (block angle, then
+        position); True as gym-pusht and the reference's ``legacy=True`` (position, then angle),
+        which is also how the recorded demonstrations were reset.
 
     Attributes
     ----------
@@ -61,11 +65,13 @@ class PushTEnv:
         moment_scale: float = 1.0,
         k_p: float = 100.0,
         k_v: float = 20.0,
+        legacy_set_state: bool = False,
     ) -> None:
         if int(max_episode_steps) < 1:
             raise ValueError("max_episode_steps must be >= 1")
         self.max_episode_steps = int(max_episode_steps)
         self._table = PushTTable(block_scale, mass_scale, moment_scale, k_p, k_v)
+        self.legacy_set_state = bool(legacy_set_state)
         self._rng = np.random.default_rng()
         self._steps = 0
         self._last_action: Optional[np.ndarray] = None
@@ -81,13 +87,14 @@ class PushTEnv:
         state s (5,) instead. Returns (observation (5,), info).
         """
         if options is not None and options.get("reset_to_state") is not None:
-            self._table.reset_state(np.asarray(options["reset_to_state"], dtype=np.float64))
+            state = np.asarray(options["reset_to_state"], dtype=np.float64)
         else:
             if seed is None:
                 seed = int(self._rng.integers(0, 2**32))
             if not 0 <= int(seed) < 2**32:
                 raise ValueError("seed must be in [0, 2**32 - 1]")
-            self._table.reset_seed(int(seed))
+            state = reset_state(int(seed))
+        self._table.reset_state(state, self.legacy_set_state)
         self._steps = 0
         self._last_action = None
         info = self._info()

@@ -21,9 +21,13 @@ def test_shape_and_channels(monitor):
     assert shape == (2, 2, 32, 4)
     assert (shape.state_dim, shape.command_dim, shape.horizon, shape.history) == (2, 2, 32, 4)
     catalogue = [c["name"] for c in pcid.catalogue()]
-    assert list(monitor.channels) == catalogue  # the plant is on: every channel is active
+    # The plant and the physics are on; d_sim's block and angle parts need the T-block (d_z = 5).
+    pusher = [c for c in catalogue if c not in ("d_sim_block", "d_sim_angle")]
+    assert list(monitor.channels) == pusher
     assert monitor.keys[0] == "trigger"
-    assert list(monitor.keys[1:]) == [c for c in catalogue if c != "trigger"]
+    # score() returns d_sim only when given the physical state (pusher_velocity)
+    assert list(monitor.keys[1:]) == [c for c in pusher if c != "trigger" and
+                                      not c.startswith("d_sim")]
     assert set(pcid.DIAGNOSTIC_VECTOR) == {
         c["name"] for c in pcid.catalogue() if c["diagnostic_vector"]}
     assert pcid.DIAGNOSTIC_VECTOR == ("rz1", "rz2", "rz3", "ra1", "ra2", "d_rms", "r_spread", "u")

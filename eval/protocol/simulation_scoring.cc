@@ -1,0 +1,102 @@
+#include "eval/protocol/simulation_scoring.h"
+
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#include "eval/monitor/simulation.h"
+#include "eval/physics/replay.h"
+#include "eval/protocol/interrupt.h"
+#include "eval/protocol/parallel.h"
+
+namespace pcid::eval {
+namespace {
+
+constexpr std::int64_t kChunk = 32;  // windows per parallel task
+
+// Where each raw episode's table comes from.
+struct EpisodeStart {
+  physics::InitialState start = physics::InitialState::kFirstFrame;  // d_z = 5
+  Eigen::MatrixXd pusher;  // d_z = 2: frames x 4, the carried pusher's x, y, v_x, v_y
+};
+
+Eigen::MatrixXd CarryPusher(const Episode& e) {
+  physics::PushTEnv env;
+  env.Reset(TablePose(e.z.row(0)));
+  Eigen::MatrixXd out(e.frames(), 4);
+  for (Eigen::Index t = 0; t < e.frames(); ++t) {
+    if (t > 0) env.Step(e.a.row(t - 1).transpose());
+    out.row(t) << env.State().head<2>().transpose(), env.PusherVelocity().transpose();
+  }
+  return out;
+}
+
+std::vector<EpisodeStart> EpisodeStarts(const PreparedData& data, physics::InitialState mode,
+                                        int threads) {
+  std::vector<EpisodeStart> out(data.raw.size());
+  ParallelFor(static_cast<std::int64_t>(data.raw.size()), threads, [&](std::int64_t i) {
+    const Episode& e = data.raw[std::size_t(i)];
+    if (e.z.cols() == 2) {
+      out[std::size_t(i)].pusher = CarryPusher(e);
+      return;
+    }
+    physics::PushTEnv env;
+    out[std::size_t(i)].start = physics::StartEpisode(env, e.id, e.z.row(0).transpose(), mode);
+  });
+  return out;
+}
+
+// The table at the window's first frame.
+physics::PushTEnv TableAtStart(const Episode& e, const EpisodeStart& start, std::int64_t frame) {
+  if (e.z.cols() == 2) {
+    const Eigen::RowVector4d p = start.pusher.row(frame);
+    return TableAt(p.head<2>(), p.tail<2>().transpose());
+  }
+  physics::PushTEnv env;
+  physics::StartEpisode(env, e.id, e.z.row(0).transpose(), start.start);
+  for (std::int64_t t = 0; t < frame; ++t) env.Step(e.a.row(t).transpose());
+  return env;
+}
+
+}  // namespace
+
+std::string PhysicsOffReason(const ProposalShape& shape, const PhysicsOptions& options) {
+  if (options.mode == "off") return "physics.mode = \"off\"";
+  if (!IsPushTLayout(shape.state_dim, shape.command_dim)) {
+    return "the proposal is not PushT's (d_a = 2 and d_z = 2 or 5; got d_z = " +
+           std::to_string(shape.state_dim) + ", d_a = " + std::to_string(shape.command_dim) + ")";
+  }
+  return "";
+}
+
+SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions& options,
+                                  const std::vector<PendingWindow>& windows, int threads,
+                                  std::vector<WindowScores>& scores) {
+  const physics::InitialState mode = *physics::ParseInitialState(options.initial_state);
+  const std::vector<EpisodeStart> starts = EpisodeStarts(data, mode, threads);
+  std::map<std::int64_t, std::size_t> index;
+  for (std::size_t i = 0; i < data.raw.size(); ++i) index[data.raw[i].id] = i;
+  const auto n = static_cast<std::int64_t>(windows.size());
+  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
+    ThrowIfInterrupted();
+    for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+      const Window& w = windows[std::size_t(i)].window;
+      const auto it = index.find(w.episode);
+      if (it == index.end()) {
+        throw std::logic_error("d_sim: window of unknown episode " + std::to_string(w.episode));
+      }
+      physics::PushTEnv env = TableAtStart(data.raw[it->second], starts[it->second], w.start);
+      scores[std::size_t(i)].sim_deviation = SimulateAndCompare(
+          env, data.standardizer.RestoreStates(w.z), data.standardizer.RestoreCommands(w.a));
+    }
+  });
+  SimulationSummary summary;
+  summary.episodes = static_cast<std::int64_t>(starts.size());
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    summary.seeded_episodes +=
+        data.raw[i].z.cols() == 5 && starts[i].start == physics::InitialState::kResetSeed;
+  }
+  return summary;
+}
+
+}  // namespace pcid::eval

@@ -1,0 +1,37 @@
+// d_sim in the protocol: the deviations of every window from PushT's physics (the physics channel,
+// eval/monitor/simulation.h), each window's table holding the exact physical state at its first
+// frame:
+// - d_z = 2 (the pusher alone): each episode's pusher is carried once along its recorded commands
+//   from rest at its first frame; a window's table is a fresh one placed at the carried position
+//   and velocity of its first frame (the pusher is kinematic: nothing else acts on it).
+// - d_z = 5 (pusher and T-block): a window's table starts as physics.initial_state says and is
+//   carried along the episode's recorded commands to the window's first frame, so it holds the
+//   contact state too. On the real replay this is exact to float32 storage for every nominal
+//   window (2.1e-5 px, 2.4e-7 rad) when episodes start from their reset seeds.
+// The window's proposal (restored to data units) is then simulated and compared.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "eval/monitor/channels.h"
+#include "eval/protocol/options.h"
+#include "eval/protocol/prepare.h"
+#include "eval/protocol/sampling.h"
+
+namespace pcid::eval {
+
+struct SimulationSummary {
+  std::int64_t seeded_episodes = 0;  // episodes started from their reset seed (d_z = 5)
+  std::int64_t episodes = 0;
+};
+
+// Fills scores[i].sim_deviation for every window, in parallel (rows do not depend on `threads`).
+SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions& options,
+                                  const std::vector<PendingWindow>& windows, int threads,
+                                  std::vector<WindowScores>& scores);
+
+// The reason d_sim is off for this shape and options, or "" when it is on.
+std::string PhysicsOffReason(const ProposalShape& shape, const PhysicsOptions& options);
+
+}  // namespace pcid::eval

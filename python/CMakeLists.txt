@@ -45,7 +45,12 @@ if(PCID_BUILD_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   # The tests import the package from the build tree, compare against the pcid binary and read
   # tests/fixtures/regression.toml from the source tree.
+  # The gym-pusht cross-check's interpreter (scripts/install-deps.sh --gym makes it); the test
+  # skips with a message where it does not exist.
+  set(PCID_GYM_PUSHT_PYTHON "${PROJECT_SOURCE_DIR}/.venv-gym/bin/python"
+      CACHE FILEPATH "An interpreter with gym-pusht, for python/tests/test_gym_pusht.py")
   set(pcid_python_test_env PYTHONPATH=${PROJECT_BINARY_DIR}/python PYTHONDONTWRITEBYTECODE=1
-                           PCID_CLI=$<TARGET_FILE:pcid> PCID_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+                           PCID_CLI=$<TARGET_FILE:pcid> PCID_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                           PCID_GYM_PUSHT_PYTHON=${PCID_GYM_PUSHT_PYTHON})
   set_tests_properties(python_tests PROPERTIES ENVIRONMENT "${pcid_python_test_env}" TIMEOUT 300)
 endif()

@@ -174,6 +174,26 @@ Table RolloutTable(db::Database& db, const RunFacts& f) {
   return t;
 }
 
+// PushT's full state: each predictor's mean rollout RMSE per coordinate group, as stored.
+Table GroupRolloutTable(db::Database& db, const RunFacts& f) {
+  Table t{"rollout_rmse_groups",
+          std::to_string(f.horizon) +
+              "-step rollout RMSE per coordinate group (standardized), pusher and T-block",
+          {"Predictor", "pusher (x, y)", "block (x, y)", "block angle"},
+          {},
+          "The mean over the rollout windows of each group's RMSE_K; the block moves only "
+          "through contact, which the predictors must now predict."};
+  for (const std::string p : {"ensemble", "history", "direct", "variable_horizon"}) {
+    std::vector<Cell> row = {Cell::Text(p)};
+    for (const char* g : {"pusher", "block", "angle"}) {
+      const std::optional<double> v = db::Param(db, f.run_id, "rollout_rmse_mean_" + p + "_" + g);
+      row.push_back(v ? Cell::Number(*v, -1) : Cell::Text("-"));
+    }
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
 Table FamilyTable(db::Database& db, const RunFacts& f) {
   Table t{"family_auc",
           "ROC AUC by perturbation family",
@@ -455,6 +475,9 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
   rep.tables = {DetectionTable(db, f), SemanticsTable(f),  PairedTable(db, f),
                 RolloutTable(db, f),   FamilyTable(db, f), CellTable(db, f),
                 TriggerTable(db, f),   PlantTable(db, f),  AuditTable(db, f)};
+  if (db::Param(db, f.run_id, "rollout_rmse_mean_ensemble_pusher")) {
+    rep.tables.push_back(GroupRolloutTable(db, f));
+  }
   if (db::Param(db, f.run_id, "sim_tol_pusher")) rep.tables.push_back(PhysicsAuditTable(db, f));
   if (figures) rep.figures = BuildFigures(db, f);
   return rep;

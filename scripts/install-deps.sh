@@ -2,12 +2,14 @@
 # Installs pcid's build and test dependencies from Debian 12 packages. Idempotent: packages that are
 # already installed are left alone, and apt-get is only called when something is missing.
 #
-# Usage: scripts/install-deps.sh [--slurm] [--fuzz]
+# Usage: scripts/install-deps.sh [--slurm] [--fuzz] [--gym]
 #   (no option)  what the build and the README's test command need
 #   --slurm      also Slurm and munge, for the cluster path and its test against a local Slurm
 #                (tests/slurm; skipped without them)
 #   --fuzz       also clang-14 and libFuzzer, for bench/fuzz.sh (the corpus replays in the test
 #                suite need neither)
+#   --gym        also a virtual environment .venv-gym with gym-pusht from the package index, for
+#                the cross-check of pcid's PushT physics against gym-pusht (skipped without it)
 set -euo pipefail
 
 packages=(
@@ -20,16 +22,21 @@ packages=(
   chromium
 )
 
+gym=0
 for arg in "$@"; do
   case "$arg" in
     --slurm) packages+=(slurm-wlm munge) ;;
+    --gym)
+      packages+=(python3-venv)
+      gym=1
+      ;;
     --fuzz) packages+=(clang-14 libclang-rt-14-dev llvm-14) ;;
     -h | --help)
-      sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'
+      sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
       exit 0
       ;;
     *)
-      echo "install-deps: unknown option '$arg' (have --slurm, --fuzz)" >&2
+      echo "install-deps: unknown option '$arg' (have --slurm, --fuzz, --gym)" >&2
       exit 2
       ;;
   esac
@@ -44,12 +51,24 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps: installing ${missing[*]}"
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# gym-pusht runs in an interpreter of its own (it brings its own numpy, pymunk and pygame); the
+# Python tests find it at .venv-gym/bin/python (python/CMakeLists.txt, PCID_GYM_PUSHT_PYTHON).
+if [ "$gym" -eq 1 ]; then
+  venv="$(cd "$(dirname "$0")/.." && pwd)/.venv-gym"
+  if [ -x "$venv/bin/python" ] && "$venv/bin/python" -c "import gym_pusht" 2>/dev/null; then
+    echo "install-deps: gym-pusht already in $venv"
+  else
+    /usr/bin/python3 -m venv "$venv"
+    "$venv/bin/pip" install -q --disable-pip-version-check "gym-pusht==0.1.8"
+    echo "install-deps: gym-pusht installed in $venv"
+  fi
+fi

@@ -303,7 +303,8 @@ int ScoreMain(const std::vector<std::string>& args) {
   if (!ParseOptions(args, opts, vm)) return 0;
   if (model.empty()) throw po::error("--model is required");
   eval::Monitor monitor = eval::Monitor::Load(model);
-  const std::vector<eval::ChannelId> channels = eval::ActiveChannels(monitor.models());
+  // Proposal lines carry no physical state: d_sim is not scored here (see Monitor::Score).
+  const std::vector<eval::ChannelId> channels = eval::ChannelsWithoutPhysics(monitor.models());
   std::ifstream file;
   std::istream* in = &std::cin;
   if (input != "-") {

@@ -50,6 +50,12 @@ std::vector<ChannelId> ActiveChannels(const ModelSet& models) {
   return out;
 }
 
+std::vector<ChannelId> ChannelsWithoutPhysics(const ModelSet& models) {
+  std::vector<ChannelId> out = ActiveChannels(models);
+  std::erase_if(out, [](ChannelId id) { return IsSimulationChannel(id); });
+  return out;
+}
+
 ChannelScorer::ChannelScorer(std::shared_ptr<const ModelSet> models) : m_(std::move(models)) {
   std::string error;
   if (!m_ || !m_->IsValid(&error, /*calibrated=*/false)) {

@@ -17,9 +17,11 @@
 //     and pusher velocity); u is ensemble spread, not calibrated uncertainty; c_sr only
 //     nondimensionalizes r_spread and is not a plant bound or a window-level threshold.
 //
-//   d_plant    max_{1<=i<K} sqrt(1/d_z sum_j (z~_{i+1,j} - z^_{i+1,j})^2), z^ the identified PD
+//   d_plant    max_{1<=i<K} sqrt(1/d_p sum_j (z~_{i+1,j} - z^_{i+1,j})^2), z^ the identified PD
 //              law's two-sample prediction (predictors/plant_fit.h) from (z~_{i-1}, a~_{i-1},
-//              z~_i, a~_i), goals mapped into the states' standardized frame. Transition 0 has no
+//              z~_i, a~_i), goals mapped into the states' standardized frame, over the d_p
+//              coordinates the goals drive (PlantDims: all of them, or PushT's pusher in the full
+//              state with the T-block). Transition 0 has no
 //              residual: its unknown initial velocity is eliminated, not guessed. Only where
 //              commands are position goals of the states. Supports: the proposed states violate
 //              the identified law (a physical transition check, kept apart from the empirical
@@ -100,6 +102,9 @@ void SetTrigger(ChannelId channel, double tau, WindowScores& scores);
 // plant is on, d_consist only with a variable-horizon predictor, and d_sim only with the physics
 // on (its block and angle parts only for d_z = 5).
 std::vector<ChannelId> ActiveChannels(const ModelSet& models);
+// The channels scored online without the physical state: ActiveChannels but d_sim and its parts
+// (Monitor::Score with a pusher velocity or a table adds them).
+std::vector<ChannelId> ChannelsWithoutPhysics(const ModelSet& models);
 
 // Scores standardized windows with one model set, which it shares (copies of a scorer share the
 // immutable models and own their scratch). Use one scorer per thread. Allocation-free after

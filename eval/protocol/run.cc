@@ -257,6 +257,34 @@ std::int64_t WriteScoredWindows(const RunIo& io, const ModelSet& models,
   return rows;
 }
 
+// PushT's full state: the mean rollout RMSE_K of each predictor per coordinate group (pusher x, y;
+// block x, y; block angle), in standardized units, as run_params rollout_rmse_mean_<p>_<group>.
+void WriteGroupRollouts(const RunIo& io, const ModelSet& models,
+                        const std::vector<RolloutWindow>& windows,
+                        const std::vector<PendingWindow>& predicted) {
+  if (models.shape.state_dim != 5 || windows.empty()) return;
+  const std::pair<const char*, std::pair<int, int>> groups[] = {
+      {"pusher", {0, 2}}, {"block", {2, 2}}, {"angle", {4, 1}}};
+  const Eigen::Index K = models.shape.horizon;
+  const std::vector<Predictor> predictors = RolloutPredictors(models);
+  for (std::size_t k = 0; k < predictors.size(); ++k) {
+    for (const auto& [name, cols] : groups) {
+      double sum = 0;
+      for (std::size_t i = 0; i < windows.size(); ++i) {
+        const Eigen::MatrixXd& pred = predicted[k * windows.size() + i].window.z;
+        const Eigen::MatrixXd& rec = windows[i].window.z;
+        sum += std::sqrt((pred.bottomRows(K).middleCols(cols.first, cols.second) -
+                          rec.bottomRows(K).middleCols(cols.first, cols.second))
+                             .squaredNorm() /
+                         double(cols.second * K));
+      }
+      io.store.SetParam(
+          io.run_id, "rollout_rmse_mean_" + std::string(PredictorName(predictors[k])) + "_" + name,
+          sum / double(windows.size()));
+    }
+  }
+}
+
 void WriteRollouts(const RunIo& io, const ModelSet& models,
                    const std::vector<RolloutWindow>& windows, std::vector<RolloutErrors>& errors) {
   const std::vector<Predictor> predictors = RolloutPredictors(models);
@@ -359,6 +387,7 @@ void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, co
   CommitStage(io, db::stage::kScore, [&] {
     summary.score_rows = WriteScoredWindows(io, models, pending, scores);
     WriteRollouts(io, models, rollout_windows, rollouts.errors);
+    WriteGroupRollouts(io, models, rollout_windows, rollouts.predicted);
     summary.score_rows += WriteScoredWindows(io, models, rollouts.predicted, predicted);
     WriteCalibration(io, models, c, o.trigger.level);
     if (models.physics.enabled) {

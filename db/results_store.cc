@@ -227,6 +227,13 @@ void ResultsStore::InsertFittedModel(std::int64_t run_id, const FittedModelRow& 
   prepared_->fitted.Run();
 }
 
+void ResultsStore::InsertSimulatedWindow(std::int64_t window_id, const std::string& states_json) {
+  db_.Prepare("INSERT OR REPLACE INTO simulated_windows(window_id, states) VALUES (?,?)")
+      .Bind(1, window_id)
+      .Bind(2, states_json)
+      .Run();
+}
+
 void ResultsStore::InsertChannel(std::int64_t run_id, const ChannelRow& c) {
   prepared_->channel.Bind(1, run_id)
       .Bind(2, c.channel)

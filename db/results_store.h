@@ -143,6 +143,8 @@ class ResultsStore {
   void InsertInterval(const IntervalRow& row);
   void InsertPairedTest(const PairedTestRow& row);
   void InsertChannel(std::int64_t run_id, const ChannelRow& row);
+  // The simulated states of a window (table simulated_windows), as JSON rows in data units.
+  void InsertSimulatedWindow(std::int64_t window_id, const std::string& states_json);
   void MarkStage(std::int64_t run_id, const std::string& stage);
 
   // Readers.

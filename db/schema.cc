@@ -109,8 +109,8 @@ CREATE INDEX IF NOT EXISTS windows_by_run_role ON windows(run_id, role);
 CREATE INDEX IF NOT EXISTS scores_by_channel ON scores(channel);
 )sql";
 
-// Tables new in version 3: checks of a simulator against recorded episodes (`pcid replay`). A
-// replay is not a run: it fits and scores nothing. Each row is one named deviation quantity of one
+// Tables new in version 3: checks of a simulator against recorded episodes (`pcid replay`; a
+// replay is not a run: it fits and scores nothing), and the simulated states of a few windows. Each row is one named deviation quantity of one
 // episode (the simulator defines the names, e.g. PushT's pusher_px, block_px, block_rad).
 const char* kVersion3Additions = R"sql(
 CREATE TABLE IF NOT EXISTS replays(
@@ -131,6 +131,12 @@ CREATE TABLE IF NOT EXISTS replay_deviations(
   tolerance REAL NOT NULL,
   first_exceeding_frame INTEGER,
   PRIMARY KEY (replay_id, episode, quantity));
+
+-- d_sim's simulation of a few windows of a run (the report draws them beside their proposals):
+-- the K + 1 states the physics reached under the window's commands, in data units, as JSON rows.
+CREATE TABLE IF NOT EXISTS simulated_windows(
+  window_id INTEGER PRIMARY KEY REFERENCES windows(window_id) ON DELETE CASCADE,
+  states TEXT NOT NULL);
 )sql";
 
 // The tables of schema version 2; @NAME@ stands for a vocabulary list or a shared table.

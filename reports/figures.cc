@@ -7,6 +7,7 @@
 
 #include "db/queries.h"
 #include "db/schema.h"
+#include "reports/table_pictures.h"
 #include "stats/metrics.h"
 
 namespace pcid::reports {
@@ -339,7 +340,10 @@ std::vector<Figure> BuildFigures(db::Database& db, const RunFacts& facts) {
   const double tau = db::Param(db, facts.run_id, "tau").value_or(1.0);
   std::vector<Figure> out = {Distributions(db, facts, tau), Detection(db, facts), Roc(db, facts),
                              RolloutBars(db, facts), AuditBars(db, facts)};
-  if (db::Param(db, facts.run_id, "sim_tol_pusher")) out.push_back(PhysicsAuditBars(db, facts));
+  if (db::Param(db, facts.run_id, "sim_tol_pusher")) {
+    out.push_back(PhysicsAuditBars(db, facts));
+    out.push_back(TablePictures(db, facts));
+  }
   return out;
 }
 

@@ -32,7 +32,7 @@ physics::PushTEnv TableAt(const Eigen::Ref<const Eigen::RowVectorXd>& state,
 }
 
 SimDeviation SimulateAndCompare(physics::PushTEnv& env, const Eigen::MatrixXd& states,
-                                const Eigen::MatrixXd& commands) {
+                                const Eigen::MatrixXd& commands, Eigen::MatrixXd* simulated) {
   const Eigen::Index K = commands.rows(), dz = states.cols();
   if (states.rows() != K + 1 || commands.cols() != physics::kCommandDim ||
       !IsPushTLayout(int(dz), int(commands.cols()))) {
@@ -41,9 +41,11 @@ SimDeviation SimulateAndCompare(physics::PushTEnv& env, const Eigen::MatrixXd& s
   const bool block = dz == physics::kStateDim;
   const double none = std::numeric_limits<double>::quiet_NaN();
   SimDeviation worst = {0.0, block ? 0.0 : none, block ? 0.0 : none};
+  if (simulated) simulated->resize(K + 1, physics::kStateDim);
   for (Eigen::Index i = 0; i <= K; ++i) {
     if (i > 0) env.Step(commands.row(i - 1).transpose());
     const physics::PushTState s = env.State();
+    if (simulated) simulated->row(i) = s.transpose();
     worst[0] = std::max(worst[0], (states.row(i).head<2>().transpose() - s.head<2>()).norm());
     if (!block) continue;
     worst[1] =

@@ -57,8 +57,9 @@ physics::PushTEnv TableAt(const Eigen::Ref<const Eigen::RowVectorXd>& state,
 
 // Executes the proposal's commands (K x 2, data units) on `env` from its current state and
 // returns the deviations of the proposal's states ((K + 1) x d_z, data units) from the simulated
-// ones. `env` ends K steps later.
+// ones. `env` ends K steps later. With `simulated`, also the simulated states ((K + 1) x 5).
 SimDeviation SimulateAndCompare(physics::PushTEnv& env, const Eigen::MatrixXd& states,
-                                const Eigen::MatrixXd& commands);
+                                const Eigen::MatrixXd& commands,
+                                Eigen::MatrixXd* simulated = nullptr);
 
 }  // namespace pcid::eval

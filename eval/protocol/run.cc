@@ -235,12 +235,12 @@ std::string ConsistencyParam(const ConsistencySplit& s) {
   return "consistency_eps_" + std::to_string(s.h) + "_" + std::to_string(s.k);
 }
 
-std::int64_t WriteScoredWindows(const RunIo& io, const ModelSet& models,
-                                const std::vector<PendingWindow>& pending,
-                                const std::vector<WindowScores>& scores) {
+// Writes the windows and their scores; returns the windows' ids, in order.
+std::vector<std::int64_t> WriteScoredWindows(const RunIo& io, const ModelSet& models,
+                                             const std::vector<PendingWindow>& pending,
+                                             const std::vector<WindowScores>& scores) {
   const std::vector<ChannelId> channels = ActiveChannels(models);
   std::vector<std::int64_t> ids(pending.size(), 0);
-  std::int64_t rows = 0;
   for (std::size_t i = 0; i < pending.size(); ++i) {
     const PendingWindow& pw = pending[i];
     db::WindowRow row = ToRow(io.run_id, pw.window, pw.role);
@@ -251,10 +251,19 @@ std::int64_t WriteScoredWindows(const RunIo& io, const ModelSet& models,
     ids[i] = io.store.InsertWindow(row);
     for (ChannelId ch : channels) {
       io.store.InsertScore(ids[i], std::string(Info(ch).name), scores[i][ch]);
-      ++rows;
     }
   }
-  return rows;
+  return ids;
+}
+
+// The simulated states of the drawn windows (simulated_windows), for the report's pictures.
+void WriteSimulations(const RunIo& io, const std::vector<std::size_t>& drawn,
+                      const std::vector<Eigen::MatrixXd>& simulated,
+                      const std::vector<std::int64_t>& ids) {
+  for (std::size_t k = 0; k < simulated.size(); ++k) {
+    if (simulated[k].size() > 0)
+      io.store.InsertSimulatedWindow(ids[drawn[k]], MatrixJson(simulated[k]));
+  }
 }
 
 // PushT's full state: the mean rollout RMSE_K of each predictor per coordinate group (pusher x, y;
@@ -365,9 +374,11 @@ void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, co
   std::vector<WindowScores> scores =
       ScoreWindows(shared, pending, o.num_threads, io.progress, values);
   SimulationSummary simulation;
+  const std::vector<std::size_t> drawn = DrawnWindows(pending);
+  std::vector<Eigen::MatrixXd> simulated, simulated_predicted;
   if (models.physics.enabled) {
     Progress(io, "simulate windows", 0, 1);
-    simulation = SimulateWindows(p, o.physics, pending, o.num_threads, scores);
+    simulation = SimulateWindows(p, o.physics, pending, o.num_threads, scores, drawn, &simulated);
     Progress(io, "simulate windows", 1, 1);
   }
   const Calibration c = Calibrate(o, models, pending, values, scores);
@@ -379,16 +390,23 @@ void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, co
   RolloutResults rollouts = EvaluateRollouts(shared, rollout_windows, o.num_threads);
   std::vector<WindowScores> predicted =
       ScoreCalibrated(std::make_shared<const ModelSet>(models), rollouts.predicted, o.num_threads);
+  const std::vector<std::size_t> drawn_predicted = DrawnWindows(rollouts.predicted);
   if (models.physics.enabled) {  // the audit with physics: the forecasts against the simulation
-    SimulateWindows(p, o.physics, rollouts.predicted, o.num_threads, predicted);
+    SimulateWindows(p, o.physics, rollouts.predicted, o.num_threads, predicted, drawn_predicted,
+                    &simulated_predicted);
     for (WindowScores& s : predicted) SetSimulationReference(models.physics.tolerance, s);
   }
   ThrowIfInterrupted();
   CommitStage(io, db::stage::kScore, [&] {
-    summary.score_rows = WriteScoredWindows(io, models, pending, scores);
+    const std::vector<std::int64_t> ids = WriteScoredWindows(io, models, pending, scores);
     WriteRollouts(io, models, rollout_windows, rollouts.errors);
     WriteGroupRollouts(io, models, rollout_windows, rollouts.predicted);
-    summary.score_rows += WriteScoredWindows(io, models, rollouts.predicted, predicted);
+    const std::vector<std::int64_t> predicted_ids =
+        WriteScoredWindows(io, models, rollouts.predicted, predicted);
+    summary.score_rows = static_cast<std::int64_t>(ids.size() + predicted_ids.size()) *
+                         static_cast<std::int64_t>(ActiveChannels(models).size());
+    WriteSimulations(io, drawn, simulated, ids);
+    WriteSimulations(io, drawn_predicted, simulated_predicted, predicted_ids);
     WriteCalibration(io, models, c, o.trigger.level);
     if (models.physics.enabled) {
       io.store.SetParam(io.run_id, "physics_seeded_episodes", double(simulation.seeded_episodes));

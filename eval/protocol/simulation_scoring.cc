@@ -1,9 +1,11 @@
 #include "eval/protocol/simulation_scoring.h"
 
+#include <algorithm>
 #include <map>
 #include <stdexcept>
 #include <string>
 
+#include "db/schema.h"
 #include "eval/monitor/simulation.h"
 #include "eval/physics/replay.h"
 #include "eval/protocol/interrupt.h"
@@ -69,9 +71,30 @@ std::string PhysicsOffReason(const ProposalShape& shape, const PhysicsOptions& o
   return "";
 }
 
+std::vector<std::size_t> DrawnWindows(const std::vector<PendingWindow>& windows) {
+  std::map<std::string, std::size_t> first;  // key: role, family or source
+  std::map<std::string, double> rho;
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const PendingWindow& w = windows[i];
+    if (w.role == db::role::kNominal || w.role == db::role::kPredicted) {
+      first.try_emplace(w.role + ":" + w.source.value_or(""), i);
+    } else if (w.role == db::role::kPerturbed && w.family && w.rho) {
+      const std::string key = "perturbed:" + *w.family;
+      if (!first.count(key) || *w.rho > rho[key]) first[key] = i, rho[key] = *w.rho;
+    }
+  }
+  std::vector<std::size_t> out;
+  for (const auto& [key, i] : first) out.push_back(i);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions& options,
                                   const std::vector<PendingWindow>& windows, int threads,
-                                  std::vector<WindowScores>& scores) {
+                                  std::vector<WindowScores>& scores,
+                                  const std::vector<std::size_t>& drawn,
+                                  std::vector<Eigen::MatrixXd>* simulated) {
+  if (simulated) simulated->assign(drawn.size(), Eigen::MatrixXd());
   const physics::InitialState mode = *physics::ParseInitialState(options.initial_state);
   const std::vector<EpisodeStart> starts = EpisodeStarts(data, mode, threads);
   std::map<std::int64_t, std::size_t> index;
@@ -86,8 +109,11 @@ SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions
         throw std::logic_error("d_sim: window of unknown episode " + std::to_string(w.episode));
       }
       physics::PushTEnv env = TableAtStart(data.raw[it->second], starts[it->second], w.start);
+      const auto slot = std::lower_bound(drawn.begin(), drawn.end(), std::size_t(i));
+      const bool keep = simulated && slot != drawn.end() && *slot == std::size_t(i);
       scores[std::size_t(i)].sim_deviation = SimulateAndCompare(
-          env, data.standardizer.RestoreStates(w.z), data.standardizer.RestoreCommands(w.a));
+          env, data.standardizer.RestoreStates(w.z), data.standardizer.RestoreCommands(w.a),
+          keep ? &(*simulated)[std::size_t(slot - drawn.begin())] : nullptr);
     }
   });
   SimulationSummary summary;

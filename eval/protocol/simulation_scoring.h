@@ -26,10 +26,19 @@ struct SimulationSummary {
   std::int64_t episodes = 0;
 };
 
-// Fills scores[i].sim_deviation for every window, in parallel (rows do not depend on `threads`).
+// Fills scores[i].sim_deviation for every window, in parallel (rows do not depend on `threads`);
+// with `drawn`, keeps the simulated states ((K + 1) x 5, data units) of the windows it lists
+// (DrawnWindows), in its order, in `simulated`.
 SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions& options,
                                   const std::vector<PendingWindow>& windows, int threads,
-                                  std::vector<WindowScores>& scores);
+                                  std::vector<WindowScores>& scores,
+                                  const std::vector<std::size_t>& drawn = {},
+                                  std::vector<Eigen::MatrixXd>* simulated = nullptr);
+
+// The windows whose simulation a run stores for the report's pictures: the first nominal window,
+// and the first perturbed window of each family at its largest rho; for predicted windows (the
+// audit), the first of each source.
+std::vector<std::size_t> DrawnWindows(const std::vector<PendingWindow>& windows);
 
 // The reason d_sim is off for this shape and options, or "" when it is on.
 std::string PhysicsOffReason(const ProposalShape& shape, const PhysicsOptions& options);

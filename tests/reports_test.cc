@@ -326,8 +326,9 @@ TEST_F(ReportsTest, HtmlRendersInHeadlessChromium) {
   std::ifstream in(dom);
   const std::string rendered((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(rendered.find("data-rendered=\"ok\""), std::string::npos) << rendered.substr(0, 400);
-  EXPECT_NE(rendered.find("X
-  EXPECT_EQ(rendered.find("data-error=\""), std::string::npos);         // set by window.onerror
+  // with d_sim's audit and the table pictures
+  EXPECT_NE(rendered.find("data-figures=\"7/7\""), std::string::npos);
+  EXPECT_EQ(rendered.find("data-error=\""), std::string::npos);  // set by window.onerror
   ASSERT_EQ(std::system(("timeout 120 " + chromium + flags +
                          "--window-size=1200,2400 --screenshot=" + shot + " file://" + html[0] +
                          " > /dev/null 2>&1")

@@ -110,8 +110,9 @@ CREATE INDEX IF NOT EXISTS scores_by_channel ON scores(channel);
 )sql";
 
 // Tables new in version 3: checks of a simulator against recorded episodes (`pcid replay`; a
-// replay is not a run: it fits and scores nothing), and the simulated states of a few windows. Each row is one named deviation quantity of one
-// episode (the simulator defines the names, e.g. PushT's pusher_px, block_px, block_rad).
+// replay is not a run: it fits and scores nothing), and the simulated states of a few windows. Each
+// row is one named deviation quantity of one episode (the simulator defines the names, e.g. PushT's
+// pusher_px, block_px, block_rad).
 const char* kVersion3Additions = R"sql(
 CREATE TABLE IF NOT EXISTS replays(
   replay_id INTEGER PRIMARY KEY,

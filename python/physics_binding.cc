@@ -65,18 +65,9 @@ std::unique_ptr<ph::PushTEnv> NewTable(double block_scale, double mass_scale, do
   return std::make_unique<ph::PushTEnv>(o);
 }
 
-}  // namespace
-
-void BindPhysics(py::module_& m) {
-  py::class_<ph::PushTEnv>(m, "PushTTable",
-                           "PushTTable(block_scale=1.0, mass_scale=1.0, moment_scale=1.0, "
-                           "k_p=100.0, k_v=20.0)\n\n"
-                           "PushT's table on Chipmunk2D (pcid::physics::PushTEnv). States are "
-                           "(5,) float64 [pusher x, y, block x, y, angle] with the angle "
-                           "unwrapped; goals (2,) float64 pixels. Use pcid.PushTEnv for the "
-                           "gymnasium-shaped API.")
-      .def(py::init(&NewTable), py::arg("block_scale") = 1.0, py::arg("mass_scale") = 1.0,
-           py::arg("moment_scale") = 1.0, py::arg("k_p") = 100.0, py::arg("k_v") = 20.0)
+// The table's state: reset, set, step and read it.
+void BindTableState(py::class_<ph::PushTEnv>& table) {
+  table
       .def(
           "reset_seed",
           [](ph::PushTEnv& env, std::uint32_t seed) { return ToArray(env.Reset(seed)); },
@@ -116,10 +107,14 @@ void BindPhysics(py::module_& m) {
           },
           "(2,) the pusher's velocity (px/s)")
       .def_property_readonly("block_touched", &ph::PushTEnv::BlockTouched,
-                             "True when the last step had a contact involving the block")
+                             "True when the last step had a contact involving the block");
+}
+
+// What the table's state means for the task: coverage, success, reward, the T's polygons.
+void BindTableMeasures(py::class_<ph::PushTEnv>& table) {
+  table
       .def("coverage", &ph::PushTEnv::Coverage,
-           "coverage() -> area of the T inside the goal T / "
-           "its area")
+           "coverage() -> area of the T inside the goal T / its area")
       .def("success", &ph::PushTEnv::Success, "success() -> coverage() > 0.95")
       .def("reward", &ph::PushTEnv::Reward, "reward() -> clip(coverage() / 0.95, 0, 1)")
       .def(
@@ -128,6 +123,22 @@ void BindPhysics(py::module_& m) {
       .def(
           "goal_polygons", [](const ph::PushTEnv& env) { return Polygons(env.GoalPolygons()); },
           "goal_polygons() -> [bar (4, 2), stem (4, 2)] world corners at the goal pose");
+}
+
+}  // namespace
+
+void BindPhysics(py::module_& m) {
+  py::class_<ph::PushTEnv> table(m, "PushTTable",
+                                 "PushTTable(block_scale=1.0, mass_scale=1.0, moment_scale=1.0, "
+                                 "k_p=100.0, k_v=20.0)\n\n"
+                                 "PushT's table on Chipmunk2D (pcid::physics::PushTEnv). States "
+                                 "are (5,) float64 [pusher x, y, block x, y, angle] with the "
+                                 "angle unwrapped; goals (2,) float64 pixels. Use pcid.PushTEnv "
+                                 "for the gymnasium-shaped API.");
+  table.def(py::init(&NewTable), py::arg("block_scale") = 1.0, py::arg("mass_scale") = 1.0,
+            py::arg("moment_scale") = 1.0, py::arg("k_p") = 100.0, py::arg("k_v") = 20.0);
+  BindTableState(table);
+  BindTableMeasures(table);
   m.def(
       "reset_state", [](std::uint32_t seed) { return ToArray(ph::ResetState(seed)); },
       py::arg("seed"),

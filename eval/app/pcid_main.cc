@@ -286,6 +286,15 @@ int CompareMain(const std::vector<std::string>& args) {
   return 0;
 }
 
+// "line,trigger,<channel>,...": the header of pcid score's CSV.
+void PrintScoreHeader(const std::vector<eval::ChannelId>& channels) {
+  std::cout << "line,trigger";
+  for (eval::ChannelId id : channels) {
+    if (id != eval::ChannelId::kTrigger) std::cout << "," << eval::Info(id).name;
+  }
+  std::cout << "\n";
+}
+
 int ScoreMain(const std::vector<std::string>& args) {
   po::options_description opts(
       "pcid score --model FILE [--input FILE | -]\n\n"
@@ -312,11 +321,7 @@ int ScoreMain(const std::vector<std::string>& args) {
     if (!file) throw std::runtime_error(input + ": cannot open input");
     in = &file;
   }
-  std::cout << "line,trigger";
-  for (eval::ChannelId id : channels) {
-    if (id != eval::ChannelId::kTrigger) std::cout << "," << eval::Info(id).name;
-  }
-  std::cout << "\n";
+  PrintScoreHeader(channels);
   std::string line;
   std::int64_t line_no = 0;
   int bad = 0;

@@ -232,6 +232,20 @@ void ReadConsistency(const json& j, ConsistencyModel& c) {
   c.tolerance = j.at("tolerance").get<std::vector<double>>();
 }
 
+// d_sim's section; a tolerance is null for a group the layout lacks (NaN).
+void ReadPhysics(const json& p, PhysicsModel& physics) {
+  physics.enabled = p.at("enabled").get<bool>();
+  physics.off_reason = p.value("off_reason", "");
+  const json& tol = p.at("tolerance");
+  if (!tol.is_array() || tol.size() != 3) {
+    throw std::invalid_argument("physics.tolerance: three numbers or nulls");
+  }
+  for (std::size_t g = 0; g < 3; ++g) {
+    physics.tolerance[g] =
+        tol[g].is_null() ? std::numeric_limits<double>::quiet_NaN() : tol[g].get<double>();
+  }
+}
+
 ModelSet FromJson(const json& j) {
   if (!j.is_object() || j.value("format", "") != "pcid-model") {
     throw std::invalid_argument("not a pcid model file (no \"format\": \"pcid-model\")");
@@ -282,19 +296,7 @@ ModelSet FromJson(const json& j) {
     Field("variable_horizon", [&] { ReadConsistency(j.at("variable_horizon"), m.consistency); });
   }
   if (version >= 4) {  // older files: no d_sim
-    Field("physics", [&] {
-      const json& p = j.at("physics");
-      m.physics.enabled = p.at("enabled").get<bool>();
-      m.physics.off_reason = p.value("off_reason", "");
-      const json& tol = p.at("tolerance");  // null: a group the layout lacks (NaN)
-      if (!tol.is_array() || tol.size() != 3) {
-        throw std::invalid_argument("physics.tolerance: three numbers or nulls");
-      }
-      for (std::size_t g = 0; g < 3; ++g) {
-        m.physics.tolerance[g] =
-            tol[g].is_null() ? std::numeric_limits<double>::quiet_NaN() : tol[g].get<double>();
-      }
-    });
+    Field("physics", [&] { ReadPhysics(j.at("physics"), m.physics); });
   }
   Field("channels", [&] {
     m.lambda = j.at("channels").at("lambda").get<double>();

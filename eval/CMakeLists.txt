@@ -1,6 +1,7 @@
-# eval/ in four layers, each a library with one-way dependencies (see README, "Layout"):
+# eval/ in five layers, each a library with one-way dependencies (see README, "Layout"):
 #   data      readers and the simulator          (no pcid library but stats' generators)
-#   monitor   windows, channels, online scoring  (predictor models, Eigen, JSON)
+#   physics   PushT on Chipmunk2D                (nothing of pcid)
+#   monitor   windows, channels, online scoring  (predictor models, physics, Eigen, JSON)
 #   protocol  the run's stages and writers       (data, monitor, predictors, stats, db)
 #   app       config files and the pcid CLI      (protocol, reports, TOML, Boost)
 configure_file(pcid_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/pcid_version.h @ONLY)

@@ -743,7 +743,8 @@ void PrintReplaySummary(const std::vector<eval::EpisodeReplay>& replays) {
 
 int ReplayMain(const std::vector<std::string>& args) {
   po::options_description opts(
-      "pcid replay --data PATH [--db FILE] [--config FILE]\n\n"
+      "pcid replay --data PATH [--db FILE] [--config FILE] [--initial "
+      "first_frame|reset_seed|auto]\n\n"
       "Replays every recorded episode in pcid's PushT physics (Chipmunk2D, set up as the\n"
       "environment that recorded the demonstrations): the first recorded state is set, the\n"
       "recorded commands are executed, and every frame is compared with the recording. The\n"
@@ -755,7 +756,7 @@ int ReplayMain(const std::vector<std::string>& args) {
       "  sqlite3 replay.sqlite \"SELECT quantity, MAX(max_deviation) FROM replay_deviations\n"
       "                          GROUP BY quantity\"\n\nOptions");
   std::string data, db_path = "results.sqlite", config_path, initial = "first_frame";
-  opts.add_options()("help,h", "show this help")("data", po::value(&data)->required(),
+  opts.add_options()("help,h", "show this help")("data", po::value(&data),
                                                  "a .zarr, .csv or .hdf5 data set")(
       "db", po::value(&db_path), "results database (default results.sqlite)")(
       "config", po::value(&config_path), "TOML configuration whose [data] keys are used")(
@@ -765,6 +766,7 @@ int ReplayMain(const std::vector<std::string>& args) {
       "recorder began each episode), or auto (reset_seed where it reproduces the first frame)");
   po::variables_map vm;
   if (!ParseOptions(args, opts, vm)) return 0;
+  if (data.empty()) throw po::error("--data is required: the recorded PushT episodes to replay");
   eval::LoadOptions load;
   if (!config_path.empty()) {
     load = eval::LoadConfigFile(config_path).load;

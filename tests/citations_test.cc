@@ -75,8 +75,9 @@ TEST(Citations, EveryCitationInTheProjectIsTheSources) {
        ++it) {
     const fs::path& p = it->path();
     const std::string name = p.filename().string();
-    if (it->is_directory() &&
-        (name.rfind("build", 0) == 0 || name == ".git" || name == "fixtures" || name == "corpus")) {
+    // Hidden directories (.git, .venv-gym's installed packages) and build trees are not pcid's.
+    if (it->is_directory() && (name.rfind("build", 0) == 0 || name.rfind(".", 0) == 0 ||
+                               name == "fixtures" || name == "corpus")) {
       it.disable_recursion_pending();
       continue;
     }

@@ -373,12 +373,13 @@ void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, co
   CalibrationValues values;
   std::vector<WindowScores> scores =
       ScoreWindows(shared, pending, o.num_threads, io.progress, values);
-  SimulationSummary simulation;
+  SimulationContext simulation;
   const std::vector<std::size_t> drawn = DrawnWindows(pending);
   std::vector<Eigen::MatrixXd> simulated, simulated_predicted;
   if (models.physics.enabled) {
     Progress(io, "simulate windows", 0, 1);
-    simulation = SimulateWindows(p, o.physics, pending, o.num_threads, scores, drawn, &simulated);
+    simulation = PrepareSimulation(p, o.physics, o.num_threads);
+    SimulateWindows(simulation, pending, o.num_threads, scores, drawn, &simulated);
     Progress(io, "simulate windows", 1, 1);
   }
   const Calibration c = Calibrate(o, models, pending, values, scores);
@@ -392,7 +393,7 @@ void ScoreStage(const RunOptions& o, const PreparedData& p, ModelSet& models, co
       ScoreCalibrated(std::make_shared<const ModelSet>(models), rollouts.predicted, o.num_threads);
   const std::vector<std::size_t> drawn_predicted = DrawnWindows(rollouts.predicted);
   if (models.physics.enabled) {  // the audit with physics: the forecasts against the simulation
-    SimulateWindows(p, o.physics, rollouts.predicted, o.num_threads, predicted, drawn_predicted,
+    SimulateWindows(simulation, rollouts.predicted, o.num_threads, predicted, drawn_predicted,
                     &simulated_predicted);
     for (WindowScores& s : predicted) SetSimulationReference(models.physics.tolerance, s);
   }

@@ -16,12 +16,6 @@ namespace {
 
 constexpr std::int64_t kChunk = 32;  // windows per parallel task
 
-// Where each raw episode's table comes from.
-struct EpisodeStart {
-  physics::InitialState start = physics::InitialState::kFirstFrame;  // d_z = 5
-  Eigen::MatrixXd pusher;  // d_z = 2: frames x 4, the carried pusher's x, y, v_x, v_y
-};
-
 Eigen::MatrixXd CarryPusher(const Episode& e) {
   physics::PushTEnv env;
   env.Reset(TablePose(e.z.row(0)));
@@ -89,26 +83,36 @@ std::vector<std::size_t> DrawnWindows(const std::vector<PendingWindow>& windows)
   return out;
 }
 
-SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions& options,
-                                  const std::vector<PendingWindow>& windows, int threads,
-                                  std::vector<WindowScores>& scores,
-                                  const std::vector<std::size_t>& drawn,
-                                  std::vector<Eigen::MatrixXd>* simulated) {
+SimulationContext PrepareSimulation(const PreparedData& data, const PhysicsOptions& options,
+                                    int threads) {
+  SimulationContext c;
+  c.data = &data;
+  c.starts = EpisodeStarts(data, *physics::ParseInitialState(options.initial_state), threads);
+  for (std::size_t i = 0; i < data.raw.size(); ++i) {
+    c.index[data.raw[i].id] = i;
+    c.seeded_episodes += data.raw[i].z.cols() == physics::kStateDim &&
+                         c.starts[i].start == physics::InitialState::kResetSeed;
+  }
+  return c;
+}
+
+void SimulateWindows(const SimulationContext& context, const std::vector<PendingWindow>& windows,
+                     int threads, std::vector<WindowScores>& scores,
+                     const std::vector<std::size_t>& drawn,
+                     std::vector<Eigen::MatrixXd>* simulated) {
   if (simulated) simulated->assign(drawn.size(), Eigen::MatrixXd());
-  const physics::InitialState mode = *physics::ParseInitialState(options.initial_state);
-  const std::vector<EpisodeStart> starts = EpisodeStarts(data, mode, threads);
-  std::map<std::int64_t, std::size_t> index;
-  for (std::size_t i = 0; i < data.raw.size(); ++i) index[data.raw[i].id] = i;
+  const PreparedData& data = *context.data;
   const auto n = static_cast<std::int64_t>(windows.size());
   ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
     ThrowIfInterrupted();
     for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
       const Window& w = windows[std::size_t(i)].window;
-      const auto it = index.find(w.episode);
-      if (it == index.end()) {
+      const auto it = context.index.find(w.episode);
+      if (it == context.index.end()) {
         throw std::logic_error("d_sim: window of unknown episode " + std::to_string(w.episode));
       }
-      physics::PushTEnv env = TableAtStart(data.raw[it->second], starts[it->second], w.start);
+      physics::PushTEnv env =
+          TableAtStart(data.raw[it->second], context.starts[it->second], w.start);
       const auto slot = std::lower_bound(drawn.begin(), drawn.end(), std::size_t(i));
       const bool keep = simulated && slot != drawn.end() && *slot == std::size_t(i);
       scores[std::size_t(i)].sim_deviation = SimulateAndCompare(
@@ -116,13 +120,6 @@ SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions
           keep ? &(*simulated)[std::size_t(slot - drawn.begin())] : nullptr);
     }
   });
-  SimulationSummary summary;
-  summary.episodes = static_cast<std::int64_t>(starts.size());
-  for (std::size_t i = 0; i < starts.size(); ++i) {
-    summary.seeded_episodes +=
-        data.raw[i].z.cols() == 5 && starts[i].start == physics::InitialState::kResetSeed;
-  }
-  return summary;
 }
 
 }  // namespace pcid::eval

@@ -12,28 +12,39 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <vector>
 
 #include "eval/monitor/channels.h"
+#include "eval/physics/replay.h"
 #include "eval/protocol/options.h"
 #include "eval/protocol/prepare.h"
 #include "eval/protocol/sampling.h"
 
 namespace pcid::eval {
 
-struct SimulationSummary {
-  std::int64_t seeded_episodes = 0;  // episodes started from their reset seed (d_z = 5)
-  std::int64_t episodes = 0;
+// Where each episode's table comes from, worked out once per run: with d_z = 2 the pusher carried
+// along the episode (position and velocity at every frame), with d_z = 5 the resolved start.
+struct EpisodeStart {
+  physics::InitialState start = physics::InitialState::kFirstFrame;
+  Eigen::MatrixXd pusher;  // d_z = 2: frames x 4, the carried pusher's x, y, v_x, v_y
 };
+struct SimulationContext {
+  const PreparedData* data = nullptr;
+  std::vector<EpisodeStart> starts;           // per data->raw episode
+  std::map<std::int64_t, std::size_t> index;  // episode id -> position in data->raw
+  std::int64_t seeded_episodes = 0;           // d_z = 5 episodes started from their reset seed
+};
+SimulationContext PrepareSimulation(const PreparedData& data, const PhysicsOptions& options,
+                                    int threads);
 
 // Fills scores[i].sim_deviation for every window, in parallel (rows do not depend on `threads`);
 // with `drawn`, keeps the simulated states ((K + 1) x 5, data units) of the windows it lists
 // (DrawnWindows), in its order, in `simulated`.
-SimulationSummary SimulateWindows(const PreparedData& data, const PhysicsOptions& options,
-                                  const std::vector<PendingWindow>& windows, int threads,
-                                  std::vector<WindowScores>& scores,
-                                  const std::vector<std::size_t>& drawn = {},
-                                  std::vector<Eigen::MatrixXd>* simulated = nullptr);
+void SimulateWindows(const SimulationContext& context, const std::vector<PendingWindow>& windows,
+                     int threads, std::vector<WindowScores>& scores,
+                     const std::vector<std::size_t>& drawn = {},
+                     std::vector<Eigen::MatrixXd>* simulated = nullptr);
 
 // The windows whose simulation a run stores for the report's pictures: the first nominal window,
 // and the first perturbed window of each family at its largest rho; for predicted windows (the

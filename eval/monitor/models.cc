@@ -295,9 +295,8 @@ ModelSet FromJson(const json& j) {
     Field("limits", [&] { ReadLimits(j.at("limits"), m.limits); });
     Field("variable_horizon", [&] { ReadConsistency(j.at("variable_horizon"), m.consistency); });
   }
-  if (version >= 4) {  // older files: no d_sim
-    Field("physics", [&] { ReadPhysics(j.at("physics"), m.physics); });
-  }
+  // Versions 1 to 3: no d_sim.
+  if (version >= 4) Field("physics", [&] { ReadPhysics(j.at("physics"), m.physics); });
   Field("channels", [&] {
     m.lambda = j.at("channels").at("lambda").get<double>();
     m.c_sr = j.at("channels").at("c_sr").get<double>();

@@ -824,6 +824,16 @@ KeyboardInterrupt
 
 The GIL is released during the run.)doc";
 
+// "<pcid.Monitor d_z=2 d_a=2 K=32 H=4 members=5 plant=on>"
+std::string MonitorRepr(const PyMonitor& p) {
+  const pe::ProposalShape& s = p.monitor().shape();
+  return "<pcid.Monitor d_z=" + std::to_string(s.state_dim) +
+         " d_a=" + std::to_string(s.command_dim) + " K=" + std::to_string(s.horizon) +
+         " H=" + std::to_string(s.history) +
+         " members=" + std::to_string(p.models().ensemble.size()) +
+         " plant=" + (p.models().plant.enabled ? "on" : "off") + ">";
+}
+
 // The Monitor class: load, shape and channel properties, score, score_batch, copies.
 void BindMonitor(py::module_& m) {
   py::class_<PyMonitor>(m, "Monitor", R"doc(A loaded model set that scores proposals online.
@@ -879,14 +889,7 @@ message naming the file and the field, or for d_consist=False with a d_consist t
       .def(
           "__deepcopy__", [](const PyMonitor& p, py::handle) { return PyMonitor(p.monitor()); },
           py::arg("memo"))
-      .def("__repr__", [](const PyMonitor& p) {
-        const pe::ProposalShape& s = p.monitor().shape();
-        return "<pcid.Monitor d_z=" + std::to_string(s.state_dim) +
-               " d_a=" + std::to_string(s.command_dim) + " K=" + std::to_string(s.horizon) +
-               " H=" + std::to_string(s.history) +
-               " members=" + std::to_string(p.models().ensemble.size()) +
-               " plant=" + (p.models().plant.enabled ? "on" : "off") + ">";
-      });
+      .def("__repr__", &MonitorRepr);
 }
 
 // The module's functions: run, config_text, default_config, simulate, catalogue.

@@ -11,6 +11,18 @@ using Eigen::Map;
 using Eigen::MatrixXd;
 
 namespace {
+
+// Eigen sizes GEMM's blocks from the processor's cache sizes, read at run time, and the blocking
+// fixes the order in which a product's terms are summed: one fit on two processors with different
+// caches would differ in its last bits, and so would every row after it. pcid plans every product
+// with the same sizes wherever it runs -- a 32 KiB L1, a 256 KiB L2 and an 8 MiB L3 -- so that the
+// same config and seed give the same rows on every machine. This runs when the library loads,
+// before any product.
+[[maybe_unused]] const bool kBlockingPinned = [] {
+  Eigen::setCpuCacheSizes(32 * 1024, 256 * 1024, 8 * 1024 * 1024);
+  return true;
+}();
+
 constexpr Eigen::Index kSmallBatch = 64;
 constexpr Eigen::Index kSmallWeights = 128 * 128;
 

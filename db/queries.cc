@@ -121,7 +121,7 @@ std::vector<ChannelRow> RunChannels(Database& db, std::int64_t run_id) {
 }
 
 std::optional<double> Metric(Database& db, std::int64_t run_id, const std::string& channel,
-                             const std::string& subset, const std::string& metric) {
+                             const std::string& subset, std::string_view metric) {
   Statement st = db.Prepare(
       "SELECT value FROM metrics WHERE run_id = ? AND channel = ? AND subset = ? AND metric = ?");
   st.Bind(1, run_id).Bind(2, channel).Bind(3, subset).Bind(4, metric);

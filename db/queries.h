@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "db/database.h"
@@ -42,7 +43,7 @@ std::vector<ChannelRow> RunChannels(Database& db, std::int64_t run_id);
 
 // One stored metric or parameter, or nullopt.
 std::optional<double> Metric(Database& db, std::int64_t run_id, const std::string& channel,
-                             const std::string& subset, const std::string& metric);
+                             const std::string& subset, std::string_view metric);
 std::optional<double> Param(Database& db, std::int64_t run_id, const std::string& name);
 std::optional<std::string> TextParam(Database& db, std::int64_t run_id, const std::string& name);
 

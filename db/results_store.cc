@@ -158,8 +158,7 @@ void ResultsStore::InsertScore(std::int64_t window_id, const std::string& channe
 }
 
 void ResultsStore::InsertMetric(std::int64_t run_id, const std::string& channel,
-                                const std::string& subset, const std::string& metric,
-                                double value) {
+                                const std::string& subset, std::string_view metric, double value) {
   prepared_->metric.Bind(1, run_id).Bind(2, channel).Bind(3, subset).Bind(4, metric).Bind(5, value);
   prepared_->metric.Run();
 }

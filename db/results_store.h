@@ -8,6 +8,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "db/database.h"
@@ -134,7 +135,7 @@ class ResultsStore {
   std::int64_t InsertWindow(const WindowRow& row);
   void InsertScore(std::int64_t window_id, const std::string& channel, double value);
   void InsertMetric(std::int64_t run_id, const std::string& channel, const std::string& subset,
-                    const std::string& metric, double value);
+                    std::string_view metric, double value);
   void InsertFit(const FitRow& fit);
   void InsertFittedModel(std::int64_t run_id, const FittedModelRow& row);
   void InsertRollout(std::int64_t run_id, const std::string& predictor, std::int64_t window_id,

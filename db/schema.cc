@@ -10,24 +10,6 @@
 
 namespace pcid::db {
 
-std::string FamilySubset(std::string_view family) {
-  return std::string(subset::kFamilyPrefix) + std::string(family);
-}
-
-std::string CellSubset(std::string_view family, double rho) {
-  return std::string(subset::kCellPrefix) + std::string(family) + ":" + ShortestDouble(rho);
-}
-
-std::string PredictedSubset(std::string_view source) {
-  return std::string(subset::kPredictedPrefix) + std::string(source);
-}
-
-std::string ShortestDouble(double v) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
-
 namespace {
 
 // The tables of schema version 2. `windows` and `rollouts` are also what a version 1 file's

@@ -25,8 +25,9 @@ std::string F(double v, const char* fmt = "%.4f") {
 }
 
 double PooledMetric(db::Database& db, std::int64_t run, const std::string& ch,
-                    const std::string& metric) {
-  return db::Metric(db, run, ch, std::string(db::subset::kPooled), metric).value_or(std::nan(""));
+                    std::string_view metric) {
+  return db::Metric(db, run, ch, std::string(db::subset::kPooled), std::string(metric))
+      .value_or(std::nan(""));
 }
 
 std::vector<std::string> ScoreChannels(db::Database& db, std::int64_t run) {
@@ -152,8 +153,8 @@ std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs_
         << " | " << run.finished_at << " |\n";
     if (run.protocol == db::protocol::kRerun) rerun.push_back(r);
   }
-  for (const char* metric : {"auc", "ap"}) {
-    out << "\n## Pooled " << (std::string(metric) == "auc" ? "ROC AUC" : "AP")
+  for (const std::string_view metric : {db::metric::kAuc, db::metric::kAp}) {
+    out << "\n## Pooled " << (metric == db::metric::kAuc ? "ROC AUC" : "AP")
         << " by run, with the spread across runs\n\n| channel |";
     for (std::int64_t r : runs) out << " run " << r << " |";
     out << " mean | std (n-1) | min | max |\n|---|";

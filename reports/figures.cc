@@ -337,10 +337,10 @@ Figure PhysicsAuditBars(db::Database& db, const RunFacts& facts) {
 }
 
 std::vector<Figure> BuildFigures(db::Database& db, const RunFacts& facts) {
-  const double tau = db::Param(db, facts.run_id, "tau").value_or(1.0);
+  const double tau = db::Param(db, facts.run_id, std::string(db::param::kTau)).value_or(1.0);
   std::vector<Figure> out = {Distributions(db, facts, tau), Detection(db, facts), Roc(db, facts),
                              RolloutBars(db, facts), AuditBars(db, facts)};
-  if (db::Param(db, facts.run_id, "sim_tol_pusher")) {
+  if (db::Param(db, facts.run_id, std::string(db::param::kSimTolPusher))) {
     out.push_back(PhysicsAuditBars(db, facts));
     out.push_back(TablePictures(db, facts));
   }

@@ -139,8 +139,10 @@ Summary Summarize(db::Database& db, const std::string& name, const std::vector<s
   const std::string pooled(db::subset::kPooled);
   for (std::int64_t run : runs) {
     for (const std::string& ch : channels) {
-      s.auc[ch].push_back(db::Metric(db, run, ch, pooled, "auc").value_or(NAN));
-      s.ap[ch].push_back(db::Metric(db, run, ch, pooled, "ap").value_or(NAN));
+      s.auc[ch].push_back(
+          db::Metric(db, run, ch, pooled, std::string(db::metric::kAuc)).value_or(NAN));
+      s.ap[ch].push_back(
+          db::Metric(db, run, ch, pooled, std::string(db::metric::kAp)).value_or(NAN));
     }
     for (const Finding& f : Findings()) {
       s.diff_runs[f.a + "-" + f.b].push_back(s.auc[f.a].back() - s.auc[f.b].back());

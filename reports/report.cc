@@ -30,8 +30,9 @@ std::string Fixed(double v, int digits) {
 }
 
 Cell Stored(db::Database& db, const RunFacts& f, const std::string& ch, const std::string& subset,
-            const std::string& metric, std::string_view method = db::method::kClusterBootstrap) {
-  const db::IntervalValue v = db::Interval(db, f.run_id, ch, subset, metric, std::string(method));
+            std::string_view metric, std::string_view method = db::method::kClusterBootstrap) {
+  const db::IntervalValue v =
+      db::Interval(db, f.run_id, ch, subset, std::string(metric), std::string(method));
   return Cell::Estimate(v.estimate, v.lower, v.upper);
 }
 
@@ -60,13 +61,14 @@ Table DetectionTable(db::Database& db, const RunFacts& f) {
   for (const auto& [metric, header] : kOperatingPointColumns) t.header.push_back(header);
   const std::string pooled(db::subset::kPooled);
   for (const db::ChannelRow& c : Scores(f)) {
-    std::vector<Cell> row = {Cell::Text(c.label),
-                             Stored(db, f, c.channel, pooled, "auc"),
-                             Stored(db, f, c.channel, pooled, "ap"),
-                             Stored(db, f, c.channel, pooled, "auc", db::method::kDeLong),
-                             Stored(db, f, c.channel, pooled, "auc", db::method::kBca),
-                             c.paper_auc ? Cell::Number(*c.paper_auc) : Cell::Text("-"),
-                             c.paper_ap ? Cell::Number(*c.paper_ap) : Cell::Text("-")};
+    std::vector<Cell> row = {
+        Cell::Text(c.label),
+        Stored(db, f, c.channel, pooled, db::metric::kAuc),
+        Stored(db, f, c.channel, pooled, db::metric::kAp),
+        Stored(db, f, c.channel, pooled, db::metric::kAuc, db::method::kDeLong),
+        Stored(db, f, c.channel, pooled, db::metric::kAuc, db::method::kBca),
+        c.paper_auc ? Cell::Number(*c.paper_auc) : Cell::Text("-"),
+        c.paper_ap ? Cell::Number(*c.paper_ap) : Cell::Text("-")};
     for (const auto& [metric, header] : kOperatingPointColumns) {
       row.push_back(Stored(db, f, c.channel, pooled, std::string(metric)));
     }
@@ -144,8 +146,9 @@ Table PairedTable(db::Database& db, const RunFacts& f) {
     Cell pv = Cell::Number(p.p_value);
     pv.digits = -1;  // scientific
     t.rows.push_back({Cell::Text(p.channel_a + " - " + p.channel_b),
-                      Stored(db, f, name, pooled, "auc"), Stored(db, f, name, pooled, "ap"),
-                      Stored(db, f, name, pooled, "auc", db::method::kDeLong), pv});
+                      Stored(db, f, name, pooled, db::metric::kAuc),
+                      Stored(db, f, name, pooled, db::metric::kAp),
+                      Stored(db, f, name, pooled, db::metric::kAuc, db::method::kDeLong), pv});
   }
   return t;
 }
@@ -186,7 +189,8 @@ Table GroupRolloutTable(db::Database& db, const RunFacts& f) {
   for (const std::string p : {"ensemble", "history", "direct", "variable_horizon"}) {
     std::vector<Cell> row = {Cell::Text(p)};
     for (const char* g : {"pusher", "block", "angle"}) {
-      const std::optional<double> v = db::Param(db, f.run_id, "rollout_rmse_mean_" + p + "_" + g);
+      const std::optional<double> v =
+          db::Param(db, f.run_id, std::string(db::param::kRolloutRmseMeanPrefix) + p + "_" + g);
       row.push_back(v ? Cell::Number(*v, -1) : Cell::Text("-"));
     }
     t.rows.push_back(row);
@@ -205,7 +209,7 @@ Table FamilyTable(db::Database& db, const RunFacts& f) {
   for (const db::ChannelRow& c : Scores(f)) {
     std::vector<Cell> row = {Cell::Text(c.channel)};
     for (const auto& fam : f.families) {
-      row.push_back(Stored(db, f, c.channel, db::FamilySubset(fam), "auc"));
+      row.push_back(Stored(db, f, c.channel, db::FamilySubset(fam), db::metric::kAuc));
     }
     t.rows.push_back(std::move(row));
   }
@@ -229,8 +233,9 @@ Table CellTable(db::Database& db, const RunFacts& f) {
 }
 
 Table TriggerTable(db::Database& db, const RunFacts& f) {
-  const double B = db::Param(db, f.run_id, "tau_B").value_or(std::nan(""));
-  const double level = db::Param(db, f.run_id, "trigger_level").value_or(std::nan(""));
+  const double B = db::Param(db, f.run_id, std::string(db::param::kTauB)).value_or(std::nan(""));
+  const double level =
+      db::Param(db, f.run_id, std::string(db::param::kTriggerLevel)).value_or(std::nan(""));
   Table t{"trigger",
           "Trigger operating point",
           {"Quantity", "Value"},
@@ -242,9 +247,11 @@ Table TriggerTable(db::Database& db, const RunFacts& f) {
   const std::string nominal(db::subset::kNominal), pooled(db::subset::kPooled);
   t.rows.push_back({Cell::Text("score"), Cell::Text(f.trigger_score)});
   t.rows.push_back(
-      {Cell::Text("tau"), Cell::Number(db::Param(db, f.run_id, "tau").value_or(NAN), 4)});
+      {Cell::Text("tau"),
+       Cell::Number(db::Param(db, f.run_id, std::string(db::param::kTau)).value_or(NAN), 4)});
   t.rows.push_back(
-      {Cell::Text("k"), Cell::Number(db::Param(db, f.run_id, "tau_k").value_or(NAN), 0)});
+      {Cell::Text("k"),
+       Cell::Number(db::Param(db, f.run_id, std::string(db::param::kTauK)).value_or(NAN), 0)});
   t.rows.push_back({Cell::Text("B"), Cell::Number(B, 0)});
   t.rows.push_back({Cell::Text("false-alarm rate (nominal test rows)"),
                     Stored(db, f, "trigger", nominal, "rate")});
@@ -274,7 +281,7 @@ Table PlantTable(db::Database& db, const RunFacts& f) {
           {"Quantity", "Value"},
           {},
           "Standard errors from Ceres' covariance scaled by the residual variance."};
-  if (const auto off = db::TextParam(db, f.run_id, "plant_off_reason")) {
+  if (const auto off = db::TextParam(db, f.run_id, std::string(db::param::kPlantOffReason))) {
     t.rows.push_back({Cell::Text("plant channel"), Cell::Text("off: " + *off)});
     return t;
   }
@@ -360,15 +367,15 @@ Table AuditTable(db::Database& db, const RunFacts& f) {
         continue;
       }
       const std::string above(db::metric::kAboveTau);
-      t.rows.push_back({Cell::Text(source), Cell::Text(c.channel),
-                        Cell::Number(db::Param(db, f.run_id, "tau_" + c.channel).value_or(NAN), -1),
-                        Stored(db, f, c.channel, subset, above),
-                        Stored(db, f, c.channel, nominal, above),
-                        Cell::Number(metric(c.channel, subset, db::metric::kMedian), -1),
-                        Cell::Number(metric(c.channel, nominal, db::metric::kMedian), -1),
-                        Cell::Number(metric(c.channel, subset, db::metric::kQ95), -1),
-                        Cell::Number(metric(c.channel, nominal, db::metric::kQ95), -1),
-                        Cell::Number(metric(c.channel, subset, db::metric::kRows), 0)});
+      t.rows.push_back(
+          {Cell::Text(source), Cell::Text(c.channel),
+           Cell::Number(db::Param(db, f.run_id, db::param::Tau(c.channel)).value_or(NAN), -1),
+           Stored(db, f, c.channel, subset, above), Stored(db, f, c.channel, nominal, above),
+           Cell::Number(metric(c.channel, subset, db::metric::kMedian), -1),
+           Cell::Number(metric(c.channel, nominal, db::metric::kMedian), -1),
+           Cell::Number(metric(c.channel, subset, db::metric::kQ95), -1),
+           Cell::Number(metric(c.channel, nominal, db::metric::kQ95), -1),
+           Cell::Number(metric(c.channel, subset, db::metric::kRows), 0)});
     }
   }
   return t;
@@ -392,10 +399,11 @@ Table PhysicsAuditTable(db::Database& db, const RunFacts& f) {
               "under the simulator's physics. It does not establish that the real system's "
               "physics equals the simulator's, or task failure."};
   const std::string nominal(db::subset::kNominal), realisable(db::metric::kRealisable);
-  const std::pair<const char*, const char*> groups[] = {{"d_sim", "sim_tol_pusher"},
-                                                        {"d_sim_pusher", "sim_tol_pusher"},
-                                                        {"d_sim_block", "sim_tol_block"},
-                                                        {"d_sim_angle", "sim_tol_angle"}};
+  const std::pair<const char*, const char*> groups[] = {
+      {"d_sim", db::param::kSimTolPusher.data()},
+      {"d_sim_pusher", db::param::kSimTolPusher.data()},
+      {"d_sim_block", db::param::kSimTolBlock.data()},
+      {"d_sim_angle", db::param::kSimTolAngle.data()}};
   for (const std::string& source : AuditSources(db, f)) {
     const std::string subset = db::PredictedSubset(source);
     for (const auto& [channel, tol] : groups) {
@@ -438,17 +446,22 @@ RunFacts ReadRunFacts(db::Database& db, std::int64_t run_id) {
   f.run_id = ResolveRun(db, run_id);
   f.run = *db::ReadRun(db, f.run_id);
   f.channels = db::RunChannels(db, f.run_id);
-  f.trigger_score = db::TextParam(db, f.run_id, "trigger_score").value_or("d_max");
-  f.horizon = static_cast<int>(db::Param(db, f.run_id, "horizon").value_or(32));
-  f.state_dim = static_cast<int>(db::Param(db, f.run_id, "state_dim").value_or(2));
+  f.trigger_score =
+      db::TextParam(db, f.run_id, std::string(db::param::kTriggerScore)).value_or("d_max");
+  f.horizon =
+      static_cast<int>(db::Param(db, f.run_id, std::string(db::param::kHorizon)).value_or(32));
+  f.state_dim =
+      static_cast<int>(db::Param(db, f.run_id, std::string(db::param::kStateDim)).value_or(2));
   const std::string pooled(db::subset::kPooled);
-  f.prevalence = db::Metric(db, f.run_id, "d_rms", pooled, "prevalence").value_or(std::nan(""));
+  f.prevalence = db::Metric(db, f.run_id, "d_rms", pooled, std::string(db::metric::kPrevalence))
+                     .value_or(std::nan(""));
   f.positives =
       static_cast<std::int64_t>(db::Metric(db, f.run_id, "d_rms", pooled, "n_pos").value_or(0));
   f.negatives =
       static_cast<std::int64_t>(db::Metric(db, f.run_id, "d_rms", pooled, "n_neg").value_or(0));
-  const db::IntervalValue iv = db::Interval(db, f.run_id, "d_rms", pooled, "auc",
-                                            std::string(db::method::kClusterBootstrap));
+  const db::IntervalValue iv =
+      db::Interval(db, f.run_id, "d_rms", pooled, std::string(db::metric::kAuc),
+                   std::string(db::method::kClusterBootstrap));
   f.level = iv.level;
   f.replicates = iv.replicates;
   f.interval_phrase = Fixed(100 * f.level, 0) +
@@ -475,10 +488,11 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
   rep.tables = {DetectionTable(db, f), SemanticsTable(f),  PairedTable(db, f),
                 RolloutTable(db, f),   FamilyTable(db, f), CellTable(db, f),
                 TriggerTable(db, f),   PlantTable(db, f),  AuditTable(db, f)};
-  if (db::Param(db, f.run_id, "rollout_rmse_mean_ensemble_pusher")) {
+  if (db::Param(db, f.run_id, std::string(db::param::kRolloutRmseMeanPrefix) + "ensemble_pusher")) {
     rep.tables.push_back(GroupRolloutTable(db, f));
   }
-  if (db::Param(db, f.run_id, "sim_tol_pusher")) rep.tables.push_back(PhysicsAuditTable(db, f));
+  if (db::Param(db, f.run_id, std::string(db::param::kSimTolPusher)))
+    rep.tables.push_back(PhysicsAuditTable(db, f));
   if (figures) rep.figures = BuildFigures(db, f);
   return rep;
 }

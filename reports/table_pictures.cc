@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "db/queries.h"
+#include "db/vocabulary.h"
 
 namespace pcid::reports {
 namespace {
@@ -57,12 +58,14 @@ struct Panel {
 
 // windows.states are standardized (eq. 4): back to data units with the run's stored statistics.
 void RestoreStates(db::Database& db, std::int64_t run_id, Rows& rows) {
-  const double eps = db::Param(db, run_id, "epsilon").value_or(0.0);
+  const double eps = db::Param(db, run_id, std::string(db::param::kEpsilon)).value_or(0.0);
   for (std::vector<double>& r : rows) {
     for (std::size_t j = 0; j < r.size(); ++j) {
       const std::string i = std::to_string(j);
-      r[j] = r[j] * (db::Param(db, run_id, "z_std_" + i).value_or(1.0) + eps) +
-             db::Param(db, run_id, "z_mean_" + i).value_or(0.0);
+      r[j] =
+          r[j] * (db::Param(db, run_id, std::string(db::param::kStateStdPrefix) + i).value_or(1.0) +
+                  eps) +
+          db::Param(db, run_id, std::string(db::param::kStateMeanPrefix) + i).value_or(0.0);
     }
   }
 }

@@ -101,13 +101,13 @@ class IntervalRows {
   IntervalRows(db::ResultsStore& store, std::int64_t run, const IntervalWriterOptions& o)
       : store_(store), run_(run), o_(o) {}
 
-  void Put(const std::string& channel, const std::string& subset, const std::string& metric,
+  void Put(const std::string& channel, const std::string& subset, std::string_view metric,
            std::string_view method, double estimate, const stats::Interval& iv) {
     db::IntervalRow row;
     row.run_id = run_;
     row.channel = channel;
     row.subset = subset;
-    row.metric = metric;
+    row.metric = std::string(metric);
     row.method = std::string(method);
     row.level = o_.level;
     if (std::isfinite(estimate)) row.estimate = estimate;
@@ -214,16 +214,18 @@ void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
     const std::string& ch = rows.channels[k];
     const auto& [p, n] = s.split.at(ch);
     const double a = stats::RocAuc(p, n), b = stats::AveragePrecision(p, n);
-    out.Put(ch, subset, "auc", db::method::kClusterBootstrap, a,
+    out.Put(ch, subset, db::metric::kAuc, db::method::kClusterBootstrap, a,
             stats::PercentileInterval(s.auc[k], level));
-    out.Put(ch, subset, "ap", db::method::kClusterBootstrap, b,
+    out.Put(ch, subset, db::metric::kAp, db::method::kClusterBootstrap, b,
             stats::PercentileInterval(s.ap[k], level));
     std::vector<double> jack_auc, jack_ap;
     stats::ClusterJackknife(s.ranked[k], jack_auc, jack_ap);
-    out.Put(ch, subset, "auc", db::method::kBca, a,
+    out.Put(ch, subset, db::metric::kAuc, db::method::kBca, a,
             stats::BcaInterval(s.auc[k], a, jack_auc, level));
-    out.Put(ch, subset, "ap", db::method::kBca, b, stats::BcaInterval(s.ap[k], b, jack_ap, level));
-    out.Put(ch, subset, "auc", db::method::kDeLong, a, stats::DeLong(p, n, level).interval);
+    out.Put(ch, subset, db::metric::kAp, db::method::kBca, b,
+            stats::BcaInterval(s.ap[k], b, jack_ap, level));
+    out.Put(ch, subset, db::metric::kAuc, db::method::kDeLong, a,
+            stats::DeLong(p, n, level).interval);
     WriteOperatingPointIntervals(ch, subset, s, k, out);
   }
 }
@@ -244,11 +246,11 @@ void WritePairedDifferences(const std::string& subset, const SubsetScores& s, In
       for (std::size_t r = 0; r < R; ++r) diff[r] = reps[ka][r] - reps[kb][r];
       const double est = m == 0 ? stats::RocAuc(pa, na) - stats::RocAuc(pb, nb)
                                 : stats::AveragePrecision(pa, na) - stats::AveragePrecision(pb, nb);
-      out.Put(name, subset, m == 0 ? "auc" : "ap", db::method::kClusterBootstrap, est,
-              stats::PercentileInterval(diff, level));
+      out.Put(name, subset, m == 0 ? db::metric::kAuc : db::metric::kAp,
+              db::method::kClusterBootstrap, est, stats::PercentileInterval(diff, level));
     }
     const stats::PairedDeLongResult t = stats::PairedDeLong(pa, na, pb, nb, level);
-    out.Put(name, subset, "auc", db::method::kDeLong, t.difference, t.interval);
+    out.Put(name, subset, db::metric::kAuc, db::method::kDeLong, t.difference, t.interval);
     out.PutPairedTest({out.run(), ca, cb, subset, std::string(db::method::kDeLong), t.auc_a,
                        t.auc_b, t.difference, t.variance, t.z, t.p_value});
   }
@@ -341,7 +343,7 @@ void WriteAuditIntervals(db::ResultsStore& store, std::int64_t run_id, IntervalR
   for (const std::string& channel : store.Channels(run_id)) {
     const std::optional<ChannelId> id = ChannelByName(channel);
     const bool binary = id && Info(*id).binary;
-    const std::optional<double> tau = store.Param(run_id, "tau_" + channel);
+    const std::optional<double> tau = store.Param(run_id, db::param::Tau(channel));
     if (!binary && !tau) continue;
     std::map<std::string, ClusterCounts> counts;
     for (const db::ScoreRow& r : store.Scores(run_id, channel, roles)) {

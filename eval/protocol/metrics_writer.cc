@@ -34,13 +34,14 @@ void WriteSubset(db::ResultsStore& store, std::int64_t run_id, const std::string
   const double np = static_cast<double>(positives.size());
   const double nn = static_cast<double>(negatives.size());
   const double ap = stats::AveragePrecision(positives, negatives);
-  store.InsertMetric(run_id, channel, subset, "auc", stats::RocAuc(positives, negatives));
-  store.InsertMetric(run_id, channel, subset, "ap", ap);
-  store.InsertMetric(run_id, channel, subset, "n_pos", np);
-  store.InsertMetric(run_id, channel, subset, "n_neg", nn);
-  store.InsertMetric(run_id, channel, subset, "prevalence", np / (np + nn));
+  store.InsertMetric(run_id, channel, subset, db::metric::kAuc,
+                     stats::RocAuc(positives, negatives));
+  store.InsertMetric(run_id, channel, subset, db::metric::kAp, ap);
+  store.InsertMetric(run_id, channel, subset, db::metric::kPositives, np);
+  store.InsertMetric(run_id, channel, subset, db::metric::kNegatives, nn);
+  store.InsertMetric(run_id, channel, subset, db::metric::kPrevalence, np / (np + nn));
   if (IsBinary(channel)) {  // detection rate on this subset's positives
-    store.InsertMetric(run_id, channel, subset, "rate", Sum(positives) / np);
+    store.InsertMetric(run_id, channel, subset, db::metric::kRate, Sum(positives) / np);
   }
   // The operating-point metrics (stats/metrics.h: ROC points at tie groups, no interpolation).
   Put(store, run_id, channel, subset, db::metric::kFprAt95Tpr,
@@ -80,11 +81,11 @@ void WriteAuditMetrics(db::ResultsStore& store, std::int64_t run_id) {
     const std::map<std::string, std::vector<double>> groups = AuditGroups(store, run_id, channel);
     if (groups.size() < 2) continue;  // no predicted windows (or no nominal ones)
     const bool binary = IsBinary(channel);
-    const std::optional<double> tau = store.Param(run_id, "tau_" + channel);
+    const std::optional<double> tau = store.Param(run_id, db::param::Tau(channel));
     for (const auto& [subset, v] : groups) {
       if (binary) {
         if (subset != db::subset::kNominal)
-          store.InsertMetric(run_id, channel, subset, "rate", Sum(v) / double(v.size()));
+          store.InsertMetric(run_id, channel, subset, db::metric::kRate, Sum(v) / double(v.size()));
         continue;
       }
       if (IsSimulation(channel)) {
@@ -126,7 +127,7 @@ void WriteMetrics(db::ResultsStore& store, std::int64_t run_id) {
       WriteSubset(store, run_id, channel, subset, positives, negatives);
     }
     if (IsBinary(channel) && !negatives.empty()) {  // false-alarm rate on nominal test rows
-      store.InsertMetric(run_id, channel, std::string(db::subset::kNominal), "rate",
+      store.InsertMetric(run_id, channel, std::string(db::subset::kNominal), db::metric::kRate,
                          Sum(negatives) / double(negatives.size()));
     }
   }

@@ -73,15 +73,15 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
   const Standardizer& s = p.standardizer;
   for (Eigen::Index k = 0; k < s.z_mean.size(); ++k) {
     const std::string i = std::to_string(k);
-    store.SetParam(run, "z_mean_" + i, s.z_mean[k]);
-    store.SetParam(run, "z_std_" + i, s.z_std[k]);
+    store.SetParam(run, std::string(db::param::kStateMeanPrefix) + i, s.z_mean[k]);
+    store.SetParam(run, std::string(db::param::kStateStdPrefix) + i, s.z_std[k]);
   }
   for (Eigen::Index k = 0; k < s.a_mean.size(); ++k) {
     const std::string i = std::to_string(k);
     store.SetParam(run, "a_mean_" + i, s.a_mean[k]);
     store.SetParam(run, "a_std_" + i, s.a_std[k]);
   }
-  store.SetParam(run, "epsilon", s.epsilon);
+  store.SetParam(run, std::string(db::param::kEpsilon), s.epsilon);
   for (int k = 0; k < 3; ++k) store.SetParam(run, "c_z" + std::to_string(k + 1), p.scales.cz[k]);
   for (int k = 0; k < 2; ++k) store.SetParam(run, "c_a" + std::to_string(k + 1), p.scales.ca[k]);
   store.SetParam(run, "eta_pair", p.scales.eta);
@@ -91,9 +91,9 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
   store.SetParam(run, "episodes_train", static_cast<double>(p.train.size()));
   store.SetParam(run, "episodes_calibration", static_cast<double>(p.calibration.size()));
   store.SetParam(run, "episodes_test", static_cast<double>(p.test.size()));
-  store.SetParam(run, "horizon", p.shape.horizon);
+  store.SetParam(run, std::string(db::param::kHorizon), p.shape.horizon);
   if (p.shape != ProposalShape{2, 2, 32, 4}) {  // PushT's shape is implied; others are recorded
-    store.SetParam(run, "state_dim", p.shape.state_dim);
+    store.SetParam(run, std::string(db::param::kStateDim), p.shape.state_dim);
     store.SetParam(run, "command_dim", p.shape.command_dim);
     store.SetParam(run, "history", p.shape.history);
   }
@@ -106,7 +106,7 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
       {"compat_rerun_delay_start", &o.compat.rerun_delay_start}};
   for (const auto& [name, value] : compat) store.SetTextParam(run, name, *value);
   const std::string off = PlantOffReason(p.shape, o.plant);
-  if (!off.empty()) store.SetTextParam(run, "plant_off_reason", off);
+  if (!off.empty()) store.SetTextParam(run, std::string(db::param::kPlantOffReason), off);
   const std::string physics_off = PhysicsOffReason(p.shape, o.physics);
   if (!physics_off.empty()) store.SetTextParam(run, "physics_off_reason", physics_off);
   for (std::size_t i = 0; i < data.episodes.size(); ++i) {
@@ -227,8 +227,7 @@ db::WindowRow ToRow(std::int64_t run, const Window& w, std::string_view role) {
 }
 
 // run_params names of d_sim's tolerances tol_g (pusher px, block px, block rad).
-constexpr std::array<std::string_view, 3> kSimToleranceNames = {"sim_tol_pusher", "sim_tol_block",
-                                                                "sim_tol_angle"};
+constexpr const std::array<std::string_view, 3>& kSimToleranceNames = db::kSimTolerances;
 
 // run_params name of split (h, k)'s tolerance eps_{h,k}.
 std::string ConsistencyParam(const ConsistencySplit& s) {
@@ -287,9 +286,10 @@ void WriteGroupRollouts(const RunIo& io, const ModelSet& models,
                              .squaredNorm() /
                          double(cols.second * K));
       }
-      io.store.SetParam(
-          io.run_id, "rollout_rmse_mean_" + std::string(PredictorName(predictors[k])) + "_" + name,
-          sum / double(windows.size()));
+      io.store.SetParam(io.run_id,
+                        std::string(db::param::kRolloutRmseMeanPrefix) +
+                            std::string(PredictorName(predictors[k])) + "_" + name,
+                        sum / double(windows.size()));
     }
   }
 }
@@ -308,8 +308,8 @@ void WriteRollouts(const RunIo& io, const ModelSet& models,
     const std::string name(PredictorName(p));
     const db::RolloutSummary r = db::RolloutStats(io.store.db(), io.run_id, name);
     if (r.count > 1) {
-      io.store.SetParam(io.run_id, "rollout_rmse_mean_" + name, r.mean);
-      io.store.SetParam(io.run_id, "rollout_rmse_std_" + name, r.std);
+      io.store.SetParam(io.run_id, std::string(db::param::kRolloutRmseMeanPrefix) + name, r.mean);
+      io.store.SetParam(io.run_id, std::string(db::param::kRolloutRmseStdPrefix) + name, r.std);
     }
   }
 }
@@ -317,18 +317,19 @@ void WriteRollouts(const RunIo& io, const ModelSet& models,
 void WriteCalibration(const RunIo& io, const ModelSet& models, const Calibration& c,
                       double trigger_level) {
   db::ResultsStore& store = io.store;
-  store.SetParam(io.run_id, "c_sr", c.c_sr);
-  store.SetParam(io.run_id, "tau_k", static_cast<double>(c.k));
-  store.SetParam(io.run_id, "tau_B", static_cast<double>(c.B));
-  store.SetParam(io.run_id, "trigger_level", trigger_level);
+  store.SetParam(io.run_id, std::string(db::param::kCSr), c.c_sr);
+  store.SetParam(io.run_id, std::string(db::param::kTauK), static_cast<double>(c.k));
+  store.SetParam(io.run_id, std::string(db::param::kTauB), static_cast<double>(c.B));
+  store.SetParam(io.run_id, std::string(db::param::kTriggerLevel), trigger_level);
   for (const auto& [ch, value] : c.tau) {
     const std::string name(Info(ch).name);
-    store.SetParam(io.run_id, "tau_" + name, value);
-    store.SetParam(io.run_id, "tau_k_" + name, static_cast<double>(c.k));
-    store.SetParam(io.run_id, "tau_B_" + name, static_cast<double>(c.B));
+    store.SetParam(io.run_id, db::param::Tau(name), value);
+    store.SetParam(io.run_id, db::param::TauK(name), static_cast<double>(c.k));
+    store.SetParam(io.run_id, db::param::TauB(name), static_cast<double>(c.B));
   }
-  store.SetParam(io.run_id, "tau", c.tau.at(*ChannelByName(models.trigger_score)));
-  store.SetTextParam(io.run_id, "trigger_score", models.trigger_score);
+  store.SetParam(io.run_id, std::string(db::param::kTau),
+                 c.tau.at(*ChannelByName(models.trigger_score)));
+  store.SetTextParam(io.run_id, std::string(db::param::kTriggerScore), models.trigger_score);
   for (std::size_t q = 0; q < c.consistency.size(); ++q) {
     store.SetParam(io.run_id, ConsistencyParam(models.consistency.splits[q]), c.consistency[q]);
   }
@@ -341,8 +342,8 @@ void WriteCalibration(const RunIo& io, const ModelSet& models, const Calibration
 
 // The calibration a committed score stage stored, back into the model set.
 void ReadCalibration(const RunIo& io, ModelSet& models) {
-  models.c_sr = *io.store.Param(io.run_id, "c_sr");
-  models.tau = *io.store.Param(io.run_id, "tau");
+  models.c_sr = *io.store.Param(io.run_id, std::string(db::param::kCSr));
+  models.tau = *io.store.Param(io.run_id, std::string(db::param::kTau));
   for (std::size_t g = 0; g < kSimToleranceNames.size(); ++g) {
     const std::optional<double> t = io.store.Param(io.run_id, std::string(kSimToleranceNames[g]));
     if (t) models.physics.tolerance[g] = *t;

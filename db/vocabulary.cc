@@ -1,0 +1,41 @@
+#include "db/vocabulary.h"
+
+#include <charconv>
+
+namespace pcid::db {
+
+std::string FamilySubset(std::string_view family) {
+  return std::string(subset::kFamilyPrefix) + std::string(family);
+}
+
+std::string CellSubset(std::string_view family, double rho) {
+  return std::string(subset::kCellPrefix) + std::string(family) + ":" + ShortestDouble(rho);
+}
+
+std::string PredictedSubset(std::string_view source) {
+  return std::string(subset::kPredictedPrefix) + std::string(source);
+}
+
+std::string ShortestDouble(double v) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+namespace param {
+namespace {
+
+std::string Joined(std::string_view prefix, std::string_view channel) {
+  std::string out(prefix);
+  out.append(channel);
+  return out;
+}
+
+}  // namespace
+
+std::string Tau(std::string_view channel) { return Joined("tau_", channel); }
+std::string TauK(std::string_view channel) { return Joined("tau_k_", channel); }
+std::string TauB(std::string_view channel) { return Joined("tau_B_", channel); }
+
+}  // namespace param
+}  // namespace pcid::db

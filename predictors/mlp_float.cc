@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "stats/parallel.h"
+
 namespace pcid::predictors {
 
 using Eigen::Index;
@@ -44,11 +46,9 @@ bool FloatLeastSquares::Evaluate(const double* theta, double* cost_out, double* 
   };
   if (num_threads_ == 1 || batches == 1) {
     work(0);
-  } else {
-    std::vector<std::thread> pool;
-    for (int th = 1; th < num_threads_; ++th) pool.emplace_back(work, th);
-    work(0);
-    for (std::thread& th : pool) th.join();
+  } else {  // task t: every num_threads_-th batch from t, in workspace t
+    stats::ParallelFor(num_threads_, num_threads_,
+                       [&](std::int64_t t) { work(static_cast<int>(t)); });
   }
   Map<const Eigen::VectorXd> th(theta, P);
   double cost = 0.5 * l2_ * th.squaredNorm();

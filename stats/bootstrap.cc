@@ -7,8 +7,8 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
+#include "stats/parallel.h"
 #include "stats/random.h"
 
 namespace pcid::stats {
@@ -199,11 +199,9 @@ void RunBootstrap(std::span<const RankedScores* const> channels, const Bootstrap
       }
     }
   };
+  // One task per thread, each taking blocks of replicates until none is left.
   const int threads = std::max(1, o.num_threads);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  ParallelFor(threads, threads, [&](std::int64_t) { worker(); });
 }
 
 }  // namespace

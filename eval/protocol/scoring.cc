@@ -7,8 +7,8 @@
 #include "db/schema.h"
 #include "eval/monitor/simulation.h"
 #include "eval/protocol/interrupt.h"
-#include "eval/protocol/parallel.h"
 #include "stats/metrics.h"
+#include "stats/parallel.h"
 
 namespace pcid::eval {
 namespace {
@@ -60,7 +60,7 @@ std::vector<WindowScores> ScoreWindows(const std::shared_ptr<const ModelSet>& mo
   std::vector<WindowScores> scores(windows.size());
   std::atomic<std::int64_t> scored{0};
   std::mutex progress_mutex;  // progress lines come from worker threads
-  ParallelFor((total + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
+  stats::ParallelFor((total + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
     ThrowIfInterrupted();
     ChannelScorer scorer(models);
     const std::int64_t end = std::min(total, (c + 1) * kChunk);
@@ -80,7 +80,7 @@ std::vector<WindowScores> ScoreCalibrated(const std::shared_ptr<const ModelSet>&
                                           const std::vector<PendingWindow>& windows, int threads) {
   const auto total = static_cast<std::int64_t>(windows.size());
   std::vector<WindowScores> scores(windows.size());
-  ParallelFor((total + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
+  stats::ParallelFor((total + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
     ThrowIfInterrupted();
     ChannelScorer scorer(models);
     for (std::int64_t i = c * kChunk; i < std::min(total, (c + 1) * kChunk); ++i) {
@@ -159,7 +159,7 @@ RolloutResults EvaluateRollouts(const std::shared_ptr<const ModelSet>& models,
   RolloutResults out;
   out.errors.resize(windows.size());
   out.predicted.resize(windows.size() * predictors.size());
-  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
+  stats::ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
     RolloutEvaluator ev(models);
     for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
       const RolloutWindow& rw = windows[std::size_t(i)];

@@ -9,7 +9,7 @@
 #include "eval/monitor/simulation.h"
 #include "eval/physics/replay.h"
 #include "eval/protocol/interrupt.h"
-#include "eval/protocol/parallel.h"
+#include "stats/parallel.h"
 
 namespace pcid::eval {
 namespace {
@@ -30,7 +30,7 @@ Eigen::MatrixXd CarryPusher(const Episode& e) {
 std::vector<EpisodeStart> EpisodeStarts(const PreparedData& data, physics::InitialState mode,
                                         int threads) {
   std::vector<EpisodeStart> out(data.raw.size());
-  ParallelFor(static_cast<std::int64_t>(data.raw.size()), threads, [&](std::int64_t i) {
+  stats::ParallelFor(static_cast<std::int64_t>(data.raw.size()), threads, [&](std::int64_t i) {
     const Episode& e = data.raw[std::size_t(i)];
     if (e.z.cols() == 2) {
       out[std::size_t(i)].pusher = CarryPusher(e);
@@ -103,7 +103,7 @@ void SimulateWindows(const SimulationContext& context, const std::vector<Pending
   if (simulated) simulated->assign(drawn.size(), Eigen::MatrixXd());
   const PreparedData& data = *context.data;
   const auto n = static_cast<std::int64_t>(windows.size());
-  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
+  stats::ParallelFor((n + kChunk - 1) / kChunk, threads, [&](std::int64_t c) {
     ThrowIfInterrupted();
     for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
       const Window& w = windows[std::size_t(i)].window;

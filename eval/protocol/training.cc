@@ -5,9 +5,9 @@
 
 #include "eval/monitor/rollout.h"
 #include "eval/protocol/interrupt.h"
-#include "eval/protocol/parallel.h"
 #include "eval/protocol/simulation_scoring.h"
 #include "predictors/causal_fit.h"
+#include "stats/parallel.h"
 #include "stats/random.h"
 
 namespace pcid::eval {
@@ -268,7 +268,7 @@ TrainingResult TrainModels(const RunOptions& o, const PreparedData& data, const 
   // Slots: the networks in task order, then the plant.
   const auto n_tasks = static_cast<std::int64_t>(tasks.size()) + (m.plant.enabled ? 1 : 0);
   std::vector<std::optional<FitRecord>> records(static_cast<std::size_t>(n_tasks));
-  ParallelFor(n_tasks, o.num_threads, [&](std::int64_t slot) {
+  stats::ParallelFor(n_tasks, o.num_threads, [&](std::int64_t slot) {
     const auto i = static_cast<std::size_t>(slot);
     if (i == tasks.size()) {
       records[i] = FitPlantStage(o, data, static_cast<int>(slot), progress, result);

@@ -5,7 +5,7 @@
 #   pusht_targets.sh       the default run on real PushT, checked against the issue targets
 if(benchmark_FOUND)
   add_executable(online_scoring_bench online_scoring_bench.cc)
-  target_link_libraries(online_scoring_bench PRIVATE pcid_app benchmark::benchmark pcid_warnings)
+  target_link_libraries(online_scoring_bench PRIVATE pcid_runner benchmark::benchmark pcid_warnings)
   # PushT physics: control steps per second (target: >= 100,000 on one core).
   add_executable(physics_bench physics_bench.cc)
   target_link_libraries(physics_bench PRIVATE pcid_physics pcid_data benchmark::benchmark

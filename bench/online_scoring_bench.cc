@@ -18,8 +18,8 @@
 #include <iostream>
 #include <sstream>
 
-#include "eval/app/run_command.h"
 #include "eval/monitor/monitor.h"
+#include "eval/runner/run_lifecycle.h"
 #include "stats/random.h"
 
 namespace {

@@ -20,7 +20,7 @@ set(pcid_fuzz_targets zarr csv hdf5 config model proposal)
 set(pcid_fuzz_libs_zarr pcid_data)
 set(pcid_fuzz_libs_csv pcid_data)
 set(pcid_fuzz_libs_hdf5 pcid_data HDF5::HDF5)  # the target counts open HDF5 objects
-set(pcid_fuzz_libs_config pcid_app)
+set(pcid_fuzz_libs_config pcid_config)
 set(pcid_fuzz_libs_model pcid_monitor)
 set(pcid_fuzz_libs_proposal pcid_monitor)
 

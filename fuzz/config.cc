@@ -1,4 +1,4 @@
-// Fuzz target for the TOML run configuration (eval/app/config.h).
+// Fuzz target for the TOML run configuration (eval/config/config.h).
 //
 // Input: TOML text, parsed with ParseConfig. A configuration that parses is written back with
 // ToToml and parsed again, and must come back equal (config.h promises
@@ -7,7 +7,7 @@
 // Normal outcomes: a Config, or ConfigError. Anything else (another exception type, a crash, a
 // sanitizer report, a failed round trip) is a finding. toml++ is Debian's shared library, so the
 // fuzzer sees coverage only in pcid's code, not inside the TOML parser.
-#include "eval/app/config.h"
+#include "eval/config/config.h"
 
 #include <cstddef>
 #include <cstdint>

@@ -25,7 +25,7 @@ pybind11_add_module(_pcid MODULE NO_EXTRAS pcid_module.cc physics_binding.cc)
 if(NOT CMAKE_BUILD_TYPE MATCHES "^(Debug|RelWithDebInfo)$")
   pybind11_strip(_pcid)
 endif()
-target_link_libraries(_pcid PRIVATE pcid_app pcid_physics tomlplusplus::tomlplusplus
+target_link_libraries(_pcid PRIVATE pcid_runner pcid_physics tomlplusplus::tomlplusplus
                                     Threads::Threads pcid_warnings)
 set_target_properties(_pcid PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PCID_PYTHON_PACKAGE_DIR})
 

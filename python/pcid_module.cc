@@ -35,16 +35,17 @@
 #include <utility>
 #include <vector>
 
-#include "eval/app/config.h"
-#include "eval/app/run_command.h"
+#include "eval/config/config.h"
 #include "eval/data/dataset.h"
 #include "eval/data/simulator.h"
 #include "eval/monitor/channel_catalogue.h"
 #include "eval/monitor/channels.h"
 #include "eval/monitor/monitor.h"
 #include "eval/protocol/interrupt.h"
+#include "eval/runner/run_lifecycle.h"
 #include "pcid_version.h"
 #include "python/physics_binding.h"
+#include "stats/parallel.h"
 
 namespace py = pybind11;
 namespace pe = pcid::eval;
@@ -365,18 +366,7 @@ class PyMonitor {
     };
     {
       py::gil_scoped_release release;
-      std::vector<std::thread> pool;
-      std::vector<std::int64_t> inline_chunks;
-      for (std::int64_t w = 1; w < workers; ++w) {
-        try {
-          pool.emplace_back(work, w);
-        } catch (const std::system_error&) {
-          inline_chunks.push_back(w);  // no thread to be had: this thread does that chunk too
-        }
-      }
-      work(0);
-      for (std::int64_t w : inline_chunks) work(w);
-      for (std::thread& t : pool) t.join();
+      pcid::stats::ParallelFor(workers, static_cast<int>(workers), work);
     }
     std::size_t worst = 0;
     for (std::size_t t = 1; t < bad_index.size(); ++t) {
@@ -529,33 +519,27 @@ void EmitToml(py::handle v, const std::string& key, Sink&& sink) {
   sink(std::move(arr));
 }
 
-// Sets `dotted` ("protocol.windows_per_cell", "seed") in `root`; a dict value sets each of its
-// keys under `dotted`.
-void ApplyOverride(toml::table& root, const std::string& dotted, py::handle value) {
+// Appends `value` to `out` as (dotted key, TOML text) pairs: a scalar or a list as one pair, a
+// dict as one pair per entry, its keys under `dotted`.
+void AddOverride(const std::string& dotted, py::handle value, pe::ConfigOverrides& out) {
   if (PyDict_Check(value.ptr())) {
     for (auto [k, v] : py::reinterpret_borrow<py::dict>(value)) {
       if (!PyUnicode_Check(k.ptr())) ThrowValue("overrides: " + dotted + ": keys must be str");
-      ApplyOverride(root, dotted + "." + k.cast<std::string>(), v);
+      AddOverride(dotted + "." + k.cast<std::string>(), v, out);
     }
     return;
   }
   if (value.is_none()) ThrowValue("overrides: " + dotted + ": None is not a config value");
-  toml::table* table = &root;
-  std::size_t pos = 0;
-  for (std::size_t dot; (dot = dotted.find('.', pos)) != std::string::npos; pos = dot + 1) {
-    const std::string part = dotted.substr(pos, dot - pos);
-    if (part.empty()) ThrowValue("overrides: '" + dotted + "': empty key part");
-    if (!table->get(part)) table->insert_or_assign(part, toml::table{});
-    toml::node* node = table->get(part);
-    table = node->as_table();
-    if (!table) {
-      ThrowValue("config error: overrides: " + dotted + ": '" + part + "' is not a section");
+  std::ostringstream text;
+  EmitToml(value, dotted, [&](auto&& x) {
+    using T = std::decay_t<decltype(x)>;
+    if constexpr (std::is_same_v<T, toml::array>) {
+      text << x;
+    } else {
+      text << toml::value<T>(std::forward<decltype(x)>(x));
     }
-  }
-  const std::string name = dotted.substr(pos);
-  if (name.empty()) ThrowValue("overrides: '" + dotted + "': empty key part");
-  EmitToml(value, dotted,
-           [&](auto&& x) { table->insert_or_assign(name, std::forward<decltype(x)>(x)); });
+  });
+  out.emplace_back(dotted, text.str());
 }
 
 // The CLI's `pcid run` options: a config file (or the built-in default), then `overrides`
@@ -575,7 +559,7 @@ pe::Config MakeConfig(py::handle config, py::handle data, py::handle db, py::han
     }
     c = pe::LoadConfigFile(path);
   }
-  std::vector<std::pair<std::string, py::object>> edits;
+  pe::ConfigOverrides edits;
   if (!overrides.is_none()) {
     if (!PyDict_Check(overrides.ptr())) {
       ThrowValue("overrides must be a dict of dotted keys to values, e.g. {\"seed\": 3}");
@@ -585,29 +569,18 @@ pe::Config MakeConfig(py::handle config, py::handle data, py::handle db, py::han
         ThrowValue("overrides: keys must be str, not " +
                    py::str(k.get_type().attr("__name__")).cast<std::string>());
       }
-      edits.emplace_back(k.cast<std::string>(), py::reinterpret_borrow<py::object>(v));
+      AddOverride(k.cast<std::string>(), v, edits);
     }
   }
-  auto named = [&](const char* key, py::handle v, bool path) {
-    if (v.is_none()) return;
-    edits.emplace_back(key, path ? py::str(PathText(v)) : py::reinterpret_borrow<py::object>(v));
+  const auto named = [&](const char* key, py::handle v, bool path) {
+    if (!v.is_none()) AddOverride(key, path ? py::str(PathText(v)) : v, edits);
   };
   named("data.path", data, true);
   named("db", db, true);
   named("seed", seed, false);
   named("protocol.name", protocol, false);
   if (edits.empty()) return c;
-  toml::table root;
-  try {
-    root = toml::parse(pe::ToToml(c));
-  } catch (const toml::parse_error& e) {
-    throw std::runtime_error(std::string("cannot re-read the configuration: ") +
-                             std::string(e.description()));
-  }
-  for (const auto& [key, value] : edits) ApplyOverride(root, key, value);
-  std::ostringstream text;
-  text << root;
-  return pe::ParseConfig(text.str(), "pcid.run arguments");
+  return pe::ApplyOverrides(c, edits, "pcid.run arguments");
 }
 
 std::int64_t Run(py::handle config, py::handle data, py::handle db, py::handle seed,

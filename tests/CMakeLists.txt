@@ -6,7 +6,7 @@ set(PCID_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/pusht")
 
 function(pcid_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE pcid_app pcid_reports PkgConfig::BLOSC GTest::gtest_main
+  target_link_libraries(${name} PRIVATE pcid_runner pcid_reports PkgConfig::BLOSC GTest::gtest_main
                                         pcid_warnings)
   target_compile_definitions(${name} PRIVATE PCID_TEST_DATA_DIR="${PCID_TEST_DATA_DIR}"
                                              PCID_BINARY="$<TARGET_FILE:pcid>"

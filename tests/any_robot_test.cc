@@ -30,8 +30,8 @@
 
 #include "db/dump.h"
 #include "db/results_store.h"
-#include "eval/app/run_command.h"
 #include "eval/data/simulator.h"
+#include "eval/runner/run_lifecycle.h"
 #include "tests/test_util.h"
 
 namespace pcid::eval {

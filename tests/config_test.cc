@@ -1,11 +1,11 @@
-#include "eval/app/config.h"
+#include "eval/config/config.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <fstream>
 
-#include "eval/app/run_command.h"
+#include "eval/runner/run_lifecycle.h"
 #include "stats/random.h"
 
 namespace pcid::eval {

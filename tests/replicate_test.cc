@@ -1,7 +1,7 @@
 // `pcid replicate`: the hypotheses file is validated before anything runs, every (hypothesis,
 // seed) becomes one labelled run with the hypothesis' switches in its stored parameters, a study
 // continues where it stopped, and the replication report's numbers are the database's.
-#include "eval/app/replicate.h"
+#include "eval/runner/replicate.h"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +10,8 @@
 #include "db/queries.h"
 #include "db/results_store.h"
 #include "db/schema.h"
-#include "eval/app/config.h"
-#include "eval/app/run_command.h"
+#include "eval/config/config.h"
+#include "eval/runner/run_lifecycle.h"
 #include "reports/replication.h"
 #include "tests/test_util.h"
 

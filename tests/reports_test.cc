@@ -8,7 +8,8 @@
 #include <set>
 #include <sstream>
 
-#include "eval/app/run_command.h"
+#include "eval/runner/run_lifecycle.h"
+#include "eval/runner/run_list.h"
 #include "reports/compare.h"
 #include "reports/report.h"
 #include "stats/metrics.h"
@@ -343,7 +344,7 @@ TEST(Compare, SeedRunsMatchSingleRunsAndSpreadIsTheirs) {
   eval::Config c = Fast(dir + "/seeds.sqlite");
   c.protocol.name = "rerun";
   std::ostringstream log;
-  const std::vector<std::int64_t> ids = eval::ExecuteSeedRuns(c, 4, 5, log);
+  const std::vector<std::int64_t> ids = eval::ExecuteInThreads(eval::SeedRuns(c, {4, 5}), log);
   ASSERT_EQ(ids.size(), 2u);
   eval::Config single = Fast(dir + "/single.sqlite");
   single.protocol.name = "rerun";

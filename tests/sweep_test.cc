@@ -4,7 +4,7 @@
 // report read a merged database as a local one; merging twice adds nothing; a corrupt shard or
 // a failure mid-merge leaves the output unchanged; a task killed mid-run is shown failed and run
 // again alone completes with the rows of an uninterrupted run.
-#include "eval/app/sweep.h"
+#include "eval/runner/sweep.h"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -25,9 +25,10 @@
 #include "db/queries.h"
 #include "db/results_store.h"
 #include "db/schema.h"
-#include "eval/app/config.h"
-#include "eval/app/run_command.h"
-#include "eval/app/sweep_tasks.h"
+#include "eval/config/config.h"
+#include "eval/config/grammar.h"
+#include "eval/runner/run_lifecycle.h"
+#include "eval/runner/sweep_tasks.h"
 #include "reports/compare.h"
 #include "reports/replication.h"
 #include "tests/test_util.h"
@@ -238,7 +239,7 @@ TEST(SweepFile, MistakesAreNamed) {
             std::string::npos);
   EXPECT_NE(SweepError("[[axis]]\nkey = \"protocol.horizon\"\nvalues = [\"x\"]").find("horizon"),
             std::string::npos);
-  EXPECT_NE(SweepError("seeds = [1, 1]").find("same label '' and seed 1"), std::string::npos)
+  EXPECT_NE(SweepError("seeds = [1, 1]").find("seed 1 appears twice"), std::string::npos)
       << SweepError("seeds = [1, 1]");
   EXPECT_NE(SweepError("seeds = \"4..2\"").find("A..B"), std::string::npos);
   EXPECT_NE(SweepError("[slurm]\ncpus = 2").find("cpus: unknown key"), std::string::npos);

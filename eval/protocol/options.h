@@ -1,8 +1,8 @@
 // The protocol's own options: everything a run needs beyond its data and its database. Each
 // struct documents its defaults (the paper's values, section 4 and appendices A-C) and checks
 // itself with IsValid, so library callers get the same checks as the CLI; the app's TOML config
-// (eval/app/config.h) reads and writes these fields and delegates validation to them. Errors name
-// the config key the field is read from.
+// (eval/config/config.h) reads and writes these fields and delegates validation to them. Errors
+// name the config key the field is read from.
 #pragma once
 
 #include <cstdint>

@@ -62,7 +62,7 @@ def test_config_text_applies_options_like_the_cli():
 
 @pytest.mark.parametrize("overrides, message", [
     ({"protocol.windows_per_cel": 20}, r"config error: .*protocol\.windows_per_cel: unknown key"),
-    ({"no_such_section.key": 1}, r"no_such_section: unknown key"),
+    ({"no_such_section.key": 1}, r"no_such_section\.key: unknown key"),
     ({"seed": -1}, r"seed: must be >= 0"),
     ({"protocol.windows_per_cell": "many"}, r"protocol\.windows_per_cell: expected an integer"),
     ({"protocol.name": "sometimes"}, r"protocol"),

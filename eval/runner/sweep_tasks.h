@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/app/sweep.h"
+#include "eval/runner/sweep.h"
 
 namespace pcid::eval {
 

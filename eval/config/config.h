@@ -33,6 +33,10 @@ struct Config : RunOptions {
   bool operator==(const Config&) const = default;
 };
 
+// The default configuration: configs/pusht.toml as built into the library.
+const char* DefaultConfigText();
+Config DefaultConfig();
+
 // "section.key" of every key, in the order ToToml writes them.
 std::vector<std::string> ConfigKeys();
 

@@ -1,4 +1,4 @@
-#include "eval/app/replicate.h"
+#include "eval/runner/replicate.h"
 
 #include <toml++/toml.h>
 
@@ -10,7 +10,9 @@
 
 #include "db/queries.h"
 #include "db/results_store.h"
-#include "eval/app/run_command.h"
+#include "eval/config/toml_grammar.h"
+#include "eval/runner/run_lifecycle.h"
+#include "eval/runner/run_list.h"
 
 namespace pcid::eval {
 namespace {
@@ -19,17 +21,11 @@ namespace {
   throw ConfigError(where + ": " + what);
 }
 
+// A hypothesis' or the study's seeds: an array of non-negative integers, read by the one
+// seed-list grammar (eval/config/grammar.h); none when absent.
 std::vector<std::uint64_t> Seeds(const toml::node* node, const std::string& where) {
-  std::vector<std::uint64_t> out;
-  if (!node) return out;
-  const toml::array* arr = node->as_array();
-  if (!arr) Fail(where, "seeds: expected an array of integers");
-  for (const toml::node& s : *arr) {
-    const std::optional<std::int64_t> v = s.value<std::int64_t>();
-    if (!v || *v < 0) Fail(where, "seeds: expected non-negative integers");
-    out.push_back(static_cast<std::uint64_t>(*v));
-  }
-  return out;
+  if (!node) return {};
+  return TomlSeedList(*node, where);
 }
 
 // The overrides table of one hypothesis as (dotted key, TOML value text) pairs.
@@ -119,8 +115,7 @@ ReplicationStudy LoadReplicationStudy(const std::string& path, const Config& bas
 std::int64_t RunReplicationStudy(const ReplicationStudy& study, const Config& base,
                                  const std::vector<std::string>& only, std::ostream& log) {
   const auto done = Done(base.db);
-  std::vector<Config> configs;
-  std::vector<std::string> names;
+  RunList runs;
   for (const Hypothesis& h : study.hypotheses) {
     if (!only.empty() && std::find(only.begin(), only.end(), h.name) == only.end()) continue;
     Config start = h.config.empty() ? base : LoadConfigFile(h.config);
@@ -133,14 +128,13 @@ std::int64_t RunReplicationStudy(const ReplicationStudy& study, const Config& ba
       run.seed = seed;
       run.label = h.name;
       run.model_out = "";
-      configs.push_back(run);
-      names.push_back(h.name + " seed " + std::to_string(seed));
+      runs.push_back({h.name + " seed " + std::to_string(seed), run});
     }
   }
-  log << "pcid replicate: " << configs.size() << " runs to make (" << done.size()
+  log << "pcid replicate: " << runs.size() << " runs to make (" << done.size()
       << " already complete in " << base.db << ")\n";
-  ExecuteRuns(configs, names, log);
-  return static_cast<std::int64_t>(configs.size());
+  ExecuteInThreads(runs, log);
+  return static_cast<std::int64_t>(runs.size());
 }
 
 }  // namespace pcid::eval

@@ -1,4 +1,4 @@
-#include "eval/app/sweep.h"
+#include "eval/runner/sweep.h"
 
 #include <toml++/toml.h>
 
@@ -9,8 +9,10 @@
 #include <set>
 #include <sstream>
 
-#include "eval/app/replicate.h"
-#include "eval/app/run_command.h"
+#include "eval/config/grammar.h"
+#include "eval/config/toml_grammar.h"
+#include "eval/runner/replicate.h"
+#include "eval/runner/run_lifecycle.h"
 
 namespace pcid::eval {
 namespace {
@@ -87,32 +89,6 @@ std::vector<std::string> Strings(const toml::node& node, const std::string& wher
   return out;
 }
 
-// An array of non-negative integers, or "A..B".
-std::vector<std::uint64_t> Seeds(const toml::node& node, const std::string& where) {
-  std::vector<std::uint64_t> out;
-  if (const std::optional<std::string> range = node.value<std::string>()) {
-    const std::size_t dots = range->find("..");
-    try {
-      if (dots == std::string::npos) throw std::invalid_argument(*range);
-      const std::uint64_t first = std::stoull(range->substr(0, dots));
-      const std::uint64_t last = std::stoull(range->substr(dots + 2));
-      if (first > last || last - first > 100000) throw std::invalid_argument(*range);
-      for (std::uint64_t s = first; s <= last; ++s) out.push_back(s);
-    } catch (const std::exception&) {
-      Fail(where, "seeds: expected A..B with whole numbers A <= B, not '" + *range + "'");
-    }
-    return out;
-  }
-  const toml::array* arr = node.as_array();
-  if (!arr || arr->empty()) Fail(where, "seeds: expected \"A..B\" or an array of integers");
-  for (const toml::node& s : *arr) {
-    const std::optional<std::int64_t> v = s.value<std::int64_t>();
-    if (!v || *v < 0) Fail(where, "seeds: expected non-negative integers");
-    out.push_back(static_cast<std::uint64_t>(*v));
-  }
-  return out;
-}
-
 std::string Absolute(const std::string& dir, const std::string& path) {
   const fs::path p(path);
   return (p.is_absolute() ? p : fs::absolute(fs::path(dir) / p)).lexically_normal().string();
@@ -175,7 +151,7 @@ Choice ReadVariant(const toml::table& v, const std::string& where, const std::st
   const std::string w = where + ": variant " + c.part;
   c.overrides = OverridesOf(v.get("overrides"), w);
   if (v.contains("config")) c.config = Absolute(dir, String(v, "config", w));
-  if (const toml::node* s = v.get("seeds")) c.seeds = Seeds(*s, w);
+  if (const toml::node* s = v.get("seeds")) c.seeds = TomlSeedList(*s, w);
   return c;
 }
 
@@ -260,7 +236,7 @@ SweepSpec ReadSpec(const toml::table& root, const std::string& path) {
   spec.dir = fs::absolute(path).parent_path().string();
   spec.label = String(root, "label", path);
   ReadBase(root, spec);
-  spec.seeds = root.contains("seeds") ? Seeds(*root.get("seeds"), path)
+  spec.seeds = root.contains("seeds") ? TomlSeedList(*root.get("seeds"), path)
                                       : std::vector<std::uint64_t>{spec.base.seed};
   if (const toml::node* d = root.get("data")) spec.axes.push_back(DataAxis(*d, spec));
   if (const toml::node* p = root.get("protocol")) spec.axes.push_back(ProtocolAxis(*p, spec));
@@ -430,34 +406,6 @@ void PrintPlan(const Sweep& sweep, std::ostream& out) {
     out << "| " << r.index << " | " << (r.label.empty() ? "-" : r.label) << " | " << r.seed << " | "
         << (ov.empty() ? "-" : ov) << " |\n";
   }
-}
-
-std::vector<int> ParseTaskList(const std::string& list, int count) {
-  std::set<int> out;
-  std::istringstream in(list);
-  std::string item;
-  auto number = [&](const std::string& s) {
-    std::size_t used = 0;
-    int v = -1;
-    try {
-      v = std::stoi(s, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != s.size() || v < 0 || v >= count) {
-      throw ConfigError("task list '" + list + "': '" + s + "' is not a task index in [0, " +
-                        std::to_string(count) + ")");
-    }
-    return v;
-  };
-  while (std::getline(in, item, ',')) {
-    const std::size_t dash = item.find('-', 1);
-    const int first = number(item.substr(0, dash));
-    const int last = dash == std::string::npos ? first : number(item.substr(dash + 1));
-    for (int i = first; i <= last; ++i) out.insert(i);
-  }
-  if (out.empty()) throw ConfigError("task list '" + list + "' names no task");
-  return {out.begin(), out.end()};
 }
 
 }  // namespace pcid::eval

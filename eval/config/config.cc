@@ -1,4 +1,4 @@
-#include "eval/app/config.h"
+#include "eval/config/config.h"
 
 #include <ceres/types.h>
 #include <toml++/toml.h>
@@ -9,6 +9,8 @@
 #include <map>
 #include <set>
 #include <sstream>
+
+#include "eval/config/default_config.h"
 
 namespace pcid::eval {
 namespace {
@@ -483,9 +485,12 @@ Config ApplyOverrides(const Config& base, const ConfigOverrides& overrides,
     if (dot != std::string::npos) {
       const std::string section = dotted.substr(0, dot);
       name = dotted.substr(dot + 1);
-      if (!root.contains(section)) Fail(where, dotted, "unknown key");
+      if (section.empty() || name.empty()) Fail(where, dotted, "empty key part");
+      if (!root.contains(section)) {
+        Fail(where, dotted, "unknown key (there is no section [" + section + "])");
+      }
       table = root[section].as_table();
-      if (!table) Fail(where, section, "expected a table [" + section + "]");
+      if (!table) Fail(where, dotted, "'" + section + "' is not a section");
     }
     table->insert_or_assign(name, *parsed.get("value"));
   }
@@ -508,5 +513,9 @@ std::string ToToml(const Config& c) {
   out << root << "\n";
   return out.str();
 }
+
+const char* DefaultConfigText() { return kDefaultConfigToml; }
+
+Config DefaultConfig() { return ParseConfig(kDefaultConfigToml, "configs/pusht.toml (built in)"); }
 
 }  // namespace pcid::eval

@@ -1,4 +1,4 @@
-#include "eval/app/sweep_tasks.h"
+#include "eval/runner/sweep_tasks.h"
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -23,8 +23,8 @@
 #include "db/queries.h"
 #include "db/results_store.h"
 #include "db/schema.h"
-#include "eval/app/run_command.h"
 #include "eval/protocol/interrupt.h"
+#include "eval/runner/run_lifecycle.h"
 
 extern char** environ;
 

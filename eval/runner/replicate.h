@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/app/config.h"
+#include "eval/config/config.h"
 
 namespace pcid::eval {
 

@@ -1,26 +1,8 @@
 // Sweep files: a base config and axes -- data, protocol, any config key, named sets of
 // overrides (or the hypotheses of a replication file), seeds -- expanded into a numbered list of
-// runs, the tasks of `pcid sweep local` and of one Slurm job array (eval/app/sweep_tasks.h).
-//
-//   label = "rho-study"                # prefix of every run's label (optional)
-//   config = "../configs/pusht.toml"   # base config, relative to this file; or an inline [base]
-//                                      # table; neither: the built-in default
-//   seeds = "0..4"                     # or [0, 1, 2]; default: the base config's seed
-//   data = ["simulator", "/data/pusht_cchi_v7_replay.zarr"]   # optional axis
-//   protocol = ["fixed", "rerun"]      # optional axis
-//   [[axis]]                           # one config key (dotted), each value in turn
-//   key = "protocol.windows_per_cell"
-//   values = [100, 175]
-//   [[axis]]                           # named sets of overrides, as in configs/replication.toml
-//   name = "compat"
-//   variants = [{ name = "text" },
-//               { name = "scales", overrides = { "compat.scale_differences" = "concatenated" } }]
-//   [[axis]]                           # the hypotheses of a replication file, as variants
-//   hypotheses = "../configs/replication.toml"
-//   only = ["text", "scales"]          # optional
-//   [slurm]                            # sbatch options (see SlurmOptions)
-//   partition = "cpu"
-//   time = "00:30:00"
+// runs, the tasks of `pcid sweep local` and of one Slurm job array (eval/runner/sweep_tasks.h).
+// The file's format is kSweepFileFormat below: `pcid sweep --help` prints it and docs/sweeps.md
+// quotes it (a test checks the two agree).
 //
 // Order: runs are numbered as nested loops, data outermost, then protocol, then every [[axis]]
 // in file order, seeds innermost (the last one varies fastest). A variant may carry its own
@@ -38,9 +20,34 @@
 #include <utility>
 #include <vector>
 
-#include "eval/app/config.h"
+#include "eval/config/config.h"
 
 namespace pcid::eval {
+
+// A sweep file, key by key (TOML).
+inline constexpr const char* kSweepFileFormat =
+    R"(  label = "rho-study"                 # prefix of every run's label (optional)
+  config = "../configs/pusht.toml"    # base config, relative to the file; or an inline [base]
+  seeds = "0..4"                      # or [0, 1, 2]; default: the base config's seed
+  data = ["simulator", "/data/pusht_cchi_v7_replay.zarr"]     # optional axis
+  protocol = ["fixed", "rerun"]       # optional axis
+  [[axis]]                            # one config key, each value in turn
+  key = "protocol.windows_per_cell"
+  values = [100, 175]
+  [[axis]]                            # named sets of overrides (each may have its own seeds)
+  name = "compat"
+  variants = [{ name = "text" },
+              { name = "scales", overrides = { "compat.scale_differences" = "concatenated" } }]
+  [[axis]]                            # the hypotheses of a replication file, as variants
+  hypotheses = "../configs/replication.toml"
+  only = ["text", "scales"]
+  [slurm]                             # sbatch options; flags of 'pcid sweep slurm' override
+  partition = "cpu"                   # also: account, qos, job_name, requeue, pcid, extra = [...]
+  time = "00:30:00"
+  mem = "2G"
+  cpus_per_task = 2
+  array_limit = 8                     # at most 8 tasks at once
+  scratch = "$TMPDIR"                 # shard on node-local disk, copied into DIR at the end)";
 
 // The sweep file's [slurm] table (flags of `pcid sweep slurm` override it).
 struct SlurmOptions {
@@ -84,9 +91,5 @@ SlurmOptions ParseSlurmOptions(const std::string& text, const std::string& where
 
 // `pcid sweep plan`: the axes, then one line per run: index, label, seed, overrides.
 void PrintPlan(const Sweep& sweep, std::ostream& out);
-
-// "0,3,5-7" -> {0, 3, 5, 6, 7}, each in [0, count); sorted, without repeats. ConfigError
-// otherwise.
-std::vector<int> ParseTaskList(const std::string& list, int count);
 
 }  // namespace pcid::eval

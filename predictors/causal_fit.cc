@@ -7,42 +7,11 @@
 #include <stdexcept>
 
 #include "predictors/mlp_cost.h"
+#include "predictors/solve.h"
 #include "stats/random.h"
 
 namespace pcid::predictors {
 namespace {
-
-class StopCallback : public ceres::IterationCallback {
- public:
-  explicit StopCallback(const IterationFn& fn) : fn_(fn) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    if (fn_ && !fn_(s.iteration, s.cost)) return ceres::SOLVER_ABORT;
-    return ceres::SOLVER_CONTINUE;
-  }
-
- private:
-  const IterationFn& fn_;
-};
-
-template <typename CeresOptions>
-void CommonOptions(const FitOptions& o, StopCallback* callback, CeresOptions& so) {
-  so.max_num_iterations = o.max_iterations;
-  so.function_tolerance = o.function_tolerance;
-  so.gradient_tolerance = o.gradient_tolerance;
-  so.parameter_tolerance = o.parameter_tolerance;
-  so.logging_type = ceres::SILENT;
-  so.minimizer_progress_to_stdout = false;
-  so.callbacks.push_back(callback);
-}
-
-template <typename CeresSummary>
-void Copy(const CeresSummary& s, FitSummary& out) {
-  out.iterations = static_cast<int>(s.iterations.size()) - 1;
-  out.initial_cost = s.initial_cost;
-  out.final_cost = s.final_cost;
-  out.termination = ceres::TerminationTypeToString(s.termination_type);
-  out.message = s.message;
-}
 
 // Each horizon's output block regressed on z~_0 and its first h commands (ridge as FitMlp's).
 void MaskedLinearInit(const Mlp& mlp, const HorizonLayout& s, const Eigen::MatrixXd& x,
@@ -130,6 +99,42 @@ void CheckInputs(const Mlp& mlp, const HorizonLayout& layout, const Eigen::Matri
   }
 }
 
+// A fresh start in the mapped coordinates: weights drawn from `seed`, masked to the horizon-causal
+// pattern, then (linear_init) each horizon's linear block by ridge regression.
+void InitialCausalTheta(const Mlp& mlp, const HorizonLayout& layout, const Eigen::MatrixXd& xf,
+                        const Eigen::MatrixXd& t, const std::vector<std::uint8_t>& mask,
+                        const FitOptions& options, std::uint64_t seed, std::vector<double>& theta) {
+  const int P = mlp.num_parameters();
+  theta.assign(static_cast<std::size_t>(P), 0.0);
+  stats::Rng rng(seed);
+  mlp.Initialize([&] { return rng.Uniform(); }, options.output_init_scale, theta.data());
+  for (int i = 0; i < P; ++i) theta[std::size_t(i)] *= mask[std::size_t(i)];
+  if (options.linear_init) MaskedLinearInit(mlp, layout, xf, t, options.ridge, theta);
+}
+
+// Solves with the masked parameters held at zero (a SubsetManifold over them).
+void SolveMasked(const Mlp& mlp, const Eigen::MatrixXd& xf, const Eigen::MatrixXd& t,
+                 const Eigen::VectorXd& weights, const std::vector<int>& constant,
+                 const FitOptions& options, const IterationFn& on_iteration,
+                 std::vector<double>& theta, FitSummary& summary) {
+  const int P = mlp.num_parameters();
+  if (options.minimizer_type == ceres::TRUST_REGION) {
+    const Eigen::VectorXd sqrt_w =
+        weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
+    ceres::Problem problem;
+    AddBatchResiduals(mlp, xf, t, sqrt_w, options, theta, problem);
+    if (!constant.empty())
+      problem.SetManifold(theta.data(), new ceres::SubsetManifold(P, constant));
+    SolveTrustRegion(options, on_iteration, problem, summary);
+  } else {
+    const ceres::GradientProblem problem(
+        new MlpLeastSquaresFunction(&mlp, &xf, &t, weights.size() ? &weights : nullptr, options.l2,
+                                    options.batch_size),
+        new ceres::SubsetManifold(P, constant));
+    SolveLineSearch(options, on_iteration, problem, theta.data(), summary);
+  }
+}
+
 }  // namespace
 
 FitSummary FitHorizonCausalMlp(const Mlp& mlp, const HorizonLayout& layout,
@@ -139,7 +144,6 @@ FitSummary FitHorizonCausalMlp(const Mlp& mlp, const HorizonLayout& layout,
                                const IterationFn& on_iteration) {
   const auto t0 = std::chrono::steady_clock::now();
   CheckInputs(mlp, layout, x, t, weights, options);
-  const int P = mlp.num_parameters();
   const std::vector<std::uint8_t> mask = HorizonCausalMask(mlp, layout);
   // A fresh fit works on the mapped inputs and folds the map back at the end.
   std::optional<InputMap> map;
@@ -154,53 +158,10 @@ FitSummary FitHorizonCausalMlp(const Mlp& mlp, const HorizonLayout& layout,
       throw std::invalid_argument("FitHorizonCausalMlp: warm start is not horizon-causal");
     }
   } else {
-    theta.assign(static_cast<std::size_t>(P), 0.0);
-    stats::Rng rng(seed);
-    mlp.Initialize([&] { return rng.Uniform(); }, options.output_init_scale, theta.data());
-    for (int i = 0; i < P; ++i) theta[std::size_t(i)] *= mask[std::size_t(i)];
-    if (options.linear_init) MaskedLinearInit(mlp, layout, xf, t, options.ridge, theta);
+    InitialCausalTheta(mlp, layout, xf, t, mask, options, seed, theta);
   }
-  FitSummary summary;
-  summary.minimizer = MinimizerLabel(options);
-  summary.num_parameters = P;
-  summary.num_residuals = t.size();
-  StopCallback callback(on_iteration);
-  const std::vector<int> constant = ConstantIndices(mask);
-  const Eigen::VectorXd sqrt_w =
-      weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
-  if (options.minimizer_type == ceres::TRUST_REGION) {
-    ceres::Problem problem;
-    for (Eigen::Index begin = 0; begin < x.cols(); begin += options.batch_size) {
-      const Eigen::Index m = std::min<Eigen::Index>(options.batch_size, x.cols() - begin);
-      problem.AddResidualBlock(
-          new MlpBatchCost(&mlp, xf.middleCols(begin, m), t.middleCols(begin, m),
-                           weights.size() ? &sqrt_w : nullptr),
-          nullptr, theta.data());
-    }
-    if (options.l2 > 0) problem.AddResidualBlock(new L2Cost(P, options.l2), nullptr, theta.data());
-    if (!constant.empty())
-      problem.SetManifold(theta.data(), new ceres::SubsetManifold(P, constant));
-    ceres::Solver::Options so;
-    so.trust_region_strategy_type = options.trust_region_strategy_type;
-    so.linear_solver_type = options.linear_solver_type;
-    so.num_threads = options.num_threads;
-    CommonOptions(options, &callback, so);
-    ceres::Solver::Summary s;
-    ceres::Solve(so, &problem, &s);
-    Copy(s, summary);
-  } else {
-    ceres::GradientProblem problem(
-        new MlpLeastSquaresFunction(&mlp, &xf, &t, weights.size() ? &weights : nullptr, options.l2,
-                                    options.batch_size),
-        new ceres::SubsetManifold(P, constant));
-    ceres::GradientProblemSolver::Options so;
-    so.line_search_direction_type = options.line_search_direction_type;
-    so.max_lbfgs_rank = options.lbfgs_rank;
-    CommonOptions(options, &callback, so);
-    ceres::GradientProblemSolver::Summary s;
-    ceres::Solve(so, problem, theta.data(), &s);
-    Copy(s, summary);
-  }
+  FitSummary summary = StartSummary(options, mlp.num_parameters(), t.size());
+  SolveMasked(mlp, xf, t, weights, ConstantIndices(mask), options, on_iteration, theta, summary);
   if (map) FoldInputMap(mlp, *map, theta);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;

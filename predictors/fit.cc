@@ -10,62 +10,11 @@
 
 #include "predictors/mlp_cost.h"
 #include "predictors/mlp_float.h"
+#include "predictors/solve.h"
 #include "stats/random.h"
 
 namespace pcid::predictors {
 namespace {
-
-class Callback : public ceres::IterationCallback {
- public:
-  explicit Callback(const IterationFn& fn) : fn_(fn) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    if (fn_ && !fn_(s.iteration, s.cost)) return ceres::SOLVER_ABORT;
-    return ceres::SOLVER_CONTINUE;
-  }
-
- private:
-  const IterationFn& fn_;
-};
-
-// Copies what both of Ceres' summaries report into ours.
-template <typename CeresSummary>
-void CopySummary(const CeresSummary& s, FitSummary& out) {
-  out.iterations = static_cast<int>(s.iterations.size()) - 1;
-  out.initial_cost = s.initial_cost;
-  out.final_cost = s.final_cost;
-  out.termination = ceres::TerminationTypeToString(s.termination_type);
-  out.message = s.message;
-}
-
-// The settings both of Ceres' solvers take from our FitOptions.
-template <typename CeresOptions>
-void ApplyCommonOptions(const FitOptions& options, Callback* callback, CeresOptions& so) {
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = options.function_tolerance;
-  so.gradient_tolerance = options.gradient_tolerance;
-  so.parameter_tolerance = options.parameter_tolerance;
-  so.logging_type = ceres::SILENT;
-  so.minimizer_progress_to_stdout = false;
-  if (callback) so.callbacks.push_back(callback);
-}
-
-ceres::Solver::Options TrustRegionOptions(const FitOptions& o, Callback* callback) {
-  ceres::Solver::Options so;
-  so.minimizer_type = ceres::TRUST_REGION;
-  so.trust_region_strategy_type = o.trust_region_strategy_type;
-  so.linear_solver_type = o.linear_solver_type;
-  so.num_threads = o.num_threads;
-  ApplyCommonOptions(o, callback, so);
-  return so;
-}
-
-ceres::GradientProblemSolver::Options LineSearchOptions(const FitOptions& o, Callback* callback) {
-  ceres::GradientProblemSolver::Options so;
-  so.line_search_direction_type = o.line_search_direction_type;
-  so.max_lbfgs_rank = o.lbfgs_rank;
-  ApplyCommonOptions(o, callback, so);
-  return so;
-}
 
 std::string Lower(const char* s) {
   std::string out(s);
@@ -123,13 +72,13 @@ void LinearLeastSquares(const Eigen::MatrixXd& x, const Eigen::MatrixXd& t, doub
   b = coef.row(d).transpose();
 }
 
-FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixXd& t,
-                  const Eigen::VectorXd& weights, const FitOptions& options, std::uint64_t seed,
-                  std::vector<double>& theta, const IterationFn& on_iteration) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+void CheckFitInputs(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixXd& t,
+                    const Eigen::VectorXd& weights, const FitOptions& options,
+                    const std::vector<double>& theta) {
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument("FitMlp: " + error);
-  const int P = mlp.num_parameters();
   const MlpArchitecture& arch = mlp.architecture();
   if (x.rows() != arch.inputs || t.rows() != arch.outputs || x.cols() != t.cols()) {
     throw std::invalid_argument("FitMlp: data shape does not match the architecture");
@@ -137,53 +86,47 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
   if (weights.size() != 0 && weights.size() != arch.outputs) {
     throw std::invalid_argument("FitMlp: one weight per output expected");
   }
-  if (options.warm_start) {
-    if (static_cast<int>(theta.size()) != P) {
-      throw std::invalid_argument("FitMlp: warm start with the wrong number of parameters");
-    }
-  } else {
-    theta.assign(static_cast<std::size_t>(P), 0.0);
-    stats::Rng rng(seed);
-    mlp.Initialize([&] { return rng.Uniform(); }, options.output_init_scale, theta.data());
+  if (options.warm_start && static_cast<int>(theta.size()) != mlp.num_parameters()) {
+    throw std::invalid_argument("FitMlp: warm start with the wrong number of parameters");
   }
-  if (options.linear_init && !options.warm_start) {
-    Eigen::MatrixXd S;
-    Eigen::VectorXd b;
-    LinearLeastSquares(x, t, options.ridge, S, b);
-    const Mlp::Layer& out = mlp.layers().back();
-    Eigen::Map<Eigen::VectorXd>(theta.data() + out.b_offset, arch.outputs) = b;
-    if (mlp.skip_offset() >= 0) {
-      Eigen::Map<Eigen::MatrixXd>(theta.data() + mlp.skip_offset(), arch.outputs, arch.inputs) = S;
-    } else if (arch.hidden.empty()) {
-      Eigen::Map<Eigen::MatrixXd>(theta.data() + out.w_offset, arch.outputs, arch.inputs) = S;
-    }
+}
+
+// A fresh start: hidden weights drawn from `seed`, then (linear_init) the output bias and the
+// linear path -- or the one layer of a network without hidden layers -- set by ridge regression.
+void InitialTheta(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixXd& t,
+                  const FitOptions& options, std::uint64_t seed, std::vector<double>& theta) {
+  theta.assign(static_cast<std::size_t>(mlp.num_parameters()), 0.0);
+  stats::Rng rng(seed);
+  mlp.Initialize([&] { return rng.Uniform(); }, options.output_init_scale, theta.data());
+  if (!options.linear_init) return;
+  const MlpArchitecture& arch = mlp.architecture();
+  Eigen::MatrixXd S;
+  Eigen::VectorXd b;
+  LinearLeastSquares(x, t, options.ridge, S, b);
+  const Mlp::Layer& out = mlp.layers().back();
+  Eigen::Map<Eigen::VectorXd>(theta.data() + out.b_offset, arch.outputs) = b;
+  if (mlp.skip_offset() >= 0) {
+    Eigen::Map<Eigen::MatrixXd>(theta.data() + mlp.skip_offset(), arch.outputs, arch.inputs) = S;
+  } else if (arch.hidden.empty()) {
+    Eigen::Map<Eigen::MatrixXd>(theta.data() + out.w_offset, arch.outputs, arch.inputs) = S;
   }
+}
 
-  FitSummary summary;
-  summary.minimizer = MinimizerLabel(options);
-  summary.num_parameters = P;
-  summary.num_residuals = t.size();
-  Callback callback(on_iteration);
-  const Eigen::VectorXd sqrt_w =
-      weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
+}  // namespace
 
+FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixXd& t,
+                  const Eigen::VectorXd& weights, const FitOptions& options, std::uint64_t seed,
+                  std::vector<double>& theta, const IterationFn& on_iteration) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CheckFitInputs(mlp, x, t, weights, options, theta);
+  if (!options.warm_start) InitialTheta(mlp, x, t, options, seed, theta);
+  FitSummary summary = StartSummary(options, mlp.num_parameters(), t.size());
   if (options.minimizer_type == ceres::TRUST_REGION) {
-    ceres::Problem::Options po;
-    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
-    const Eigen::Index n = x.cols();
-    for (Eigen::Index begin = 0; begin < n; begin += options.batch_size) {
-      const Eigen::Index m = std::min<Eigen::Index>(options.batch_size, n - begin);
-      problem.AddResidualBlock(
-          new MlpBatchCost(&mlp, x.middleCols(begin, m), t.middleCols(begin, m),
-                           weights.size() ? &sqrt_w : nullptr),
-          nullptr, theta.data());
-    }
-    if (options.l2 > 0) problem.AddResidualBlock(new L2Cost(P, options.l2), nullptr, theta.data());
-    const ceres::Solver::Options so = TrustRegionOptions(options, &callback);
-    ceres::Solver::Summary s;
-    ceres::Solve(so, &problem, &s);
-    CopySummary(s, summary);
+    const Eigen::VectorXd sqrt_w =
+        weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
+    ceres::Problem problem;
+    AddBatchResiduals(mlp, x, t, sqrt_w, options, theta, problem);
+    SolveTrustRegion(options, on_iteration, problem, summary);
   } else {
     const Eigen::VectorXd* w = weights.size() ? &weights : nullptr;
     ceres::FirstOrderFunction* f =
@@ -191,11 +134,8 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
             ? static_cast<ceres::FirstOrderFunction*>(new FloatLeastSquares(
                   &mlp, x, t, w, options.l2, options.batch_size, options.num_threads))
             : new MlpLeastSquaresFunction(&mlp, &x, &t, w, options.l2, options.batch_size);
-    ceres::GradientProblem problem(f);
-    const ceres::GradientProblemSolver::Options so = LineSearchOptions(options, &callback);
-    ceres::GradientProblemSolver::Summary s;
-    ceres::Solve(so, problem, theta.data(), &s);
-    CopySummary(s, summary);
+    const ceres::GradientProblem problem(f);
+    SolveLineSearch(options, on_iteration, problem, theta.data(), summary);
   }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;

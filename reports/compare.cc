@@ -13,6 +13,7 @@
 #include "stats/bootstrap.h"
 #include "stats/intervals.h"
 #include "stats/metrics.h"
+#include "stats/summary.h"
 
 namespace pcid::reports {
 namespace {
@@ -38,28 +39,62 @@ std::vector<std::string> ScoreChannels(db::Database& db, std::int64_t run) {
   return out;
 }
 
-void Spread(const std::vector<double>& v, double& mean, double& sd, double& lo, double& hi) {
-  std::vector<double> f;
-  for (double x : v) {
-    if (std::isfinite(x)) f.push_back(x);
+// One channel's rows of a rerun run: the nominal rows (negatives) and each (family, rho) cell's
+// positives keyed by base window, each with its test episode's cluster index.
+struct RerunRows {
+  using Cell = std::map<std::int64_t, std::pair<double, std::int32_t>>;  // base -> (score, cluster)
+  std::vector<double> neg;
+  std::vector<std::int32_t> neg_cluster;
+  std::map<std::pair<std::string, double>, Cell> cells;
+  std::int32_t clusters = 0;
+};
+
+RerunRows ReadRerunRows(db::Database& db, std::int64_t run, const std::string& ch,
+                        const std::map<std::int64_t, std::int32_t>& cluster_of) {
+  RerunRows rows;
+  rows.clusters = static_cast<std::int32_t>(cluster_of.size());
+  for (const db::LabeledScore& r : db::LabeledScores(db, run, ch)) {
+    const auto it = cluster_of.find(r.episode);
+    if (it == cluster_of.end()) continue;
+    if (r.role == db::role::kNominal) {
+      rows.neg.push_back(r.value);
+      rows.neg_cluster.push_back(it->second);
+    } else {
+      rows.cells[{r.family, r.rho}][r.base_window_id] = {r.value, it->second};
+    }
   }
-  mean = sd = lo = hi = std::nan("");
-  if (f.empty()) return;
-  mean = 0;
-  for (double x : f) mean += x / double(f.size());
-  if (f.size() > 1) {
-    double ss = 0;
-    for (double x : f) ss += (x - mean) * (x - mean);
-    sd = std::sqrt(ss / double(f.size() - 1));
+  return rows;
+}
+
+// The negatives and one cell's positives as one ranked view.
+stats::RankedScores RankCell(const RerunRows& rows, const RerunRows::Cell& cell) {
+  std::vector<double> s(rows.neg);
+  std::vector<std::uint8_t> pos(rows.neg.size(), 0);
+  std::vector<std::int32_t> cl(rows.neg_cluster);
+  for (const auto& [base, v] : cell) {
+    s.push_back(v.first);
+    pos.push_back(1);
+    cl.push_back(v.second);
   }
-  lo = *std::min_element(f.begin(), f.end());
-  hi = *std::max_element(f.begin(), f.end());
+  return stats::RankedScores(s, pos, cl, rows.clusters);
+}
+
+// The mean over base windows present in both cells of score(b) - score(a); NaN if none.
+double PairedMean(const RerunRows::Cell& a, const RerunRows::Cell& b) {
+  double paired = 0;
+  int n = 0;
+  for (const auto& [base, v] : a) {
+    const auto jt = b.find(base);
+    if (jt == b.end()) continue;
+    paired += jt->second.first - v.first;
+    ++n;
+  }
+  return n ? paired / n : std::nan("");
 }
 
 void RerunDifferences(db::Database& db, std::int64_t run, const std::vector<std::string>& channels,
                       const CompareOptions& o, std::ostringstream& out) {
   const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(db, run);
-  const auto C = static_cast<std::int32_t>(cluster_of.size());
   const std::vector<std::string> families = db::PerturbedFamilies(db, run);
   const std::vector<double> rhos = db::PerturbedRhos(db, run);
   out << "\n## Run " << run << " (rerun protocol): paired differences across rho\n\n"
@@ -69,65 +104,22 @@ void RerunDifferences(db::Database& db, std::int64_t run, const std::vector<std:
       << "windows of score(rho_b) - score(rho_a).\n\n"
       << "| family | rho_a -> rho_b | channel | delta AUC | interval | paired mean |\n"
       << "|---|---|---|---|---|---|\n";
+  stats::BootstrapOptions bo;
+  bo.replicates = o.replicates;
+  bo.seed = o.seed;
+  bo.num_threads = o.num_threads;
   for (const std::string& ch : channels) {
-    // Negatives, and each cell's rows keyed by base window.
-    std::vector<double> neg;
-    std::vector<std::int32_t> neg_cluster;
-    std::map<std::pair<std::string, double>,
-             std::map<std::int64_t, std::pair<double, std::int32_t>>>
-        cells;
-    const std::vector<db::LabeledScore> rows = db::LabeledScores(db, run, ch);
-    for (const db::LabeledScore& r : rows) {
-      const auto it = cluster_of.find(r.episode);
-      if (it == cluster_of.end()) continue;
-      if (r.role == db::role::kNominal) {
-        neg.push_back(r.value);
-        neg_cluster.push_back(it->second);
-      } else {
-        cells[{r.family, r.rho}][r.base_window_id] = {r.value, it->second};
-      }
-    }
-    if (rows.empty()) continue;
+    RerunRows rows = ReadRerunRows(db, run, ch, cluster_of);
+    if (rows.neg.empty() && rows.cells.empty()) continue;
     for (const std::string& fam : families) {
       for (std::size_t k = 0; k + 1 < rhos.size(); ++k) {
-        const auto& a = cells[{fam, rhos[k]}];
-        const auto& b = cells[{fam, rhos[k + 1]}];
-        // Rows: negatives, cell a's positives, cell b's positives; one ranked view per cell.
-        auto ranked = [&](const std::map<std::int64_t, std::pair<double, std::int32_t>>& cell) {
-          std::vector<double> s(neg);
-          std::vector<std::uint8_t> pos(neg.size(), 0);
-          std::vector<std::int32_t> cl(neg_cluster);
-          for (const auto& [base, v] : cell) {
-            s.push_back(v.first);
-            pos.push_back(1);
-            cl.push_back(v.second);
-          }
-          return stats::RankedScores(s, pos, cl, C);
-        };
-        const stats::RankedScores ra = ranked(a), rb = ranked(b);
-        const stats::RankedScores* both[] = {&ra, &rb};
-        stats::BootstrapOptions bo;
-        bo.replicates = o.replicates;
-        bo.seed = o.seed;
-        bo.num_threads = o.num_threads;
-        std::vector<std::vector<double>> auc, ap;
-        stats::ClusterBootstrap(both, bo, auc, ap);
-        std::vector<double> diff(auc[0].size());
-        for (std::size_t r = 0; r < diff.size(); ++r) diff[r] = auc[1][r] - auc[0][r];
-        const std::vector<double> ones(static_cast<std::size_t>(C), 1.0);
-        const double est = rb.Evaluate(ones).auc - ra.Evaluate(ones).auc;
-        const stats::Interval iv = stats::PercentileInterval(diff, o.level);
-        double paired = 0;
-        int n = 0;
-        for (const auto& [base, v] : a) {
-          const auto jt = b.find(base);
-          if (jt == b.end()) continue;
-          paired += jt->second.first - v.first;
-          ++n;
-        }
+        const RerunRows::Cell& a = rows.cells[{fam, rhos[k]}];
+        const RerunRows::Cell& b = rows.cells[{fam, rhos[k + 1]}];
+        const stats::PairedDifference d =
+            stats::PairedAucDifference(RankCell(rows, a), RankCell(rows, b), bo, o.level);
         out << "| " << fam << " | " << F(rhos[k], "%g") << " -> " << F(rhos[k + 1], "%g") << " | "
-            << ch << " | " << F(est) << " | [" << F(iv.lower) << ", " << F(iv.upper) << "] | "
-            << F(n ? paired / n : std::nan(""), "%.4g") << " |\n";
+            << ch << " | " << F(d.estimate) << " | [" << F(d.interval.lower) << ", "
+            << F(d.interval.upper) << "] | " << F(PairedMean(a, b), "%.4g") << " |\n";
       }
     }
   }
@@ -167,9 +159,9 @@ std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs_
         v.push_back(PooledMetric(db, r, ch, metric));
         out << " " << F(v.back()) << " |";
       }
-      double mean, sd, lo, hi;
-      Spread(v, mean, sd, lo, hi);
-      out << " " << F(mean) << " | " << F(sd) << " | " << F(lo) << " | " << F(hi) << " |\n";
+      const stats::Summary spread = stats::Summarize(v);
+      out << " " << F(spread.mean) << " | " << F(spread.sd) << " | " << F(spread.min) << " | "
+          << F(spread.max) << " |\n";
     }
   }
   for (std::int64_t r : rerun) RerunDifferences(db, r, channels, o, out);

@@ -12,6 +12,7 @@
 #include "stats/bootstrap.h"
 #include "stats/intervals.h"
 #include "stats/metrics.h"
+#include "stats/summary.h"
 
 namespace pcid::reports {
 namespace {
@@ -152,16 +153,12 @@ Summary Summarize(db::Database& db, const std::string& name, const std::vector<s
   return s;
 }
 
-double Mean(const std::vector<double>& v) {
-  double m = 0;
-  for (double x : v) m += x / double(v.size());
-  return v.empty() ? NAN : m;
-}
+double Mean(const std::vector<double>& v) { return stats::Summarize(v).mean; }
 
 Cell Range(const std::vector<double>& v) {
-  if (v.empty()) return Cell::Text("-");
-  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
-  return Cell::Estimate(Mean(v), *lo, *hi);
+  const stats::Summary s = stats::Summarize(v);
+  if (s.n == 0) return Cell::Text("-");
+  return Cell::Estimate(s.mean, s.min, s.max);
 }
 
 Cell Pooled(double v, const stats::Interval& iv) {

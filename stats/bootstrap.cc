@@ -88,10 +88,39 @@ RankedScores::Metrics RankedScores::EvaluateAucAp(std::span<const double> w) con
   return EvaluateImpl<false>(w, OperatingPointLevels{});
 }
 
+namespace {
+
+// The sums of one pass over the tie groups (see EvaluateImpl), in weighted counts.
+struct CurveSums {
+  double w_pos, w_neg, auc_num, ap, in_num, fp_at, tp_at, det;
+};
+
+// The metrics from a pass's sums: NaN for a metric whose class has zero weight, and for the
+// operating points when they were not computed (kAll false).
+template <bool kAll>
+RankedScores::Metrics FinishMetrics(const CurveSums& c) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  RankedScores::Metrics m;
+  const bool both = c.w_pos > 0.0 && c.w_neg > 0.0;
+  m.auc = both ? c.auc_num / (c.w_pos * c.w_neg) : kNaN;
+  m.ap = c.w_pos > 0.0 ? c.ap : kNaN;
+  if constexpr (kAll) {
+    // The curve ends at (1, 1); only rounding of non-integer weights can leave fp_at unset.
+    m.fpr_at_95tpr = both ? std::min(c.fp_at / c.w_neg, 1.0) : kNaN;
+    m.tpr_at_5fpr = both ? c.tp_at / c.w_pos : kNaN;
+    m.aupr_in = c.w_neg > 0.0 ? c.in_num / c.w_neg : kNaN;
+    m.detection_error = both ? 0.5 * (1.0 + c.det / (c.w_pos * c.w_neg)) : kNaN;
+  } else {
+    m.fpr_at_95tpr = m.tpr_at_5fpr = m.aupr_in = m.detection_error = kNaN;
+  }
+  return m;
+}
+
+}  // namespace
+
 template <bool kAll>
 RankedScores::Metrics RankedScores::EvaluateImpl(std::span<const double> w,
                                                  const OperatingPointLevels& levels) const {
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   constexpr double kTiny = std::numeric_limits<double>::min();
   double w_pos = 0.0, w_neg = 0.0;
   for (std::int32_t c = 0; c < num_clusters_; ++c) {
@@ -141,20 +170,7 @@ RankedScores::Metrics RankedScores::EvaluateImpl(std::span<const double> w,
       det = std::min(det, neg_above * w_pos - tp * w_neg);
     }
   }
-  Metrics m;
-  const bool both = w_pos > 0.0 && w_neg > 0.0;
-  m.auc = both ? auc_num / (w_pos * w_neg) : kNaN;
-  m.ap = w_pos > 0.0 ? ap : kNaN;
-  if constexpr (kAll) {
-    // The curve ends at (1, 1); only rounding of non-integer weights can leave fp_at unset.
-    m.fpr_at_95tpr = both ? std::min(fp_at / w_neg, 1.0) : kNaN;
-    m.tpr_at_5fpr = both ? tp_at / w_pos : kNaN;
-    m.aupr_in = w_neg > 0.0 ? in_num / w_neg : kNaN;
-    m.detection_error = both ? 0.5 * (1.0 + det / (w_pos * w_neg)) : kNaN;
-  } else {
-    m.fpr_at_95tpr = m.tpr_at_5fpr = m.aupr_in = m.detection_error = kNaN;
-  }
-  return m;
+  return FinishMetrics<kAll>({w_pos, w_neg, auc_num, ap, in_num, fp_at, tp_at, det});
 }
 
 void ReplicateCounts(std::uint64_t seed, std::int64_t replicate, std::int32_t num_clusters,
@@ -252,6 +268,17 @@ void ClusterJackknife(const RankedScores& channel, std::vector<double>& jack_auc
     jack_ap[static_cast<std::size_t>(c)] = m.ap;
     w[static_cast<std::size_t>(c)] = 1.0;
   }
+}
+
+PairedDifference PairedAucDifference(const RankedScores& a, const RankedScores& b,
+                                     const BootstrapOptions& options, double level) {
+  const RankedScores* both[] = {&a, &b};
+  std::vector<std::vector<double>> auc, ap;
+  ClusterBootstrap(both, options, auc, ap);
+  std::vector<double> diff(auc[0].size());
+  for (std::size_t r = 0; r < diff.size(); ++r) diff[r] = auc[1][r] - auc[0][r];
+  const std::vector<double> ones(static_cast<std::size_t>(a.num_clusters()), 1.0);
+  return {b.Evaluate(ones).auc - a.Evaluate(ones).auc, PercentileInterval(diff, level)};
 }
 
 }  // namespace pcid::stats

@@ -20,6 +20,8 @@
 #include <span>
 #include <vector>
 
+#include "stats/intervals.h"
+
 namespace pcid::stats {
 
 // The levels of the operating-point metrics (FprAtTpr, TprAtFpr in metrics.h), each in [0, 1].
@@ -99,5 +101,16 @@ void ClusterJackknife(const RankedScores& channel, std::vector<RankedScores::Met
 // jack_auc[c], jack_ap[c] only.
 void ClusterJackknife(const RankedScores& channel, std::vector<double>& jack_auc,
                       std::vector<double>& jack_ap);
+
+// AUC(b) - AUC(a) for two ranked views of rows from the same clusters (e.g. two perturbation
+// cells scored against the same nominal rows), with the percentile interval of the difference
+// over one cluster bootstrap of both: each replicate resamples the clusters once, for both views,
+// so the difference is paired. It is not DeLong's test: no normal approximation is made.
+struct PairedDifference {
+  double estimate;
+  Interval interval;
+};
+PairedDifference PairedAucDifference(const RankedScores& a, const RankedScores& b,
+                                     const BootstrapOptions& options, double level);
 
 }  // namespace pcid::stats

@@ -19,6 +19,44 @@ void PrintScoreHeader(const std::vector<eval::ChannelId>& channels) {
   std::cout << "\n";
 }
 
+// Scores every proposal line of `in`, printing one CSV line each; returns the malformed lines'
+// count (each reported on stderr, the stream going on).
+int ScoreLines(eval::Monitor& monitor, const std::vector<eval::ChannelId>& channels,
+               std::istream& in) {
+  std::string line;
+  std::int64_t line_no = 0;
+  int bad = 0;
+  eval::Proposal proposal(monitor.shape());
+  char buf[32];
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos) {
+      continue;
+    }
+    if (auto err = eval::ParseProposalLine(line, monitor.shape(), proposal)) {
+      std::cerr << "pcid score: line " << line_no << ": " << *err << "\n";
+      ++bad;
+      continue;
+    }
+    eval::MonitorResult r;
+    try {
+      r = monitor.Score(proposal);
+    } catch (const std::invalid_argument& e) {  // a value that overflows when standardized
+      std::cerr << "pcid score: line " << line_no << ": " << e.what() << "\n";
+      ++bad;
+      continue;
+    }
+    std::cout << line_no << "," << (r.trigger ? 1 : 0);
+    for (eval::ChannelId id : channels) {
+      if (id == eval::ChannelId::kTrigger) continue;
+      std::snprintf(buf, sizeof buf, "%.9g", r.scores[id]);
+      std::cout << "," << buf;
+    }
+    std::cout << "\n";
+  }
+  return bad;
+}
+
 }  // namespace
 
 int ScoreMain(const Args& args) {
@@ -48,37 +86,7 @@ int ScoreMain(const Args& args) {
     in = &file;
   }
   PrintScoreHeader(channels);
-  std::string line;
-  std::int64_t line_no = 0;
-  int bad = 0;
-  eval::Proposal proposal(monitor.shape());
-  char buf[32];
-  while (std::getline(*in, line)) {
-    ++line_no;
-    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos) {
-      continue;
-    }
-    if (auto err = eval::ParseProposalLine(line, monitor.shape(), proposal)) {
-      std::cerr << "pcid score: line " << line_no << ": " << *err << "\n";
-      ++bad;
-      continue;
-    }
-    eval::MonitorResult r;
-    try {
-      r = monitor.Score(proposal);
-    } catch (const std::invalid_argument& e) {  // a value that overflows when standardized
-      std::cerr << "pcid score: line " << line_no << ": " << e.what() << "\n";
-      ++bad;
-      continue;
-    }
-    std::cout << line_no << "," << (r.trigger ? 1 : 0);
-    for (eval::ChannelId id : channels) {
-      if (id == eval::ChannelId::kTrigger) continue;
-      std::snprintf(buf, sizeof buf, "%.9g", r.scores[id]);
-      std::cout << "," << buf;
-    }
-    std::cout << "\n";
-  }
+  const int bad = ScoreLines(monitor, channels, *in);
   std::cout << std::flush;
   return bad ? 1 : 0;
 }

@@ -37,6 +37,7 @@ const std::array<std::string_view, 7>& Table1Rows() {
   return k;
 }
 
+// Data table.
 const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
   static const std::array<ChannelInfo, kNumChannels> k = {{
       {ChannelId::kU, ChannelKind::kScore, "u", "Uncertainty baseline u",

@@ -246,7 +246,8 @@ void ReadPhysics(const json& p, PhysicsModel& physics) {
   }
 }
 
-ModelSet FromJson(const json& j) {
+// The file's format version, checked against those this pcid reads.
+int FormatVersion(const json& j) {
   if (!j.is_object() || j.value("format", "") != "pcid-model") {
     throw std::invalid_argument("not a pcid model file (no \"format\": \"pcid-model\")");
   }
@@ -257,6 +258,11 @@ ModelSet FromJson(const json& j) {
                                 ", this pcid reads versions 1 to " +
                                 std::to_string(kModelFormatVersion));
   }
+  return version;
+}
+
+ModelSet FromJson(const json& j) {
+  const int version = FormatVersion(j);
   ModelSet m;
   m.code_version = j.value("code_version", "");
   if (version >= 2) {

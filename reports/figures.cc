@@ -89,21 +89,13 @@ std::string Svg(double width, double height, const std::string& body) {
   return o.str();
 }
 
-Figure Distributions(db::Database& db, const RunFacts& facts, double tau) {
-  const std::string& score = facts.trigger_score;
-  const std::vector<std::string>& families = facts.families;
-  const auto rows = db::LabeledValues(db, facts.run_id, score);
-  std::map<std::string, std::vector<double>> by;
-  double lo = 1e300, hi = 0;
-  for (const auto& [f, v] : rows) {
-    by[f].push_back(v);
-    if (v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
-  }
-  if (!(lo < hi)) lo = 0.1, hi = 10;
-  lo = std::pow(10.0, std::floor(std::log10(lo)));
-  hi = std::pow(10.0, std::ceil(std::log10(hi)));
-  constexpr int kBins = 30;
-  auto hist = [&](const std::vector<double>& v) {
+// Histograms over log-scale bins: the decade-rounded range of the positive scores, kBins bins.
+struct LogBins {
+  static constexpr int kBins = 30;
+  double lo = 0.1, hi = 10;
+
+  // The fraction of v in each bin (values below lo in the first, above hi in the last).
+  std::vector<double> Histogram(const std::vector<double>& v) const {
     std::vector<double> h(kBins, 0.0);
     for (double x : v) {
       const double t =
@@ -112,37 +104,64 @@ Figure Distributions(db::Database& db, const RunFacts& facts, double tau) {
           1.0 / double(v.size());
     }
     return h;
-  };
-  const std::vector<double> nominal = hist(by[std::string(db::role::kNominal)]);
+  }
+  // The left edge of bin b (b = kBins: the right edge of the last).
+  double Edge(int b) const {
+    return std::pow(10.0, std::log10(lo) + (std::log10(hi) - std::log10(lo)) * b / kBins);
+  }
+};
+
+LogBins BinsOf(const std::vector<std::pair<std::string, double>>& rows) {
+  double lo = 1e300, hi = 0;
+  for (const auto& [f, v] : rows) {
+    if (v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
+  }
+  if (!(lo < hi)) lo = 0.1, hi = 10;
+  return {std::pow(10.0, std::floor(std::log10(lo))), std::pow(10.0, std::ceil(std::log10(hi)))};
+}
+
+// One family's panel: its histogram over the nominal one (grey), and the threshold tau.
+void DistributionPanel(std::ostringstream& o, const LogBins& bins, const std::string& score,
+                       const std::string& family, std::size_t k, const std::vector<double>& nominal,
+                       const std::vector<double>& fam, double tau, double ox, double oy, double pw,
+                       double ph) {
+  const double ymax = std::max(*std::max_element(nominal.begin(), nominal.end()),
+                               *std::max_element(fam.begin(), fam.end())) *
+                          1.1 +
+                      1e-9;
+  Frame f{ox, oy, pw, ph, bins.lo, bins.hi, 0.0, ymax, true, false};
+  Axes(o, f, score + " (log scale)", "fraction", 5, 4);
+  for (int b = 0; b < LogBins::kBins; ++b) {
+    const double e0 = bins.Edge(b), e1 = bins.Edge(b + 1);
+    for (int s = 0; s < 2; ++s) {
+      const double v = s == 0 ? nominal[std::size_t(b)] : fam[std::size_t(b)];
+      if (v <= 0) continue;
+      o << "<rect x='" << f.X(e0) << "' y='" << f.Y(v) << "' width='" << f.X(e1) - f.X(e0)
+        << "' height='" << f.Y(0) - f.Y(v) << "' fill='" << (s == 0 ? "#888" : kColors[k % 8])
+        << "' fill-opacity='" << (s == 0 ? 0.45 : 0.55) << "'/>";
+    }
+  }
+  o << "<line x1='" << f.X(tau) << "' y1='" << oy << "' x2='" << f.X(tau) << "' y2='" << oy + ph
+    << "' stroke='black' stroke-dasharray='5,3'/>";
+  o << "<text x='" << ox + pw / 2 << "' y='" << oy - 8 << "' font-size='12' text-anchor='middle'>"
+    << family << " vs nominal (grey)</text>";
+}
+
+Figure Distributions(db::Database& db, const RunFacts& facts, double tau) {
+  const std::string& score = facts.trigger_score;
+  const std::vector<std::string>& families = facts.families;
+  const auto rows = db::LabeledValues(db, facts.run_id, score);
+  std::map<std::string, std::vector<double>> by;
+  for (const auto& [f, v] : rows) by[f].push_back(v);
+  const LogBins bins = BinsOf(rows);
+  const std::vector<double> nominal = bins.Histogram(by[std::string(db::role::kNominal)]);
   std::ostringstream o;
   const int cols = 3;
   const double pw = 260, ph = 150;
   for (std::size_t k = 0; k < families.size(); ++k) {
     const double ox = 60 + double(k % cols) * (pw + 70), oy = 30 + double(k / cols) * (ph + 70);
-    const std::vector<double> fam = hist(by[families[k]]);
-    const double ymax = std::max(*std::max_element(nominal.begin(), nominal.end()),
-                                 *std::max_element(fam.begin(), fam.end())) *
-                            1.1 +
-                        1e-9;
-    Frame f{ox, oy, pw, ph, lo, hi, 0.0, ymax, true, false};
-    Axes(o, f, score + " (log scale)", "fraction", 5, 4);
-    for (int b = 0; b < kBins; ++b) {
-      const double e0 =
-          std::pow(10.0, std::log10(lo) + (std::log10(hi) - std::log10(lo)) * b / kBins);
-      const double e1 =
-          std::pow(10.0, std::log10(lo) + (std::log10(hi) - std::log10(lo)) * (b + 1) / kBins);
-      for (int s = 0; s < 2; ++s) {
-        const double v = s == 0 ? nominal[std::size_t(b)] : fam[std::size_t(b)];
-        if (v <= 0) continue;
-        o << "<rect x='" << f.X(e0) << "' y='" << f.Y(v) << "' width='" << f.X(e1) - f.X(e0)
-          << "' height='" << f.Y(0) - f.Y(v) << "' fill='" << (s == 0 ? "#888" : kColors[k % 8])
-          << "' fill-opacity='" << (s == 0 ? 0.45 : 0.55) << "'/>";
-      }
-    }
-    o << "<line x1='" << f.X(tau) << "' y1='" << oy << "' x2='" << f.X(tau) << "' y2='" << oy + ph
-      << "' stroke='black' stroke-dasharray='5,3'/>";
-    o << "<text x='" << ox + pw / 2 << "' y='" << oy - 8 << "' font-size='12' text-anchor='middle'>"
-      << families[k] << " vs nominal (grey)</text>";
+    DistributionPanel(o, bins, score, families[k], k, nominal, bins.Histogram(by[families[k]]), tau,
+                      ox, oy, pw, ph);
   }
   const double rows_n = double((families.size() + cols - 1) / cols);
   return {"distributions", "Score distributions by family with the threshold",

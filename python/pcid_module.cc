@@ -292,36 +292,13 @@ class PyMonitor {
   }
 
   py::dict ScoreBatch(py::handle states_obj, py::handle commands_obj, long threads) {
-    const pe::ProposalShape& shape = monitor_.shape();
     const py::array states = AsFloat64(states_obj, "states", true);
     const py::array commands = AsFloat64(commands_obj, "commands", true);
-    RequireBatch(states, "states", "(N, K + 1, d_z)", shape.states(), shape.state_dim);
-    RequireBatch(commands, "commands", "(N, K, d_a)", shape.horizon, shape.command_dim);
-    const py::ssize_t n = states.shape(0);
-    if (commands.shape(0) != n) {
-      ThrowValue("states hold " + std::to_string(n) + " proposals and commands " +
-                 std::to_string(commands.shape(0)) + ": both need the same N along the first axis");
-    }
-    if (threads < 0) {
-      ThrowValue("threads must be >= 0 (0 = every core), not " + std::to_string(threads));
-    }
+    const py::ssize_t n = CheckBatch(states, commands, threads);
     std::int64_t workers = threads > 0 ? threads : std::thread::hardware_concurrency();
     workers = std::clamp<std::int64_t>(workers, 1, std::max<std::int64_t>(n, 1));
-
-    // Outputs, allocated with the GIL held; the workers write into them.
-    py::array_t<bool> trigger(n);
-    bool* trigger_out = trigger.mutable_data();
-    std::vector<py::array_t<double>> values;
-    std::vector<double*> value_out;
-    values.reserve(values_.size());
-    for (std::size_t c = 0; c < values_.size(); ++c) {
-      values.emplace_back(n);
-      value_out.push_back(values.back().mutable_data());
-    }
-    py::dict out;
-    out[keys_[0]] = trigger;
-    for (std::size_t c = 0; c < values_.size(); ++c) out[keys_[c + 1]] = values[c];
-    if (n == 0) return out;
+    BatchOutputs out = AllocateBatch(n);
+    if (n == 0) return out.dict;
 
     // One monitor per worker (copies share the model set, each owns its scratch), made here so
     // that no score() call on this monitor runs meanwhile (score() holds the GIL).
@@ -332,11 +309,8 @@ class PyMonitor {
     const py::ssize_t c0 = commands.strides(0), c1 = commands.strides(1), c2 = commands.strides(2);
     const py::ssize_t s_rows = states.shape(1), s_cols = states.shape(2);
     const py::ssize_t c_rows = commands.shape(1), c_cols = commands.shape(2);
-
     std::atomic<py::ssize_t> first_bad{n};
-    std::vector<py::ssize_t> bad_index(static_cast<std::size_t>(workers), n);
-    std::vector<std::string> bad_message(static_cast<std::size_t>(workers));
-    std::vector<char> bad_is_input(static_cast<std::size_t>(workers), 0);
+    BatchFailures bad(static_cast<std::size_t>(workers), n);
     auto work = [&](std::int64_t w) noexcept {
       const std::size_t t = static_cast<std::size_t>(w);
       const py::ssize_t begin = n * w / workers, end = n * (w + 1) / workers;
@@ -346,43 +320,90 @@ class PyMonitor {
         try {
           const pe::MonitorResult r = m.Score(View(s_base + i * s0, s_rows, s_cols, s1, s2),
                                               View(c_base + i * c0, c_rows, c_cols, c1, c2));
-          trigger_out[i] = r.trigger;
-          for (std::size_t c = 0; c < values_.size(); ++c) value_out[c][i] = r.scores[values_[c]];
+          out.trigger[i] = r.trigger;
+          for (std::size_t c = 0; c < values_.size(); ++c) out.values[c][i] = r.scores[values_[c]];
+          continue;
         } catch (const std::exception& e) {
-          bad_index[t] = i;
-          bad_message[t] = e.what();
-          bad_is_input[t] = dynamic_cast<const std::invalid_argument*>(&e) != nullptr;
+          bad.Record(t, i, e.what(), dynamic_cast<const std::invalid_argument*>(&e) != nullptr);
         } catch (...) {
-          bad_index[t] = i;
-          bad_message[t] = "unknown error";
+          bad.Record(t, i, "unknown error", false);
         }
-        if (bad_index[t] == i) {
-          py::ssize_t seen = first_bad.load();
-          while (i < seen && !first_bad.compare_exchange_weak(seen, i)) {
-          }
-          return;
+        py::ssize_t seen = first_bad.load();
+        while (i < seen && !first_bad.compare_exchange_weak(seen, i)) {
         }
+        return;
       }
     };
     {
       py::gil_scoped_release release;
       pcid::stats::ParallelFor(workers, static_cast<int>(workers), work);
     }
-    std::size_t worst = 0;
-    for (std::size_t t = 1; t < bad_index.size(); ++t) {
-      if (bad_index[t] < bad_index[worst]) worst = t;
+    bad.RaiseFirst(n);
+    return out.dict;
+  }
+
+ private:
+  // score_batch's outputs, allocated with the GIL held; the workers write through the pointers.
+  struct BatchOutputs {
+    py::dict dict;
+    bool* trigger = nullptr;
+    std::vector<double*> values;
+  };
+
+  // Each worker's first failed proposal (index n: none), its message and whether it was bad input
+  // (ValueError) rather than a failure of the monitor (RuntimeError).
+  struct BatchFailures {
+    BatchFailures(std::size_t workers, py::ssize_t n)
+        : index(workers, n), message(workers), is_input(workers, 0) {}
+    void Record(std::size_t worker, py::ssize_t i, std::string what, bool input) {
+      index[worker] = i;
+      message[worker] = std::move(what);
+      is_input[worker] = input;
     }
-    if (bad_index[worst] < n) {
-      const std::string message =
-          "proposal " + std::to_string(bad_index[worst]) + ": " + bad_message[worst];
-      if (bad_is_input[worst]) ThrowValue(message);
-      PyErr_SetString(PyExc_RuntimeError, message.c_str());
+    // Raises the earliest failure of the batch, if any.
+    void RaiseFirst(py::ssize_t n) const {
+      const std::size_t worst =
+          static_cast<std::size_t>(std::min_element(index.begin(), index.end()) - index.begin());
+      if (index[worst] >= n) return;
+      const std::string text = "proposal " + std::to_string(index[worst]) + ": " + message[worst];
+      if (is_input[worst]) ThrowValue(text);
+      PyErr_SetString(PyExc_RuntimeError, text.c_str());
       throw py::error_already_set();
+    }
+    std::vector<py::ssize_t> index;
+    std::vector<std::string> message;
+    std::vector<char> is_input;
+  };
+
+  // The batch's N, after checking both arrays' shapes against the model's and `threads`.
+  py::ssize_t CheckBatch(const py::array& states, const py::array& commands, long threads) const {
+    const pe::ProposalShape& shape = monitor_.shape();
+    RequireBatch(states, "states", "(N, K + 1, d_z)", shape.states(), shape.state_dim);
+    RequireBatch(commands, "commands", "(N, K, d_a)", shape.horizon, shape.command_dim);
+    const py::ssize_t n = states.shape(0);
+    if (commands.shape(0) != n) {
+      ThrowValue("states hold " + std::to_string(n) + " proposals and commands " +
+                 std::to_string(commands.shape(0)) + ": both need the same N along the first axis");
+    }
+    if (threads < 0) {
+      ThrowValue("threads must be >= 0 (0 = every core), not " + std::to_string(threads));
+    }
+    return n;
+  }
+
+  BatchOutputs AllocateBatch(py::ssize_t n) const {
+    BatchOutputs out;
+    py::array_t<bool> trigger(n);
+    out.trigger = trigger.mutable_data();
+    out.dict[keys_[0]] = trigger;
+    for (std::size_t c = 0; c < values_.size(); ++c) {
+      py::array_t<double> v(n);
+      out.values.push_back(v.mutable_data());
+      out.dict[keys_[c + 1]] = v;
     }
     return out;
   }
 
- private:
   void RequireOneProposal(const py::array& a, const char* what, const char* symbolic, int rows,
                           int cols) const {
     if (a.ndim() == 2) return;  // CheckProposal judges the extents
@@ -651,7 +672,8 @@ py::list Simulate(std::int64_t episodes, std::int64_t seed, std::int64_t min_fra
   return out;
 }
 
-// The diagnostic vector g in the README's order (paper section 3.3), as the catalogue flags it.
+// The diagnostic vector g in the order of docs/channels.md (paper section 3.3), as the catalogue
+// flags it.
 std::vector<std::string> DiagnosticVector() {
   std::vector<std::string> g = {"rz1", "rz2", "rz3", "ra1", "ra2", "d_rms", "r_spread", "u"};
   std::vector<std::string> flagged;
@@ -887,7 +909,7 @@ running anything. Raises what ``run`` raises for a bad config.)doc");
         R"doc(simulate(episodes=10, seed=0, min_frames=60, max_frames=190, dims=2) -> list
 
 Episodes of the embedded PushT pusher simulator (a PD-controlled point following smooth random
-goal paths in the 512 x 512 workspace; see the README's "Data"), as ``pcid run`` simulates them
+goal paths in the 512 x 512 workspace; see docs/running.md, "Data"), as ``pcid run`` simulates them
 (its default data is ``simulate(206, seed=0)``; the ``[simulator]`` keys).
 
 Returns a list of (states, commands) pairs of float64 arrays, each of shape (frames, dims): the

@@ -1,5 +1,5 @@
-// The results database: a documented SQLite contract that users query directly (see README,
-// "The results database"; vocabulary in db/schema.h). This layer knows runs, windows, score
+// The results database: a documented SQLite contract that users query directly
+// (docs/database.md; vocabulary in db/vocabulary.h). This layer knows runs, windows, score
 // channels and metrics as generic rows; it knows nothing of PushT or of how a score is computed.
 #pragma once
 
@@ -71,7 +71,7 @@ struct FittedModelRow {
   std::vector<double> theta;
 };
 
-// One interval of one metric (see the README's schema for methods and subsets).
+// One interval of one metric (docs/database.md lists the methods and subsets).
 struct IntervalRow {
   std::int64_t run_id = 0;
   std::string channel, subset, metric, method;

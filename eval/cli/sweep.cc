@@ -22,7 +22,7 @@ A sweep file (TOML) declares a base config and axes -- seeds, data paths, protoc
 key, named sets of overrides, the hypotheses of a replication file -- whose cartesian product is
 a numbered list of runs (data outermost, then protocol, then every [[axis]] in file order, seeds
 innermost). Every run becomes one task with its own SQLite shard, DIR/shards/task-<i>.sqlite;
-'pcid merge' gathers the shards into one database. See the README, "Sweeps on a cluster".
+'pcid merge' gathers the shards into one database. See docs/sweeps.md.
 
 Subcommands:
   plan FILE                       print the expansion: task, label, seed, overrides

@@ -27,7 +27,7 @@ struct Episode {
 struct Dataset {
   std::vector<Episode> episodes;  // retained episodes, in dataset order
   std::string source;             // what was read: a path, or "simulator:..."
-  std::string sha256;             // fingerprint of the bytes read (see README)
+  std::string sha256;             // fingerprint of the bytes read (docs/running.md, "Data")
   int state_dim = 0;              // d_z
   int command_dim = 0;            // d_a
   std::int64_t frames_read = 0;   // frames read before dropping short episodes

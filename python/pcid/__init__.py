@@ -1,7 +1,7 @@
 """pcid: runtime monitors at the prediction-control interface, from Python.
 
 A learned policy or world model proposes K + 1 states and K commands; a monitor scores the
-proposal against the fitted dynamics before anything is executed (see the README). This package
+proposal against the fitted dynamics before anything is executed (docs/python.md). This package
 binds pcid's C++ core (the extension ``pcid._pcid``) with NumPy conventions -- arrays in, arrays
 out, ``ValueError`` on bad input -- and reads the results database with pandas.
 
@@ -84,7 +84,7 @@ class Results:
     ``Results(db_path)`` opens the file read-only (an SQLite ``file:...?mode=ro`` URI: nothing is
     ever written, and runs still being written by another process are seen as they commit).
     Every method returns a ``pandas.DataFrame`` with the columns of the table or view it reads;
-    the columns are documented in the README's section "The results database". ``run_id=None``
+    the columns are documented in docs/database.md. ``run_id=None``
     means every run.
 
     Use it as a context manager, or call ``close()``, to close the connection.
@@ -119,7 +119,7 @@ class Results:
         return f"pcid.Results({self.path!r})"
 
     def query(self, sql: str, params: tuple | dict = ()) -> "pandas.DataFrame":  # noqa: F821
-        """Any read-only SQL, e.g. the README's example queries, as a DataFrame.
+        """Any read-only SQL, e.g. the example queries of docs/database.md, as a DataFrame.
 
         ``params`` fills ``?`` (a tuple) or ``:name`` (a dict) placeholders.
         """

@@ -1,6 +1,7 @@
 // The Ceres plumbing every network fit shares (FitMlp, FitHorizonCausalMlp): the solver options
 // taken from FitOptions, the callback that lets a caller stop a fit, the batched least-squares
-// problem of eq. 5's members, and Ceres' summary copied into ours. Internal to predictors/.
+// problem every network fit solves (the ensemble members of eq. 8, the history and direct
+// predictors), and Ceres' summary copied into ours. Internal to predictors/.
 #pragma once
 
 #include <ceres/ceres.h>

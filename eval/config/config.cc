@@ -93,16 +93,16 @@ void Write(const T& value, const std::string& name, toml::table& t) {
   }
 }
 
-// A Ceres enum as its lower-case name, through Ceres' own string conversions.
+// An option enum (Ceres' or pcid's) as its lower-case name, through its own string conversions.
 template <typename E>
-struct CeresEnum {
+struct OptionEnum {
   bool (*from)(std::string, E*);
   const char* (*to)(E);
   const char* choices;
 };
 
 template <typename E>
-void ReadEnum(const CeresEnum<E>& conv, const toml::node& node, E& out, const std::string& where,
+void ReadEnum(const OptionEnum<E>& conv, const toml::node& node, E& out, const std::string& where,
               const std::string& key) {
   std::string text;
   Read(node, text, where, key);
@@ -132,7 +132,7 @@ Key Field(const std::string& section, const std::string& name, F field) {
 }
 
 template <typename E, typename F>
-Key EnumField(const std::string& section, const std::string& name, const CeresEnum<E>& conv,
+Key EnumField(const std::string& section, const std::string& name, const OptionEnum<E>& conv,
               F field) {
   Key k{section, name, {}, {}};
   const std::string path = k.path();
@@ -145,17 +145,17 @@ Key EnumField(const std::string& section, const std::string& name, const CeresEn
   return k;
 }
 
-const CeresEnum<ceres::MinimizerType> kMinimizer{
+const OptionEnum<ceres::MinimizerType> kMinimizer{
     ceres::StringToMinimizerType, ceres::MinimizerTypeToString, "trust_region, line_search"};
-const CeresEnum<ceres::TrustRegionStrategyType> kTrustRegion{ceres::StringToTrustRegionStrategyType,
-                                                             ceres::TrustRegionStrategyTypeToString,
-                                                             "levenberg_marquardt, dogleg"};
-const CeresEnum<ceres::LineSearchDirectionType> kLineSearch{
+const OptionEnum<ceres::TrustRegionStrategyType> kTrustRegion{
+    ceres::StringToTrustRegionStrategyType, ceres::TrustRegionStrategyTypeToString,
+    "levenberg_marquardt, dogleg"};
+const OptionEnum<ceres::LineSearchDirectionType> kLineSearch{
     ceres::StringToLineSearchDirectionType, ceres::LineSearchDirectionTypeToString,
     "lbfgs, bfgs, nonlinear_conjugate_gradient, steepest_descent"};
-const CeresEnum<ceres::LinearSolverType> kLinearSolver{ceres::StringToLinearSolverType,
-                                                       ceres::LinearSolverTypeToString,
-                                                       "dense_normal_cholesky, dense_qr, cgnr"};
+const OptionEnum<ceres::LinearSolverType> kLinearSolver{ceres::StringToLinearSolverType,
+                                                        ceres::LinearSolverTypeToString,
+                                                        "dense_normal_cholesky, dense_qr, cgnr"};
 
 // `minimizer` takes Ceres' minimizer types, and also the names of pcid's two usual choices,
 // "levenberg_marquardt" (the trust region with LM) and "lbfgs" (line search with L-BFGS).
@@ -347,12 +347,33 @@ void AddTriggerKeys(std::vector<Key>& keys) {
 
 void AddRolloutKeys(std::vector<Key>& keys) { PCID_KEY("rollout", "windows", rollout_windows); }
 
+const OptionEnum<ScaleDifferences> kScaleDifferences{
+    StringToScaleDifferences, ScaleDifferencesToString, "per_episode, concatenated"};
+const OptionEnum<TrainingTransitions> kTrainingTransitions{
+    StringToTrainingTransitions, TrainingTransitionsToString, "within_episodes, concatenated"};
+const OptionEnum<CommandFrames> kCommandFrames{StringToCommandFrames, CommandFramesToString,
+                                               "transitions, all_frames"};
+const OptionEnum<DelayRounding> kDelayRounding{StringToDelayRounding, DelayRoundingToString,
+                                               "half_away, half_even"};
+const OptionEnum<RerunDelayStart> kRerunDelayStart{StringToRerunDelayStart, RerunDelayStartToString,
+                                                   "operator_seed, common_start"};
+
 void AddCompatKeys(std::vector<Key>& keys) {
-  PCID_KEY("compat", "scale_differences", compat.scale_differences);
-  PCID_KEY("compat", "training_transitions", compat.training_transitions);
-  PCID_KEY("compat", "command_frames", compat.command_frames);
-  PCID_KEY("compat", "delay_rounding", compat.delay_rounding);
-  PCID_KEY("compat", "rerun_delay_start", compat.rerun_delay_start);
+  keys.push_back(EnumField(
+      "compat", "scale_differences", kScaleDifferences,
+      [](auto& c) -> auto& { return c.compat.scale_differences; }));
+  keys.push_back(EnumField(
+      "compat", "training_transitions", kTrainingTransitions,
+      [](auto& c) -> auto& { return c.compat.training_transitions; }));
+  keys.push_back(EnumField(
+      "compat", "command_frames", kCommandFrames,
+      [](auto& c) -> auto& { return c.compat.command_frames; }));
+  keys.push_back(EnumField(
+      "compat", "delay_rounding", kDelayRounding,
+      [](auto& c) -> auto& { return c.compat.delay_rounding; }));
+  keys.push_back(EnumField(
+      "compat", "rerun_delay_start", kRerunDelayStart,
+      [](auto& c) -> auto& { return c.compat.rerun_delay_start; }));
 }
 
 void AddIntervalKeys(std::vector<Key>& keys) {

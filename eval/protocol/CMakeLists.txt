@@ -1,6 +1,6 @@
 # Protocol: split, sampling, operators, training, the run's stages and writers, resume, and the
 # physics replay check.
-add_library(pcid_protocol crash_point.cc interrupt.cc interval_writer.cc metrics_writer.cc
+add_library(pcid_protocol compat.cc crash_point.cc interrupt.cc interval_writer.cc metrics_writer.cc
                           options.cc perturb.cc physics_replay.cc prepare.cc run.cc sampling.cc
                           scoring.cc simulation_scoring.cc training.cc)
 target_include_directories(pcid_protocol PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/eval)

@@ -160,27 +160,9 @@ bool IntervalOptions::IsValid(std::string* error) const {
   return true;
 }
 
-bool CompatOptions::IsValid(std::string* error) const {
-  const struct {
-    const char* key;
-    const std::string& value;
-    const char* a;
-    const char* b;
-  } choices[] = {
-      {"compat.scale_differences", scale_differences, "per_episode", "concatenated"},
-      {"compat.training_transitions", training_transitions, "within_episodes", "concatenated"},
-      {"compat.command_frames", command_frames, "transitions", "all_frames"},
-      {"compat.delay_rounding", delay_rounding, "half_away", "half_even"},
-      {"compat.rerun_delay_start", rerun_delay_start, "operator_seed", "common_start"},
-  };
-  for (const auto& c : choices) {
-    if (c.value != c.a && c.value != c.b) {
-      return Fail(error, std::string(c.key) + " must be \"" + c.a + "\" or \"" + c.b +
-                             "\", not \"" + c.value + "\"");
-    }
-  }
-  return true;
-}
+// Every value of the switches' enums is a valid reading; values read from text are checked by
+// the StringTo... functions (eval/protocol/compat.h).
+bool CompatOptions::IsValid(std::string*) const { return true; }
 
 bool RunOptions::IsValid(std::string* error) const {
   if (seed > kMaxSeed) return Fail(error, "seed must lie in [0, 2^63 - 1]");

@@ -11,6 +11,7 @@
 
 #include "eval/monitor/limits.h"
 #include "eval/monitor/window.h"
+#include "eval/protocol/compat.h"
 #include "predictors/fit.h"
 #include "predictors/plant_fit.h"
 
@@ -122,26 +123,12 @@ struct IntervalOptions {
 // Readings of the paper where its text and its code (as its numbers suggest) may differ: the
 // switches of the replication study (`pcid replicate`). Each default follows the paper's text.
 struct CompatOptions {
-  // Forward differences behind the reference scales c^z_p, c^a_p (eqs. 6-7): "per_episode",
-  // within each train episode (the text: all valid indices of every episode), or
-  // "concatenated", over the train frames joined across episodes in id order, so that every
-  // boundary contributes a jump.
-  std::string scale_differences = "per_episode";
-  // Training pairs of the predictors: "within_episodes" (an episode uniformly, then an index; the
-  // text) or "concatenated" (an index uniformly over the train frames joined in id order, so
-  // pairs that straddle two episodes enter).
-  std::string training_transitions = "within_episodes";
-  // Which goals are commands: "transitions", the T_e goals of an episode's transitions, as eq. 7
-  // indexes V^a_p (0 <= i <= T_e - 1 - p) and as the command standardization's training
-  // transitions hold them; or "all_frames", every frame's goal, the final frame's included.
-  std::string command_frames = "transitions";
-  // The delay operator's l = max(1, round(1 + rho)) (eq. 28): "half_away" from zero, or
-  // "half_even" as Python's and NumPy's round.
-  std::string delay_rounding = "half_away";
-  // Rerun protocol, delay family: "operator_seed", the same operator seed at every rho (the
-  // text; the start j is drawn on a range that depends on rho, so j can differ across rho), or
-  // "common_start", one j for every rho, drawn on the range every rho of the grid admits.
-  std::string rerun_delay_start = "operator_seed";
+  // Each switch's two readings are documented with its enum (eval/protocol/compat.h).
+  ScaleDifferences scale_differences = ScaleDifferences::kPerEpisode;
+  TrainingTransitions training_transitions = TrainingTransitions::kWithinEpisodes;
+  CommandFrames command_frames = CommandFrames::kTransitions;
+  DelayRounding delay_rounding = DelayRounding::kHalfAway;
+  RerunDelayStart rerun_delay_start = RerunDelayStart::kOperatorSeed;
   bool IsValid(std::string* error) const;
   bool operator==(const CompatOptions&) const = default;
 };

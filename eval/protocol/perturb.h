@@ -43,6 +43,7 @@
 
 #include "eval/monitor/empirical.h"
 #include "eval/monitor/window.h"
+#include "eval/protocol/compat.h"
 #include "stats/random.h"
 
 namespace pcid::eval {
@@ -81,9 +82,7 @@ std::vector<int> StartsWithContact(std::pair<int, int> range, ContactNeed need,
 // past l = K - 7.
 double MaxRho(int horizon);
 
-// How round(1 + rho) rounds halves in the delay l = max(1, round(1 + rho)): away from zero
-// (C's round) or to even (Python's and NumPy's round). They differ at rho = 1.5, 3.5, ...
-enum class DelayRounding { kHalfAway, kHalfEven };
+// DelayRounding (eval/protocol/compat.h): how round(1 + rho) rounds halves in the delay.
 
 // The inclusive range of the start index j for a family at a given rho and horizon.
 std::pair<int, int> StartRange(Family f, double rho, int horizon,

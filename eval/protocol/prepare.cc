@@ -72,8 +72,9 @@ Eigen::MatrixXd Concatenated(
 }  // namespace
 
 Eigen::Ref<const Eigen::MatrixXd> TransitionCommands(const Episode& e, const CompatOptions& c) {
-  return c.command_frames == "all_frames" ? e.a.topRows(e.a.rows())
-                                          : e.a.topRows(std::max<Eigen::Index>(0, e.a.rows() - 1));
+  return c.command_frames == CommandFrames::kAllFrames
+             ? e.a.topRows(e.a.rows())
+             : e.a.topRows(std::max<Eigen::Index>(0, e.a.rows() - 1));
 }
 
 Standardizer FitStandardizer(std::span<const Episode* const> train, double epsilon,
@@ -96,7 +97,7 @@ ReferenceScales FitReferenceScales(std::span<const Episode* const> train, const 
   ReferenceScales s;
   auto states = [](const Episode& e) -> Eigen::Ref<const Eigen::MatrixXd> { return e.z; };
   auto commands = [&](const Episode& e) { return TransitionCommands(e, compat); };
-  const bool joined = compat.scale_differences == "concatenated";
+  const bool joined = compat.scale_differences == ScaleDifferences::kConcatenated;
   const Eigen::MatrixXd z_all = joined ? Concatenated(train, states) : Eigen::MatrixXd();
   const Eigen::MatrixXd a_all = joined ? Concatenated(train, commands) : Eigen::MatrixXd();
   std::vector<double> v;
@@ -190,7 +191,7 @@ PreparedData PrepareData(const Dataset& data, const RunOptions& o) {
         .push_back(e);
   }
   p.scales = FitReferenceScales(p.train, o.scores, o.compat);
-  if (o.compat.training_transitions == "concatenated") {
+  if (o.compat.training_transitions == TrainingTransitions::kConcatenated) {
     p.joined_train.id = -1;
     p.joined_train.z = Concatenated(
         p.train, [](const Episode& e) -> Eigen::Ref<const Eigen::MatrixXd> { return e.z; });

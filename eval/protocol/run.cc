@@ -98,13 +98,13 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
     store.SetParam(run, "history", p.shape.history);
   }
   // The replication switches, so that reports can show which reading of the paper a run took.
-  const std::pair<const char*, const std::string*> compat[] = {
-      {"compat_scale_differences", &o.compat.scale_differences},
-      {"compat_training_transitions", &o.compat.training_transitions},
-      {"compat_command_frames", &o.compat.command_frames},
-      {"compat_delay_rounding", &o.compat.delay_rounding},
-      {"compat_rerun_delay_start", &o.compat.rerun_delay_start}};
-  for (const auto& [name, value] : compat) store.SetTextParam(run, name, *value);
+  const std::pair<const char*, const char*> compat[] = {
+      {"compat_scale_differences", ScaleDifferencesToString(o.compat.scale_differences)},
+      {"compat_training_transitions", TrainingTransitionsToString(o.compat.training_transitions)},
+      {"compat_command_frames", CommandFramesToString(o.compat.command_frames)},
+      {"compat_delay_rounding", DelayRoundingToString(o.compat.delay_rounding)},
+      {"compat_rerun_delay_start", RerunDelayStartToString(o.compat.rerun_delay_start)}};
+  for (const auto& [name, value] : compat) store.SetTextParam(run, name, value);
   const std::string off = PlantOffReason(p.shape, o.plant);
   if (!off.empty()) store.SetTextParam(run, std::string(db::param::kPlantOffReason), off);
   const std::string physics_off = PhysicsOffReason(p.shape, o.physics);

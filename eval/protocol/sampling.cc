@@ -28,9 +28,7 @@ void SampleRole(const std::vector<const Episode*>& pool, const ProposalShape& sh
   }
 }
 
-DelayRounding Rounding(const CompatOptions& c) {
-  return c.delay_rounding == "half_even" ? DelayRounding::kHalfEven : DelayRounding::kHalfAway;
-}
+DelayRounding Rounding(const CompatOptions& c) { return c.delay_rounding; }
 
 // The start range the family's draws use at rho: its own, or (rerun protocol, delay, the
 // compat.rerun_delay_start = "common_start" reading) the range every rho of the grid admits, so
@@ -38,7 +36,8 @@ DelayRounding Rounding(const CompatOptions& c) {
 std::pair<int, int> DrawRange(Family f, double rho, const RunOptions& o, bool rerun) {
   const int K = o.protocol.horizon;
   const DelayRounding r = Rounding(o.compat);
-  if (!rerun || f != Family::kDelay || o.compat.rerun_delay_start != "common_start") {
+  if (!rerun || f != Family::kDelay ||
+      o.compat.rerun_delay_start != RerunDelayStart::kCommonStart) {
     return StartRange(f, rho, K, r);
   }
   std::pair<int, int> common = StartRange(f, o.protocol.rho.front(), K, r);

@@ -40,15 +40,16 @@ install(TARGETS _pcid LIBRARY DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
 install(FILES pcid/__init__.py pcid/physics.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
 
 if(PCID_BUILD_TESTS)
+  # The tests live in tests/python (pytest's rootdir; conftest.py there holds the fixtures).
   add_test(NAME python_tests
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
-                   ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+                   --rootdir=${PROJECT_SOURCE_DIR}/tests/python ${PROJECT_SOURCE_DIR}/tests/python)
   # The tests import the package from the build tree, compare against the pcid binary and read
   # tests/fixtures/regression.toml from the source tree.
   # The gym-pusht cross-check's interpreter (scripts/install-deps.sh --gym makes it); the test
   # skips with a message where it does not exist.
   set(PCID_GYM_PUSHT_PYTHON "${PROJECT_SOURCE_DIR}/.venv-gym/bin/python"
-      CACHE FILEPATH "An interpreter with gym-pusht, for python/tests/test_gym_pusht.py")
+      CACHE FILEPATH "An interpreter with gym-pusht, for tests/python/test_gym_pusht.py")
   set(pcid_python_test_env PYTHONPATH=${PROJECT_BINARY_DIR}/python PYTHONDONTWRITEBYTECODE=1
                            PCID_CLI=$<TARGET_FILE:pcid> PCID_SOURCE_DIR=${PROJECT_SOURCE_DIR}
                            PCID_GYM_PUSHT_PYTHON=${PCID_GYM_PUSHT_PYTHON})

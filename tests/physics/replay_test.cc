@@ -7,7 +7,7 @@
 #include <string>
 
 #include "eval/data/dataset.h"
-#include "tests/test_util.h"
+#include "tests/common/test_util.h"
 
 namespace pcid::physics {
 namespace {

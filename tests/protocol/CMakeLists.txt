@@ -1,8 +1,8 @@
-# Protocol-level tests that link the protocol library (and what lies below it) only.
-add_executable(physics_replay_test physics_replay_test.cc ../test_util.cc)
-target_link_libraries(physics_replay_test PRIVATE pcid_protocol PkgConfig::BLOSC GTest::gtest_main
-                                                  pcid_warnings)
-target_compile_definitions(physics_replay_test PRIVATE PCID_TEST_DATA_DIR="${PCID_TEST_DATA_DIR}"
-                                                       PCID_BINARY="$<TARGET_FILE:pcid>")
-add_dependencies(physics_replay_test pcid)
-gtest_discover_tests(physics_replay_test DISCOVERY_TIMEOUT 60)
+# Protocol: operators, the paper's-text switches, the data preparation's fits, the trigger's
+# threshold and the physics replay check. Links the protocol library (and what lies below it)
+# only; runs go through the runner (tests/runner), the binary through tests/e2e.
+pcid_test(perturb_test SOURCES perturb_test.cc LIBS pcid_protocol)
+pcid_test(compat_test SOURCES compat_test.cc LIBS pcid_protocol)
+pcid_test(prepare_test SOURCES prepare_test.cc LIBS pcid_protocol)
+pcid_test(trigger_test SOURCES trigger_test.cc LIBS pcid_protocol)
+pcid_test(physics_replay_test SOURCES physics_replay_test.cc LIBS pcid_protocol pcid_test_util)

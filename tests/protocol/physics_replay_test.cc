@@ -1,17 +1,17 @@
 // The physics replay check stored in SQLite: ReplayDataset and StoreReplay on the real replay,
-// read back from the database, and the same through `pcid replay`.
+// read back from the database. The same through `pcid replay`:
+// tests/e2e/physics_replay_cli_test.cc.
 #include "eval/protocol/physics_replay.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <map>
 #include <string>
 
 #include "db/replay_store.h"
 #include "db/results_store.h"
-#include "tests/test_util.h"
+#include "tests/common/test_util.h"
 
 namespace pcid::eval {
 namespace {
@@ -90,31 +90,6 @@ TEST(PhysicsReplay, RefusesDataWithoutTheBlock) {
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("zarr_state_columns = [0, 1, 2, 3, 4]"), std::string::npos)
         << e.what();
-  }
-}
-
-TEST(PhysicsReplay, TheCommandStoresTheSameRows) {
-  PCID_REQUIRE_REAL_DATA(dir);
-  const std::string path = testing::MakeTempDir("pcid-replay-cli") + "/r.sqlite";
-  const std::string command = std::string(PCID_BINARY) + " replay --data " + dir +
-                              "/pusht_cchi_v7_replay.zarr --db " + path + " > /dev/null";
-  ASSERT_EQ(std::system(command.c_str()), 0) << command;
-  db::Database db(path, db::OpenMode::kReadOnly);
-  const std::vector<db::ReplayDeviationRow> cli = db::ReplayDeviations(db, 1);
-  const std::vector<EpisodeReplay> replays = ReplayDataset(FullState(dir));
-  ASSERT_EQ(cli.size(), replays.size() * 3);
-  for (std::size_t i = 0; i < replays.size(); ++i) {
-    for (std::size_t q = 0; q < 3; ++q) {  // rows come by episode, then quantity by name
-      const db::ReplayDeviationRow& row = cli[3 * i + q];
-      EXPECT_EQ(row.episode, replays[i].episode);
-      const auto named = std::find(physics::kReplayQuantities.begin(),
-                                   physics::kReplayQuantities.end(), row.quantity);
-      ASSERT_NE(named, physics::kReplayQuantities.end()) << row.quantity;
-      EXPECT_EQ(row.max_deviation,
-                replays[i]
-                    .deviation.quantity[std::size_t(named - physics::kReplayQuantities.begin())]
-                    .max);
-    }
   }
 }
 

@@ -1,0 +1,132 @@
+// The results database's schema: a version 1 file (pcid 0.1) is upgraded in place, keeping every
+// row; a file from a newer pcid is refused; the vocabulary's CHECK constraints hold.
+#include "db/schema.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "db/dump.h"
+#include "db/queries.h"
+#include "db/results_store.h"
+#include "tests/common/test_util.h"
+
+namespace pcid::db {
+namespace {
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::int64_t Count(Database& d, const std::string& sql) {
+  Statement st = d.Prepare(sql);
+  EXPECT_TRUE(st.Step()) << sql;
+  return st.ColumnInt(0);
+}
+
+// A version 1 file with one run of each kind of row.
+void WriteVersion1(const std::string& path) {
+  Database d(path);
+  d.Exec(ReadAll(std::string(PCID_SOURCE_DIR) + "/tests/fixtures/schema_v1.sql"));
+  d.Exec(
+      "INSERT INTO schema_info VALUES ('schema_version', '1');"
+      "INSERT INTO runs(run_id, status, protocol, seed, config) VALUES (1, 'complete', 'rerun', 7, "
+      "'seed = 7');"
+      "INSERT INTO run_params VALUES (1, 'c_sr', 0.25);"
+      "INSERT INTO episodes VALUES (1, 3, 'test', 40);"
+      "INSERT INTO windows VALUES (10, 1, 'base', 3, 2, NULL, NULL, NULL, '[[0,0]]', '[[1,1]]');"
+      "INSERT INTO windows VALUES (11, 1, 'perturbed', 3, 2, 'pulse', 0.5, 10, '[[0,1]]', "
+      "'[[1,1]]');"
+      "INSERT INTO windows VALUES (12, 1, 'rollout', 3, 4, NULL, NULL, NULL, '[[0,0]]', '[[1,1]]');"
+      "INSERT INTO scores VALUES (11, 'd_rms', 0.125);"
+      "INSERT INTO rollouts VALUES (1, 'ensemble', 12, 0.01);"
+      "INSERT INTO metrics VALUES (1, 'd_rms', 'pooled', 'auc', 0.9);");
+}
+
+TEST(Schema, Version1FilesAreUpgradedInPlaceKeepingEveryRow) {
+  const std::string path = testing::MakeTempDir("pcid-schema") + "/v1.sqlite";
+  WriteVersion1(path);
+  std::string before;
+  {
+    Database d(path);
+    before = DumpRun(d, 1);
+  }
+  ResultsStore store(path);  // upgrades
+  Database& d = store.db();
+  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
+  // Every stored row is still there, unchanged.
+  EXPECT_EQ(DumpRun(d, 1), before);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM labeled_scores WHERE label = 1"), 1);
+  // New columns and tables work; the run got a UUID.
+  EXPECT_EQ(ReadRun(d, 1)->uuid.size(), 36u);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows WHERE source IS NULL"), 3);
+  store.MarkStage(1, "score");
+  EXPECT_EQ(store.Stages(1).count("score"), 1u);
+  store.SetTextParam(1, "trigger_score", "d_max");
+  EXPECT_EQ(*store.TextParam(1, "trigger_score"), "d_max");
+  store.InsertRollout(1, "variable", 12, 0.5);  // the predictor list is open in version 2
+  // Foreign keys still hold across the rebuilt tables.
+  EXPECT_THROW(d.Exec("INSERT INTO scores VALUES (999, 'u', 1.0)"), DbError);
+  d.Exec("DELETE FROM runs WHERE run_id = 1");
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows"), 0);
+  // Opening again is a no-op.
+  ResultsStore again(path);
+  EXPECT_EQ(Count(again.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
+}
+
+TEST(Schema, Version2FilesGetTheReplayTables) {
+  const std::string path = testing::MakeTempDir("pcid-schema-v2") + "/v2.sqlite";
+  {
+    ResultsStore store(path);
+    store.db().Exec(
+        "DROP TABLE replay_deviations; DROP TABLE replays;"
+        "UPDATE schema_info SET value = '2' WHERE key = 'schema_version'");
+  }
+  ResultsStore store(path);  // upgrades 2 -> 3
+  EXPECT_EQ(Count(store.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"), 3);
+  EXPECT_EQ(Count(store.db(),
+                  "SELECT COUNT(*) FROM sqlite_master WHERE name IN ('replays', "
+                  "'replay_deviations')"),
+            2);
+}
+
+TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {
+  const std::string dir = testing::MakeTempDir("pcid-schema-new");
+  {
+    ResultsStore store(dir + "/a.sqlite");
+    RunInfo info;
+    info.protocol = "fixed";
+    info.config = "";
+    const std::int64_t run = store.BeginRun(info);
+    WindowRow w;
+    w.run_id = run;
+    w.role = "sideways";
+    w.states_json = w.commands_json = "[]";
+    store.InsertEpisode(run, 0, "test", 40);
+    EXPECT_THROW(store.InsertWindow(w), DbError);  // role not in the vocabulary
+    w.role = std::string(role::kPredicted);
+    w.source = "direct";
+    EXPECT_GT(store.InsertWindow(w), 0);
+    EXPECT_THROW(store.InsertEpisode(run, 1, "holdout", 40), DbError);
+    store.db().Exec("UPDATE schema_info SET value = '9' WHERE key = 'schema_version'");
+  }
+  try {
+    ResultsStore store(dir + "/a.sqlite");
+    ADD_FAILURE() << "a version 9 file was opened";
+  } catch (const DbError& e) {
+    EXPECT_NE(std::string(e.what()).find("schema version 9, newer than this pcid"),
+              std::string::npos);
+  }
+  EXPECT_EQ(CellSubset("pulse", 0.5), "cell:pulse:0.5");
+  EXPECT_EQ(FamilySubset("shift"), "family:shift");
+  EXPECT_EQ(SqlList(kSplits), "'train', 'calibration', 'test'");
+}
+
+}  // namespace
+}  // namespace pcid::db

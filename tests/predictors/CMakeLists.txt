@@ -1,0 +1,7 @@
+# Predictor models and their fits. selective_predict_test needs the models only (no Ceres).
+pcid_test(predictors_test SOURCES predictors_test.cc LIBS pcid_predictors)
+pcid_test(float_fit_test SOURCES float_fit_test.cc LIBS pcid_predictors)
+# The horizon-causal structure (causal_nets.h is shared with tests/monitor/audit_test.cc).
+pcid_test(causal_test SOURCES causal_test.cc LIBS pcid_predictors)
+# Selected outputs of a network against full calls, bit for bit.
+pcid_test(selective_predict_test SOURCES selective_predict_test.cc LIBS pcid_models)

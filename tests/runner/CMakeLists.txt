@@ -1,0 +1,5 @@
+# Runner: whole runs in this process (ExecuteRun), the sweep file's expansion and the replication
+# study's hypotheses file. Links pcid_runner.
+pcid_test(protocol_test SOURCES protocol_test.cc LIBS pcid_runner pcid_test_util)
+pcid_test(sweep_file_test SOURCES sweep_file_test.cc LIBS pcid_runner pcid_test_util)
+pcid_test(hypotheses_test SOURCES hypotheses_test.cc LIBS pcid_runner pcid_test_util)

@@ -1,0 +1,274 @@
+#include "python/run_binding.h"
+
+#include <signal.h>
+#include <toml++/toml.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <utility>
+
+#include "eval/config/config.h"
+#include "eval/protocol/interrupt.h"
+#include "eval/runner/run_lifecycle.h"
+#include "python/errors.h"
+
+namespace pcid::python {
+namespace {
+
+bool OnMainThread() {
+  static py::object* const threading = new py::object(py::module_::import("threading"));
+  return threading->attr("current_thread")().is(threading->attr("main_thread")());
+}
+
+// pcid's SIGINT / SIGTERM handler for the duration of a run (from the main thread only: Python
+// owns signal handling there); the previous handlers are saved and put back.
+class InterruptScope {
+ public:
+  InterruptScope() : active_(OnMainThread()) {
+    if (!active_) return;
+    sigaction(SIGINT, nullptr, &old_int_);
+    sigaction(SIGTERM, nullptr, &old_term_);
+    pe::SetInterrupted(false);
+    pe::InstallInterruptHandler();
+  }
+  ~InterruptScope() { Restore(); }
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+
+  void Restore() {
+    if (!active_) return;
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+    active_ = false;
+  }
+
+ private:
+  bool active_;
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+// One scalar Python value as TOML, handed to `sink`: bool, int (or an integer-like such as
+// numpy.int64), float, str or os.PathLike. False when `v` is none of those.
+template <typename Sink>
+bool EmitTomlScalar(py::handle v, const std::string& key, Sink&& sink) {
+  PyObject* p = v.ptr();
+  if (PyBool_Check(p)) {
+    sink(p == Py_True);
+  } else if (PyFloat_Check(p)) {
+    sink(PyFloat_AsDouble(p));
+  } else if (PyLong_Check(p) || (PyIndex_Check(p) && !py::isinstance<py::array>(v))) {
+    py::object index = py::reinterpret_steal<py::object>(PyNumber_Index(p));
+    if (!index) throw py::error_already_set();
+    int overflow = 0;
+    const long long x = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+    if (overflow != 0) {
+      ThrowValue("overrides: " + key + ": " + py::repr(v).cast<std::string>() +
+                 " does not fit a 64-bit integer");
+    }
+    sink(static_cast<std::int64_t>(x));
+  } else if (PyUnicode_Check(p) || PyObject_HasAttrString(p, "__fspath__")) {
+    sink(PathText(v));
+  } else {
+    return false;
+  }
+  return true;
+}
+
+[[noreturn]] void ThrowNotTomlValue(py::handle v, const std::string& key) {
+  ThrowValue("overrides: " + key + ": a value of type " +
+             py::str(v.get_type().attr("__name__")).cast<std::string>() +
+             " is not a config value (use bool, int, float, str or a list of them)");
+}
+
+// One Python value as TOML, handed to `sink`: a scalar, or a list / tuple / 1-D array of them.
+template <typename Sink>
+void EmitToml(py::handle v, const std::string& key, Sink&& sink) {
+  if (EmitTomlScalar(v, key, sink)) return;
+  PyObject* p = v.ptr();
+  if (!PyList_Check(p) && !PyTuple_Check(p) && !py::isinstance<py::array>(v)) {
+    ThrowNotTomlValue(v, key);
+  }
+  const py::object items =
+      py::isinstance<py::array>(v) ? v.attr("tolist")() : py::reinterpret_borrow<py::object>(v);
+  toml::array arr;
+  for (py::handle item : items) {
+    if (!EmitTomlScalar(item, key + " (element)",
+                        [&](auto&& x) { arr.push_back(std::forward<decltype(x)>(x)); })) {
+      ThrowNotTomlValue(item, key + " (element)");
+    }
+  }
+  sink(std::move(arr));
+}
+
+// Appends `value` to `out` as (dotted key, TOML text) pairs: a scalar or a list as one pair, a
+// dict as one pair per entry, its keys under `dotted`.
+void AddOverride(const std::string& dotted, py::handle value, pe::ConfigOverrides& out) {
+  if (PyDict_Check(value.ptr())) {
+    for (auto [k, v] : py::reinterpret_borrow<py::dict>(value)) {
+      if (!PyUnicode_Check(k.ptr())) ThrowValue("overrides: " + dotted + ": keys must be str");
+      AddOverride(dotted + "." + k.cast<std::string>(), v, out);
+    }
+    return;
+  }
+  if (value.is_none()) ThrowValue("overrides: " + dotted + ": None is not a config value");
+  std::ostringstream text;
+  EmitToml(value, dotted, [&](auto&& x) {
+    using T = std::decay_t<decltype(x)>;
+    if constexpr (std::is_same_v<T, toml::array>) {
+      text << x;
+    } else {
+      text << toml::value<T>(std::forward<decltype(x)>(x));
+    }
+  });
+  out.emplace_back(dotted, text.str());
+}
+
+// The CLI's `pcid run` options: a config file (or the built-in default), then `overrides`
+// (dotted keys), then the named options, each one a key of the config (data.path, db, seed,
+// protocol.name). Overrides go through TOML text and ParseConfig, so every key and value is
+// checked as in a file.
+pe::Config MakeConfig(py::handle config, py::handle data, py::handle db, py::handle seed,
+                      py::handle protocol, py::handle overrides) {
+  pe::Config c;
+  if (config.is_none()) {
+    c = pe::DefaultConfig();
+  } else {
+    const std::string path = PathText(config);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      ThrowFileNotFound(path + ": cannot open config file", path);
+    }
+    c = pe::LoadConfigFile(path);
+  }
+  pe::ConfigOverrides edits;
+  if (!overrides.is_none()) {
+    if (!PyDict_Check(overrides.ptr())) {
+      ThrowValue("overrides must be a dict of dotted keys to values, e.g. {\"seed\": 3}");
+    }
+    for (auto [k, v] : py::reinterpret_borrow<py::dict>(overrides)) {
+      if (!PyUnicode_Check(k.ptr())) {
+        ThrowValue("overrides: keys must be str, not " +
+                   py::str(k.get_type().attr("__name__")).cast<std::string>());
+      }
+      AddOverride(k.cast<std::string>(), v, edits);
+    }
+  }
+  const auto named = [&](const char* key, py::handle v, bool path) {
+    if (!v.is_none()) AddOverride(key, path ? py::str(PathText(v)) : v, edits);
+  };
+  named("data.path", data, true);
+  named("db", db, true);
+  named("seed", seed, false);
+  named("protocol.name", protocol, false);
+  if (edits.empty()) return c;
+  return pe::ApplyOverrides(c, edits, "pcid.run arguments");
+}
+
+std::int64_t Run(py::handle config, py::handle data, py::handle db, py::handle seed,
+                 py::handle protocol, py::handle overrides, bool quiet) {
+  return Translate([&]() -> std::int64_t {
+    const pe::Config c = MakeConfig(config, data, db, seed, protocol, overrides);
+    std::ostream null_log(nullptr);  // discards everything
+    std::ostream& log = quiet ? null_log : std::clog;
+    InterruptScope scope;
+    std::int64_t run_id = 0;
+    try {
+      py::gil_scoped_release release;
+      run_id = pe::ExecuteRun(c, log);
+    } catch (const std::exception& e) {
+      // An interruption reaches here as Interruption (possibly carried through a worker thread);
+      // the run is already marked failed.
+      if (dynamic_cast<const pe::Interruption*>(&e) || pe::Interrupted()) {
+        pe::SetInterrupted(false);
+        scope.Restore();
+        ThrowKeyboardInterrupt(std::string(e.what()) + "; the run is marked failed in " + c.db);
+      }
+      throw;
+    }
+    if (pe::Interrupted()) {
+      // The signal came as the run completed: hand it to Python's own handler.
+      pe::SetInterrupted(false);
+      scope.Restore();
+      PyErr_SetInterrupt();
+    }
+    return run_id;
+  });
+}
+
+std::string ConfigText(py::handle config, py::handle data, py::handle db, py::handle seed,
+                       py::handle protocol, py::handle overrides) {
+  return Translate(
+      [&] { return pe::ToToml(MakeConfig(config, data, db, seed, protocol, overrides)); });
+}
+
+constexpr const char* kRunDoc =
+    R"doc(run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False) -> int
+
+Runs the evaluation protocol, as ``pcid run`` does, and returns the run id.
+
+Parameters
+----------
+config : str or os.PathLike, optional
+    A TOML configuration file (``pcid run --config``); default the built-in configs/pusht.toml.
+data : str or os.PathLike, optional
+    A .zarr directory, .csv or .hdf5 file (``--data``, key ``data.path``); default the embedded
+    simulator.
+db : str or os.PathLike, optional
+    The results database (``--db``, key ``db``; default results.sqlite).
+seed : int, optional
+    The run seed (``--seed``, key ``seed``).
+protocol : str, optional
+    "fixed" or "rerun" (``--protocol``, key ``protocol.name``).
+overrides : dict, optional
+    Dotted config keys to values, e.g. ``{"protocol.windows_per_cell": 20, "seed": 3}`` (a dict
+    value sets keys of that section). Applied after the config file and before the named
+    options above, by writing TOML text and parsing it again, so every key and value is checked
+    as in a file.
+quiet : bool
+    No progress lines (otherwise on stderr, as the CLI prints them).
+
+The fitted model set is saved beside the database (``<db>.run<ID>.model.json``, or the
+``model_out`` key); load it with ``Monitor.load``.
+
+Raises
+------
+FileNotFoundError
+    The config file does not exist.
+ValueError
+    A configuration error (an unknown key or a bad value, named) or a data error (naming the
+    file); a run that had begun is marked failed with the message.
+KeyboardInterrupt
+    Ctrl-C or SIGTERM: while the call runs, pcid's own handler is installed (the previous ones are
+    put back afterwards) and the run stops at its next safe point, is marked failed ("interrupted
+    by signal") and then this is raised. A second signal ends the process at once, as in the CLI.
+    Handlers are only installed when called from the main thread.
+
+The GIL is released during the run.)doc";
+
+}  // namespace
+
+// run, config_text, default_config.
+void BindRun(py::module_& m) {
+  m.def("run", &Run, py::arg("config") = py::none(), py::arg("data") = py::none(),
+        py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),
+        py::arg("overrides") = py::none(), py::arg("quiet") = false, kRunDoc);
+  m.def(
+      "config_text", &ConfigText, py::arg("config") = py::none(), py::arg("data") = py::none(),
+      py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),
+      py::arg("overrides") = py::none(),
+      R"doc(config_text(config=None, data=None, db=None, seed=None, protocol=None, overrides=None) -> str
+
+The effective configuration ``run`` would use with these arguments, as TOML (every key), without
+running anything. Raises what ``run`` raises for a bad config.)doc");
+  m.def(
+      "default_config", [] { return std::string(pe::DefaultConfigText()); },
+      "default_config() -> str\n\nThe built-in default configuration (configs/pusht.toml) as TOML "
+      "text, with every key explained.");
+}
+
+}  // namespace pcid::python

@@ -37,76 +37,69 @@ void CheckLevel(double level, const char* what) {
 
 }  // namespace
 
+std::vector<TieGroup> TieGroups(std::span<const double> positives,
+                                std::span<const double> negatives, const char* caller) {
+  RejectNaN(positives, caller);
+  RejectNaN(negatives, caller);
+  std::vector<Labeled> rows = Pool(positives, negatives);
+  std::sort(rows.begin(), rows.end(),
+            [](const Labeled& x, const Labeled& y) { return x.score > y.score; });
+  std::vector<TieGroup> groups;
+  for (std::size_t i = 0; i < rows.size();) {
+    TieGroup g{rows[i].score, 0.0, 0.0};
+    for (; i < rows.size() && rows[i].score == g.score; ++i) {
+      (rows[i].positive ? g.positives : g.negatives) += 1.0;
+    }
+    groups.push_back(g);
+  }
+  return groups;
+}
+
 double RocAuc(std::span<const double> positives, std::span<const double> negatives) {
-  RejectNaN(positives, "RocAuc");
-  RejectNaN(negatives, "RocAuc");
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "RocAuc");
   const double p = static_cast<double>(positives.size());
   const double q = static_cast<double>(negatives.size());
   if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::vector<Labeled> rows = Pool(positives, negatives);
-  std::sort(rows.begin(), rows.end(),
-            [](const Labeled& x, const Labeled& y) { return x.score < y.score; });
-  // Sum of mid-ranks (1-based) of positives; a tie group spanning ranks [i+1, j] gets (i+1+j)/2.
+  // Sum of mid-ranks (1-based, ascending scores) of positives; a tie group spanning ranks
+  // [i+1, j] gets (i+1+j)/2. The groups are taken from the lowest score up.
   double rank_sum = 0.0;
   std::size_t i = 0;
-  while (i < rows.size()) {
-    std::size_t j = i;
-    std::size_t pos_in_group = 0;
-    while (j < rows.size() && rows[j].score == rows[i].score) {
-      pos_in_group += rows[j].positive ? 1 : 0;
-      ++j;
-    }
+  for (auto g = groups.rbegin(); g != groups.rend(); ++g) {
+    const std::size_t j = i + static_cast<std::size_t>(g->positives + g->negatives);
     const double mid_rank = 0.5 * (static_cast<double>(i + 1) + static_cast<double>(j));
-    rank_sum += mid_rank * static_cast<double>(pos_in_group);
+    rank_sum += mid_rank * g->positives;
     i = j;
   }
   return (rank_sum - p * (p + 1.0) / 2.0) / (p * q);
 }
 
 double AveragePrecision(std::span<const double> positives, std::span<const double> negatives) {
-  RejectNaN(positives, "AveragePrecision");
-  RejectNaN(negatives, "AveragePrecision");
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "AveragePrecision");
   if (positives.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::vector<Labeled> rows = Pool(positives, negatives);
-  std::sort(rows.begin(), rows.end(),
-            [](const Labeled& x, const Labeled& y) { return x.score > y.score; });
   const double total_pos = static_cast<double>(positives.size());
   double tp = 0.0, fp = 0.0, prev_recall = 0.0, ap = 0.0;
-  std::size_t i = 0;
-  while (i < rows.size()) {
-    std::size_t j = i;
-    while (j < rows.size() && rows[j].score == rows[i].score) {
-      (rows[j].positive ? tp : fp) += 1.0;
-      ++j;
-    }
+  for (const TieGroup& g : groups) {
+    tp += g.positives;
+    fp += g.negatives;
     const double recall = tp / total_pos;
     const double precision = tp / (tp + fp);
     ap += (recall - prev_recall) * precision;
     prev_recall = recall;
-    i = j;
   }
   return ap;
 }
 
 std::vector<std::pair<double, double>> RocCurve(std::span<const double> positives,
                                                 std::span<const double> negatives) {
-  RejectNaN(positives, "RocCurve");
-  RejectNaN(negatives, "RocCurve");
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "RocCurve");
   std::vector<std::pair<double, double>> curve = {{0.0, 0.0}};
   if (positives.empty() || negatives.empty()) return curve;
-  std::vector<Labeled> rows = Pool(positives, negatives);
-  std::sort(rows.begin(), rows.end(),
-            [](const Labeled& x, const Labeled& y) { return x.score > y.score; });
   const double P = static_cast<double>(positives.size()), Q = static_cast<double>(negatives.size());
   double tp = 0, fp = 0;
-  for (std::size_t i = 0; i < rows.size();) {
-    std::size_t j = i;
-    while (j < rows.size() && rows[j].score == rows[i].score) {
-      (rows[j].positive ? tp : fp) += 1.0;
-      ++j;
-    }
+  for (const TieGroup& g : groups) {
+    tp += g.positives;
+    fp += g.negatives;
     curve.emplace_back(fp / Q, tp / P);
-    i = j;
   }
   return curve;
 }

@@ -7,6 +7,20 @@
 
 namespace pcid::stats {
 
+// The curve core every ranking metric below is read off: the pooled rows grouped by tied score,
+// in decreasing order of score, each group with its positive and negative counts -- the grouping
+// scikit-learn's _binary_clf_curve makes. A threshold at a group's score calls that group and
+// every group before it positive, so ties are never broken by row order. (The weighted bootstrap
+// pass, RankedScores in stats/bootstrap.h, groups its sorted rows the same way once, at
+// construction.) NaN scores are rejected (std::invalid_argument).
+struct TieGroup {
+  double score;
+  double positives;  // rows of the group that are positives (a whole number)
+  double negatives;
+};
+std::vector<TieGroup> TieGroups(std::span<const double> positives,
+                                std::span<const double> negatives, const char* caller);
+
 // Mann-Whitney estimate of the area under the ROC curve.
 //
 // Definition (paper eq. 19): with P positive scores d+_p and Q negative scores d-_q,

@@ -229,17 +229,70 @@ std::string LabelOf(const std::map<std::string, int>& m, int number) {
   return "";
 }
 
+// The lines of `text`.
+std::vector<std::string> SplitLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(line);
+  return lines;
+}
+
+// Line i and its neighbours (`context` before, `after` after), lowercased, one per line. A
+// Markdown table row stands alone: its neighbours are other rows about other things.
+std::string NearText(const std::vector<std::string>& lines, std::size_t i, int context, int after) {
+  const std::string& line = lines[i];
+  const bool row = line.find_first_not_of(" \t") != std::string::npos &&
+                   line[line.find_first_not_of(" \t")] == '|';
+  std::string near;
+  const std::size_t first = row ? i : i >= std::size_t(context) ? i - std::size_t(context) : 0;
+  const std::size_t last = row ? i : std::min(lines.size() - 1, i + std::size_t(after));
+  for (std::size_t j = first; j <= last; ++j) near += Lower(lines[j]) + "\n";
+  return near;
+}
+
+// Checks one citation `kind` `list` (e.g. "eqs." "6-18") on line `line_no` against `map` and the
+// text `near` it, appending what is wrong to *bad.
+void CheckCitation(const std::string& file, int line_no, const std::string& line,
+                   const std::string& kind, const std::string& list,
+                   const std::map<std::string, int>& map, const std::string& near,
+                   std::vector<BadCitation>* bad) {
+  const std::vector<int> cited = Numbers(list);
+  auto named = [&](const std::string& label) {
+    const auto& words = CitationKeywords().at(label);
+    return std::any_of(words.begin(), words.end(),
+                       [&](const std::string& w) { return near.find(w) != std::string::npos; });
+  };
+  // A long range ("eqs. 6-18") summarizes: every number must exist and one must be named.
+  // Anything else cites each of its numbers for itself.
+  const bool span = cited.size() > 3 && cited.back() - cited.front() + 1 == int(cited.size());
+  bool any_named = false;
+  for (int number : cited) {
+    const std::string label = LabelOf(map, number);
+    if (label.empty()) {
+      bad->push_back({file, line_no, line,
+                      kind + " " + std::to_string(number) + " does not exist in the paper"});
+      continue;
+    }
+    const bool ok = named(label);
+    any_named = any_named || ok;
+    if (!span && !ok) {
+      bad->push_back(
+          {file, line_no, line,
+           kind + " " + std::to_string(number) + " is " + label + ", which nothing nearby names"});
+    }
+  }
+  if (span && !any_named) {
+    bad->push_back({file, line_no, line, kind + " " + list + ": nothing nearby names any of them"});
+  }
+}
+
 }  // namespace
 
 std::vector<BadCitation> CheckCitations(const std::string& file, const std::string& text,
                                         const PaperNumbering& numbering, int context) {
   const int after = std::min(context, 2);
-  std::vector<std::string> lines;
-  {
-    std::istringstream in(text);
-    std::string line;
-    while (std::getline(in, line)) lines.push_back(line);
-  }
+  const std::vector<std::string> lines = SplitLines(text);
   // Equations in any case ("eq.", "Eqs.", "equation"); tables and figures capitalized, as the
   // paper's are cited ("Table 3", "Figures 4-5"), so that a sentence about a database table is
   // not taken for one.
@@ -248,48 +301,14 @@ std::vector<BadCitation> CheckCitations(const std::string& file, const std::stri
   std::vector<BadCitation> bad;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     const std::string& line = lines[i];
-    // A Markdown table row stands alone: its neighbours are other rows about other things.
-    const bool row = line.find_first_not_of(" \t") != std::string::npos &&
-                     line[line.find_first_not_of(" \t")] == '|';
-    std::string near;
-    const std::size_t first = row ? i : i >= std::size_t(context) ? i - std::size_t(context) : 0;
-    const std::size_t last = row ? i : std::min(lines.size() - 1, i + std::size_t(after));
-    for (std::size_t j = first; j <= last; ++j) near += Lower(lines[j]) + "\n";
+    const std::string near = NearText(lines, i, context, after);
     for (auto it = std::sregex_iterator(line.begin(), line.end(), cite);
          it != std::sregex_iterator(); ++it) {
       const std::string kind = Lower((*it)[1]);
       const std::map<std::string, int>& map = kind.rfind("eq", 0) == 0    ? numbering.equations
                                               : kind.rfind("tab", 0) == 0 ? numbering.tables
                                                                           : numbering.figures;
-      const std::vector<int> cited = Numbers((*it)[2]);
-      auto named = [&](const std::string& label) {
-        const auto& words = CitationKeywords().at(label);
-        return std::any_of(words.begin(), words.end(),
-                           [&](const std::string& w) { return near.find(w) != std::string::npos; });
-      };
-      // A long range ("eqs. 6-18") summarizes: every number must exist and one must be named.
-      // Anything else cites each of its numbers for itself.
-      const bool span = cited.size() > 3 && cited.back() - cited.front() + 1 == int(cited.size());
-      bool any_named = false;
-      for (int number : cited) {
-        const std::string label = LabelOf(map, number);
-        if (label.empty()) {
-          bad.push_back({file, int(i + 1), line,
-                         kind + " " + std::to_string(number) + " does not exist in the paper"});
-          continue;
-        }
-        const bool ok = named(label);
-        any_named = any_named || ok;
-        if (!span && !ok) {
-          bad.push_back({file, int(i + 1), line,
-                         kind + " " + std::to_string(number) + " is " + label +
-                             ", which nothing nearby names"});
-        }
-      }
-      if (span && !any_named) {
-        bad.push_back({file, int(i + 1), line,
-                       kind + " " + std::string((*it)[2]) + ": nothing nearby names any of them"});
-      }
+      CheckCitation(file, int(i + 1), line, kind, (*it)[2], map, near, &bad);
     }
   }
   return bad;

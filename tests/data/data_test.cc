@@ -61,48 +61,53 @@ TEST(Zarr, ReadsReplayBufferFixture) {
   EXPECT_EQ(t.episodes_dropped_short, 2);
 }
 
-TEST(Zarr, RejectsBadInputWithFileAndReason) {
-  const std::string base = MakeTempDir("pcid-zarr-bad");
-  auto fresh = [&](const std::string& name) {
-    const std::string root = base + "/" + name + ".zarr";
-    WriteReplay(root, {Ramp(40, 0)}, {Ramp(40, 1)});
-    return root;
-  };
-  LoadOptions o;
+// A fresh valid one-episode replay named `name` under `base`; returns its root.
+std::string FreshReplay(const std::string& base, const std::string& name) {
+  const std::string root = base + "/" + name + ".zarr";
+  WriteReplay(root, {Ramp(40, 0)}, {Ramp(40, 1)});
+  return root;
+}
+
+// A missing array is named by its .zarray file.
+void ExpectMissingArrayRejected(const std::string& base, const LoadOptions& o) {
+  const std::string r = FreshReplay(base, "missing");
+  fs::remove_all(r + "/data/action");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("data/action/.zarray: missing"),
+            std::string::npos);
+}
+
+// Integer and unsupported dtypes are rejected.
+void ExpectBadDtypesRejected(const std::string& base, const LoadOptions& o) {
+  const std::string r = FreshReplay(base, "dtype");
+  WriteZarrArray(r, "data/state", Ramp(40, 0), {40, 2}, {7, 2}, "<i8");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("float dtype"), std::string::npos);
+  WriteText(r + "/data/state/.zarray",
+            R"({"chunks":[7,2],"compressor":null,"dtype":"<c16","fill_value":0,"filters":null,)"
+            R"("order":"C","shape":[40,2],"zarr_format":2})");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("unsupported dtype '<c16'"),
+            std::string::npos);
+}
+
+// A 1-D action, an out-of-range selected column and a short action array are rejected.
+void ExpectBadShapesRejected(const std::string& base, const LoadOptions& o) {
+  const std::string r = FreshReplay(base, "shape");
+  std::vector<double> flat(40, 1.0);
+  WriteZarrArray(r, "data/action", flat, {40}, {7}, "<f4");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("data/action: action must be 2-D"),
+            std::string::npos);
+  LoadOptions cols = o;
+  cols.zarr_action_columns = {0, 2};
+  WriteZarrArray(r, "data/action", Ramp(40, 0), {40, 2}, {7, 2}, "<f4");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, cols); }).find("action column 2 out of range (2 columns)"),
+            std::string::npos);
+  WriteZarrArray(r, "data/action", Ramp(39, 0), {39, 2}, {7, 2}, "<f4");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("episode_ends ends at 40"), std::string::npos);
+}
+
+// Truncated, corrupted and missing chunks are rejected, naming the chunk.
+void ExpectDamagedChunksRejected(const std::string& base, const LoadOptions& o) {
   {
-    const std::string r = fresh("missing");
-    fs::remove_all(r + "/data/action");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("data/action/.zarray: missing"),
-              std::string::npos);
-  }
-  {
-    const std::string r = fresh("dtype");
-    WriteZarrArray(r, "data/state", Ramp(40, 0), {40, 2}, {7, 2}, "<i8");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("float dtype"), std::string::npos);
-    WriteText(r + "/data/state/.zarray",
-              R"({"chunks":[7,2],"compressor":null,"dtype":"<c16","fill_value":0,"filters":null,)"
-              R"("order":"C","shape":[40,2],"zarr_format":2})");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("unsupported dtype '<c16'"),
-              std::string::npos);
-  }
-  {
-    const std::string r = fresh("shape");
-    std::vector<double> flat(40, 1.0);
-    WriteZarrArray(r, "data/action", flat, {40}, {7}, "<f4");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("data/action: action must be 2-D"),
-              std::string::npos);
-    LoadOptions cols = o;
-    cols.zarr_action_columns = {0, 2};
-    WriteZarrArray(r, "data/action", Ramp(40, 0), {40, 2}, {7, 2}, "<f4");
-    EXPECT_NE(
-        ErrorOf([&] { LoadDataset(r, cols); }).find("action column 2 out of range (2 columns)"),
-        std::string::npos);
-    WriteZarrArray(r, "data/action", Ramp(39, 0), {39, 2}, {7, 2}, "<f4");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("episode_ends ends at 40"),
-              std::string::npos);
-  }
-  {
-    const std::string r = fresh("truncated");
+    const std::string r = FreshReplay(base, "truncated");
     const std::string chunk = r + "/data/state/2.0";
     fs::resize_file(chunk, fs::file_size(chunk) - 5);
     const std::string msg = ErrorOf([&] { LoadDataset(r, o); });
@@ -112,7 +117,7 @@ TEST(Zarr, RejectsBadInputWithFileAndReason) {
   {
     // A chunk large and smooth enough that blosc really compresses it (tiny chunks are stored
     // verbatim inside the blosc frame, where flipped bytes are just other numbers).
-    const std::string r = fresh("corrupt");
+    const std::string r = FreshReplay(base, "corrupt");
     WriteZarrArray(r, "data/state", Ramp(40, 0), {40, 2}, {40, 2}, "<f4");
     const std::string chunk = r + "/data/state/0.0";
     std::string bytes;
@@ -125,23 +130,33 @@ TEST(Zarr, RejectsBadInputWithFileAndReason) {
     const std::string msg = ErrorOf([&] { LoadDataset(r, o); });
     EXPECT_NE(msg.find("data/state/0.0"), std::string::npos) << msg;
   }
+  const std::string r = FreshReplay(base, "nochunk");
+  fs::remove(r + "/data/state/3.0");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("chunk missing"), std::string::npos);
+}
+
+// A non-finite value and invalid JSON metadata are rejected.
+void ExpectBadContentRejected(const std::string& base, const LoadOptions& o) {
   {
-    const std::string r = fresh("nochunk");
-    fs::remove(r + "/data/state/3.0");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("chunk missing"), std::string::npos);
-  }
-  {
-    const std::string r = fresh("nan");
+    const std::string r = FreshReplay(base, "nan");
     std::vector<double> s = Ramp(40, 0);
     s[17] = std::nan("");
     WriteZarrArray(r, "data/state", s, {40, 2}, {7, 2}, "<f4");
     EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("non-finite value"), std::string::npos);
   }
-  {
-    const std::string r = fresh("json");
-    WriteText(r + "/meta/episode_ends/.zarray", "{not json");
-    EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("not valid JSON"), std::string::npos);
-  }
+  const std::string r = FreshReplay(base, "json");
+  WriteText(r + "/meta/episode_ends/.zarray", "{not json");
+  EXPECT_NE(ErrorOf([&] { LoadDataset(r, o); }).find("not valid JSON"), std::string::npos);
+}
+
+TEST(Zarr, RejectsBadInputWithFileAndReason) {
+  const std::string base = MakeTempDir("pcid-zarr-bad");
+  LoadOptions o;
+  ExpectMissingArrayRejected(base, o);
+  ExpectBadDtypesRejected(base, o);
+  ExpectBadShapesRejected(base, o);
+  ExpectDamagedChunksRejected(base, o);
+  ExpectBadContentRejected(base, o);
 }
 
 TEST(Csv, ReadsHeaderDrivenColumnsAndRejectsBadRows) {

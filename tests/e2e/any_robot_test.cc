@@ -186,6 +186,68 @@ double PooledAuc(db::ResultsStore& store, std::int64_t run, const std::string& c
   return st.ColumnDouble(0);
 }
 
+// Both runs complete on the same frames, read from two different files.
+void ExpectBothRunsComplete(db::ResultsStore& zs, std::int64_t zrun, db::ResultsStore& hs,
+                            std::int64_t hrun, const SimulatorOptions& robot,
+                            const std::string& zarr, const std::string& hdf5) {
+  for (auto [store, run] : {std::pair{&zs, zrun}, std::pair{&hs, hrun}}) {
+    EXPECT_EQ(RunsColumn(*store, run, "status"), "complete");
+    EXPECT_EQ(Param(*store, run, "state_dim"), kDims);
+    EXPECT_EQ(Param(*store, run, "command_dim"), kDims);
+    EXPECT_EQ(Param(*store, run, "episodes_read"), robot.episodes);
+    EXPECT_EQ(Param(*store, run, "episodes_dropped_short"), 0);
+    EXPECT_FALSE(store->TextParam(run, "plant_off_reason").has_value());
+  }
+  for (const char* column : {"status", "protocol", "seed", "error", "label"}) {
+    EXPECT_EQ(RunsColumn(zs, zrun, column), RunsColumn(hs, hrun, column)) << column;
+  }
+  EXPECT_EQ(RunsColumn(zs, zrun, "data_source"), zarr);
+  EXPECT_EQ(RunsColumn(hs, hrun, "data_source"), hdf5);
+  EXPECT_NE(RunsColumn(zs, zrun, "data_sha256"), RunsColumn(hs, hrun, "data_sha256"));
+}
+
+// Identical rows: every section of the dump but `runs` (source and fingerprint differ). Fatal
+// failures return from here only; the caller checks HasFatalFailure().
+void ExpectIdenticalDumps(db::ResultsStore& zs, std::int64_t zrun, db::ResultsStore& hs,
+                          std::int64_t hrun) {
+  const auto zdump = db::SplitDump(db::DumpRun(zs.db(), zrun));
+  const auto hdump = db::SplitDump(db::DumpRun(hs.db(), hrun));
+  ASSERT_EQ(zdump.size(), hdump.size());
+  for (std::size_t i = 0; i < zdump.size(); ++i) {
+    ASSERT_EQ(zdump[i].first, hdump[i].first);
+    if (zdump[i].first == "runs") continue;
+    EXPECT_FALSE(zdump[i].second.empty()) << zdump[i].first;
+    EXPECT_TRUE(zdump[i].second == hdump[i].second) << "section " << zdump[i].first << " differs";
+  }
+}
+
+// The tables DumpRun leaves out and the saved model files are identical too.
+void ExpectIdenticalExtraRowsAndModels(db::ResultsStore& zs, std::int64_t zrun, const Config& zc,
+                                       db::ResultsStore& hs, std::int64_t hrun, const Config& hc) {
+  for (const char* sql : kExtraTables) {
+    const std::string rows = Rows(zs, zrun, sql);
+    EXPECT_GT(rows.size(), 100u) << sql;
+    EXPECT_TRUE(rows == Rows(hs, hrun, sql)) << sql;
+  }
+  EXPECT_EQ(FileBytes(ModelPath(zc, zrun)), FileBytes(ModelPath(hc, hrun)));
+  EXPECT_GT(FileBytes(ModelPath(zc, zrun)).size(), 1000u);
+}
+
+// The plant's per-coordinate gains are the simulator's, within 0.1 %, and the plant channel
+// separates the perturbed windows from the nominal ones.
+void ExpectPlantRecovered(db::ResultsStore& zs, std::int64_t zrun, const SimulatorOptions& robot) {
+  for (int c = 0; c < kDims; ++c) {
+    const std::string i = std::to_string(c);
+    const double kp = robot.Kp(c), kv = robot.Kv(c);
+    EXPECT_NEAR(Param(zs, zrun, "plant_kp_" + i), kp, 1e-3 * kp) << "coordinate " << c;
+    EXPECT_NEAR(Param(zs, zrun, "plant_kv_" + i), kv, 1e-3 * kv) << "coordinate " << c;
+  }
+  EXPECT_FALSE(zs.Param(zrun, "plant_kp").has_value());  // no shared pair when per coordinate
+
+  // The plant channel separates the perturbed windows from the nominal ones.
+  EXPECT_GE(PooledAuc(zs, zrun, "d_plant"), 0.999);
+}
+
 TEST(AnyRobot, ThreeDimensionalRobotFromZarrAndHdf5GivesIdenticalRows) {
   const SimulatorOptions robot = Robot();
   std::string error;
@@ -203,51 +265,11 @@ TEST(AnyRobot, ThreeDimensionalRobotFromZarrAndHdf5GivesIdenticalRows) {
   const std::int64_t hrun = ExecuteRun(hc, log);
   db::ResultsStore zs(zc.db), hs(hc.db);
 
-  // Both runs complete on the same frames, read from two different files.
-  for (auto [store, run] : {std::pair{&zs, zrun}, std::pair{&hs, hrun}}) {
-    EXPECT_EQ(RunsColumn(*store, run, "status"), "complete");
-    EXPECT_EQ(Param(*store, run, "state_dim"), kDims);
-    EXPECT_EQ(Param(*store, run, "command_dim"), kDims);
-    EXPECT_EQ(Param(*store, run, "episodes_read"), robot.episodes);
-    EXPECT_EQ(Param(*store, run, "episodes_dropped_short"), 0);
-    EXPECT_FALSE(store->TextParam(run, "plant_off_reason").has_value());
-  }
-  for (const char* column : {"status", "protocol", "seed", "error", "label"}) {
-    EXPECT_EQ(RunsColumn(zs, zrun, column), RunsColumn(hs, hrun, column)) << column;
-  }
-  EXPECT_EQ(RunsColumn(zs, zrun, "data_source"), zarr);
-  EXPECT_EQ(RunsColumn(hs, hrun, "data_source"), hdf5);
-  EXPECT_NE(RunsColumn(zs, zrun, "data_sha256"), RunsColumn(hs, hrun, "data_sha256"));
-
-  // Identical rows: every section of the dump but `runs` (source and fingerprint differ).
-  const auto zdump = db::SplitDump(db::DumpRun(zs.db(), zrun));
-  const auto hdump = db::SplitDump(db::DumpRun(hs.db(), hrun));
-  ASSERT_EQ(zdump.size(), hdump.size());
-  for (std::size_t i = 0; i < zdump.size(); ++i) {
-    ASSERT_EQ(zdump[i].first, hdump[i].first);
-    if (zdump[i].first == "runs") continue;
-    EXPECT_FALSE(zdump[i].second.empty()) << zdump[i].first;
-    EXPECT_TRUE(zdump[i].second == hdump[i].second) << "section " << zdump[i].first << " differs";
-  }
-  for (const char* sql : kExtraTables) {
-    const std::string rows = Rows(zs, zrun, sql);
-    EXPECT_GT(rows.size(), 100u) << sql;
-    EXPECT_TRUE(rows == Rows(hs, hrun, sql)) << sql;
-  }
-  EXPECT_EQ(FileBytes(ModelPath(zc, zrun)), FileBytes(ModelPath(hc, hrun)));
-  EXPECT_GT(FileBytes(ModelPath(zc, zrun)).size(), 1000u);
-
-  // The plant's per-coordinate gains are the simulator's, within 0.1 %.
-  for (int c = 0; c < kDims; ++c) {
-    const std::string i = std::to_string(c);
-    const double kp = robot.Kp(c), kv = robot.Kv(c);
-    EXPECT_NEAR(Param(zs, zrun, "plant_kp_" + i), kp, 1e-3 * kp) << "coordinate " << c;
-    EXPECT_NEAR(Param(zs, zrun, "plant_kv_" + i), kv, 1e-3 * kv) << "coordinate " << c;
-  }
-  EXPECT_FALSE(zs.Param(zrun, "plant_kp").has_value());  // no shared pair when per coordinate
-
-  // The plant channel separates the perturbed windows from the nominal ones.
-  EXPECT_GE(PooledAuc(zs, zrun, "d_plant"), 0.999);
+  ExpectBothRunsComplete(zs, zrun, hs, hrun, robot, zarr, hdf5);
+  ExpectIdenticalDumps(zs, zrun, hs, hrun);
+  if (::testing::Test::HasFatalFailure()) return;
+  ExpectIdenticalExtraRowsAndModels(zs, zrun, zc, hs, hrun, hc);
+  ExpectPlantRecovered(zs, zrun, robot);
 }
 
 }  // namespace

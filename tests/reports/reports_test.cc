@@ -113,13 +113,49 @@ TEST_F(ReportsTest, LegacyThresholdRatesAreFractionsOfRowsWithDmaxAboveOne) {
             0.0);
 }
 
-TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
-  const std::string db_path = *dir_ + "/r.sqlite";
-  const auto paths = reports::WriteReport(db_path, run_, "csv", *dir_ + "/csv");
-  ASSERT_GE(paths.size(), 8u);
-  db::Database d(db_path);
-  const std::string r = std::to_string(run_);
-  const auto table3 = ReadCsv(*dir_ + "/csv/table3_detection.csv");
+using CsvRow = std::map<std::string, std::string>;
+
+// One row of table3_detection.csv, channel `ch`: it equals the metrics of its score rows.
+void ExpectTable3RowEqualsSql(db::Database& d, std::int64_t run, const CsvRow& row,
+                              const std::string& ch) {
+  const std::string r = std::to_string(run);
+  // Mann-Whitney AUC written out in SQL: pairs won plus half the ties, over P Q.
+  const double sql_auc =
+      Sql(d,
+          "SELECT (SUM(CASE WHEN p.value > n.value THEN 1.0 WHEN p.value = n.value THEN 0.5 "
+          "ELSE 0 END)) / (COUNT(*)) FROM labeled_scores p JOIN labeled_scores n ON "
+          "p.run_id = n.run_id AND p.channel = n.channel WHERE p.run_id = " +
+              r + " AND p.channel = '" + ch + "' AND p.label = 1 AND n.label = 0");
+  EXPECT_NEAR(std::stod(row.at("ROC AUC")), sql_auc, 1e-12) << ch;
+  // AP from the same rows.
+  std::vector<double> pos, neg;
+  db::Statement st = d.Prepare(
+      "SELECT label, value FROM labeled_scores WHERE run_id = ? AND channel = ? AND label IS "
+      "NOT NULL");
+  st.Bind(1, run).Bind(2, ch);
+  while (st.Step()) (st.ColumnInt(0) ? pos : neg).push_back(st.ColumnDouble(1));
+  EXPECT_NEAR(std::stod(row.at("AP")), stats::AveragePrecision(pos, neg), 1e-12) << ch;
+  // The operating-point metrics beside them, from the same rows.
+  EXPECT_NEAR(std::stod(row.at("FPR@95TPR")), stats::FprAtTpr(pos, neg, 0.95), 1e-12) << ch;
+  EXPECT_NEAR(std::stod(row.at("TPR@5FPR")), stats::TprAtFpr(pos, neg, 0.05), 1e-12) << ch;
+  EXPECT_NEAR(std::stod(row.at("AUPR-In")), stats::AuprIn(pos, neg), 1e-12) << ch;
+  EXPECT_NEAR(std::stod(row.at("AUPR-Out")), stats::AveragePrecision(pos, neg), 1e-12) << ch;
+  EXPECT_NEAR(std::stod(row.at("Detection error")), stats::DetectionError(pos, neg), 1e-12) << ch;
+  EXPECT_LE(std::stod(row.at("FPR@95TPR lower")), std::stod(row.at("FPR@95TPR")));
+  EXPECT_GE(std::stod(row.at("FPR@95TPR upper")), std::stod(row.at("FPR@95TPR")));
+  // Interval bounds are the stored ones.
+  EXPECT_EQ(std::stod(row.at("ROC AUC lower")),
+            Sql(d, "SELECT lower FROM intervals WHERE run_id = " + r + " AND channel = '" + ch +
+                       "' AND subset = 'pooled' AND metric = 'auc' AND method = "
+                       "'cluster_bootstrap'"));
+  EXPECT_LT(std::stod(row.at("ROC AUC lower")), std::stod(row.at("ROC AUC")));
+  EXPECT_GT(std::stod(row.at("ROC AUC upper")), std::stod(row.at("ROC AUC")));
+}
+
+// table3_detection.csv has one row per score channel, and its d_rms, d_max and r_state rows
+// equal SQL over the score rows. ASSERT_* returns from here only.
+void ExpectTable3EqualsSql(db::Database& d, const std::string& csv_dir, std::int64_t run) {
+  const auto table3 = ReadCsv(csv_dir + "/table3_detection.csv");
   // One row per score channel: u, d_rms, r_spread, r_state, d_max, r_cmd, d_plant, c_limit,
   // d_consist and d_sim.
   ASSERT_EQ(table3.size(), 10u);
@@ -130,40 +166,15 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
   for (const auto& row : table3) {
     const auto it = label_to_channel.find(row.at("Score"));
     if (it == label_to_channel.end()) continue;
-    const std::string ch = it->second;
-    // Mann-Whitney AUC written out in SQL: pairs won plus half the ties, over P Q.
-    const double sql_auc =
-        Sql(d,
-            "SELECT (SUM(CASE WHEN p.value > n.value THEN 1.0 WHEN p.value = n.value THEN 0.5 "
-            "ELSE 0 END)) / (COUNT(*)) FROM labeled_scores p JOIN labeled_scores n ON "
-            "p.run_id = n.run_id AND p.channel = n.channel WHERE p.run_id = " +
-                r + " AND p.channel = '" + ch + "' AND p.label = 1 AND n.label = 0");
-    EXPECT_NEAR(std::stod(row.at("ROC AUC")), sql_auc, 1e-12) << ch;
-    // AP from the same rows.
-    std::vector<double> pos, neg;
-    db::Statement st = d.Prepare(
-        "SELECT label, value FROM labeled_scores WHERE run_id = ? AND channel = ? AND label IS "
-        "NOT NULL");
-    st.Bind(1, run_).Bind(2, ch);
-    while (st.Step()) (st.ColumnInt(0) ? pos : neg).push_back(st.ColumnDouble(1));
-    EXPECT_NEAR(std::stod(row.at("AP")), stats::AveragePrecision(pos, neg), 1e-12) << ch;
-    // The operating-point metrics beside them, from the same rows.
-    EXPECT_NEAR(std::stod(row.at("FPR@95TPR")), stats::FprAtTpr(pos, neg, 0.95), 1e-12) << ch;
-    EXPECT_NEAR(std::stod(row.at("TPR@5FPR")), stats::TprAtFpr(pos, neg, 0.05), 1e-12) << ch;
-    EXPECT_NEAR(std::stod(row.at("AUPR-In")), stats::AuprIn(pos, neg), 1e-12) << ch;
-    EXPECT_NEAR(std::stod(row.at("AUPR-Out")), stats::AveragePrecision(pos, neg), 1e-12) << ch;
-    EXPECT_NEAR(std::stod(row.at("Detection error")), stats::DetectionError(pos, neg), 1e-12) << ch;
-    EXPECT_LE(std::stod(row.at("FPR@95TPR lower")), std::stod(row.at("FPR@95TPR")));
-    EXPECT_GE(std::stod(row.at("FPR@95TPR upper")), std::stod(row.at("FPR@95TPR")));
-    // Interval bounds are the stored ones.
-    EXPECT_EQ(std::stod(row.at("ROC AUC lower")),
-              Sql(d, "SELECT lower FROM intervals WHERE run_id = " + r + " AND channel = '" + ch +
-                         "' AND subset = 'pooled' AND metric = 'auc' AND method = "
-                         "'cluster_bootstrap'"));
-    EXPECT_LT(std::stod(row.at("ROC AUC lower")), std::stod(row.at("ROC AUC")));
-    EXPECT_GT(std::stod(row.at("ROC AUC upper")), std::stod(row.at("ROC AUC")));
+    ExpectTable3RowEqualsSql(d, run, row, it->second);
   }
-  const auto rollouts = ReadCsv(*dir_ + "/csv/rollout_rmse.csv");
+}
+
+// rollout_rmse.csv has the four predictors, each mean the rollouts' mean RMSE. ASSERT_* returns
+// from here only.
+void ExpectRolloutsEqualSql(db::Database& d, const std::string& csv_dir, std::int64_t run) {
+  const std::string r = std::to_string(run);
+  const auto rollouts = ReadCsv(csv_dir + "/rollout_rmse.csv");
   ASSERT_EQ(rollouts.size(), 4u);  // ensemble, history, direct, variable_horizon
   EXPECT_EQ(rollouts.back().at("Predictor"), "variable_horizon");
   for (const auto& row : rollouts) {
@@ -173,7 +184,13 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
                 1e-15);
     EXPECT_EQ(std::stod(row.at("windows")), 60);
   }
-  const auto cells = ReadCsv(*dir_ + "/csv/detection_by_cell.csv");
+}
+
+// detection_by_cell.csv has the six families, each rate at rho = 1.5 the trigger's mean. ASSERT_*
+// returns from here only.
+void ExpectCellsEqualSql(db::Database& d, const std::string& csv_dir, std::int64_t run) {
+  const std::string r = std::to_string(run);
+  const auto cells = ReadCsv(csv_dir + "/detection_by_cell.csv");
   ASSERT_EQ(cells.size(), 6u);
   for (const auto& row : cells) {
     const double sql_rate = Sql(d, "SELECT AVG(value) FROM labeled_scores WHERE run_id = " + r +
@@ -181,7 +198,12 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
                                        row.at("Family") + "' AND rho = 1.5");
     EXPECT_NEAR(std::stod(row.at("rho = 1.5")), sql_rate, 1e-15) << row.at("Family");
   }
-  const auto trig = ReadCsv(*dir_ + "/csv/trigger.csv");
+}
+
+// trigger.csv's tau and nominal false-alarm rate equal the stored tau and the trigger's mean.
+void ExpectTriggerEqualsSql(db::Database& d, const std::string& csv_dir, std::int64_t run) {
+  const std::string r = std::to_string(run);
+  const auto trig = ReadCsv(csv_dir + "/trigger.csv");
   for (const auto& row : trig) {
     if (row.at("Quantity") == "tau") {
       EXPECT_EQ(std::stod(row.at("Value")),
@@ -194,6 +216,21 @@ TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
                   1e-15);
     }
   }
+}
+
+TEST_F(ReportsTest, Table3AndRolloutNumbersEqualSqlOverTheScoreRows) {
+  const std::string db_path = *dir_ + "/r.sqlite";
+  const auto paths = reports::WriteReport(db_path, run_, "csv", *dir_ + "/csv");
+  ASSERT_GE(paths.size(), 8u);
+  db::Database d(db_path);
+  const std::string csv_dir = *dir_ + "/csv";
+  ExpectTable3EqualsSql(d, csv_dir, run_);
+  if (::testing::Test::HasFatalFailure()) return;
+  ExpectRolloutsEqualSql(d, csv_dir, run_);
+  if (::testing::Test::HasFatalFailure()) return;
+  ExpectCellsEqualSql(d, csv_dir, run_);
+  if (::testing::Test::HasFatalFailure()) return;
+  ExpectTriggerEqualsSql(d, csv_dir, run_);
 }
 
 TEST_F(ReportsTest, MarkdownAndLatexCarryTheTablesAndSemantics) {

@@ -59,11 +59,8 @@ constexpr int kHorizon = 32;
 Eigen::MatrixXd States(const std::string& json) { return ParseMatrixJson(json, kHorizon + 1, 2); }
 Eigen::MatrixXd Commands(const std::string& json) { return ParseMatrixJson(json, kHorizon, 2); }
 
-TEST(Protocol, FixedRunWritesThePapersRowCounts) {
-  const std::string db = testing::MakeTempDir("pcid-proto") + "/r.sqlite";
-  std::ostringstream log;
-  const std::int64_t run = ExecuteRun(FastConfig(db), log);
-  db::Database d(db);
+// The run is complete, with the paper's counts of windows per role and of rollouts.
+void ExpectWindowAndRolloutCounts(db::Database& d, std::int64_t run) {
   const std::string r = " WHERE run_id = " + std::to_string(run);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM runs" + r + " AND status = 'complete'"), 1);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'calibration'"), 600);
@@ -76,6 +73,11 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'rollout'"), 50);
   // Four predictors roll out every rollout window: ensemble, history, direct, variable_horizon.
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM rollouts" + r), 50 * 4);
+}
+
+// Each rollout is stored as a predicted window whose source is its predictor.
+void ExpectPredictedWindows(db::Database& d, std::int64_t run) {
+  const std::string r = " WHERE run_id = " + std::to_string(run);
   // The audit: each rollout is a proposal of its own (role 'predicted', source its predictor).
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows" + r + " AND role = 'predicted'"), 50 * 4);
   EXPECT_EQ(Count(d, "SELECT COUNT(DISTINCT source) FROM windows" + r +
@@ -86,6 +88,11 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
                          " AND (role = 'predicted') != "
                          "(source IS NOT NULL)"),
             0);
+}
+
+// The score rows: their count, and the channels every scored and every predicted window has.
+void ExpectScoreCounts(db::Database& d, std::int64_t run) {
+  const std::string r = " WHERE run_id = " + std::to_string(run);
   // Every scored window, the predicted ones included, has every channel of the pusher's layout
   // (plant, d_consist and d_sim on; d_sim's block and angle parts need the T-block).
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores JOIN windows USING (window_id)" + r),
@@ -107,6 +114,12 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
                       " AND w.role = 'predicted' GROUP BY w.window_id HAVING COUNT(*) = " +
                       std::to_string(kPusherChannels) + ")"),
             50 * 4);
+}
+
+// The fits, the trigger's calibration hits, the episode splits, the standardization and scale
+// parameters, and r_pair <= rz1.
+void ExpectFitsSplitsAndParams(db::Database& d, std::int64_t run) {
+  const std::string r = " WHERE run_id = " + std::to_string(run);
   // 5 ensemble members, history, direct, variable_horizon and the plant law.
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r), 5 + 4);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM fits" + r + " AND predictor = 'variable_horizon'"), 1);
@@ -133,6 +146,17 @@ TEST(Protocol, FixedRunWritesThePapersRowCounts) {
                   "SELECT COUNT(*) FROM scores p JOIN scores o USING (window_id) "
                   "WHERE p.channel = 'r_pair' AND o.channel = 'rz1' AND p.value > o.value"),
             0);
+}
+
+TEST(Protocol, FixedRunWritesThePapersRowCounts) {
+  const std::string db = testing::MakeTempDir("pcid-proto") + "/r.sqlite";
+  std::ostringstream log;
+  const std::int64_t run = ExecuteRun(FastConfig(db), log);
+  db::Database d(db);
+  ExpectWindowAndRolloutCounts(d, run);
+  ExpectPredictedWindows(d, run);
+  ExpectScoreCounts(d, run);
+  ExpectFitsSplitsAndParams(d, run);
 }
 
 TEST(Protocol, SameSeedGivesBitIdenticalRowsAndOtherSeedsDiffer) {

@@ -411,20 +411,8 @@ std::string Slurp(const std::string& path) {
   return s.str();
 }
 
-TEST(OperatingPoints, MatchScikitLearn) {
-  const std::string python = PCID_PYTHON;
-  if (!std::filesystem::exists(python)) {
-    GTEST_SKIP() << python << " not found; the scikit-learn comparison needs it (configure with "
-                 << "-DPCID_TEST_PYTHON=/path/to/python3); skipping";
-  }
-  const std::string probe = "\"" + python + "\" -c \"import numpy, sklearn\" > /dev/null 2>&1";
-  if (std::system(probe.c_str()) != 0) {
-    GTEST_SKIP() << python << " cannot import numpy and sklearn (Debian: apt-get install "
-                 << "python3-sklearn); skipping the scikit-learn comparison";
-  }
-  const std::string script = std::string(PCID_SOURCE_DIR) + "/tests/stats/sklearn_roc_reference.py";
-  ASSERT_TRUE(std::filesystem::exists(script)) << script;
-
+// The cases: one hand-made tie case, then random ones cycling through the levels.
+std::vector<SklearnCase> MakeSklearnCases() {
   std::vector<SklearnCase> cases;
   {
     // Case 0: consecutive tie groups of identical composition (one positive and one negative
@@ -446,92 +434,137 @@ TEST(OperatingPoints, MatchScikitLearn) {
     c.fpr_level = kFprLevels[(trial / 3) % std::size(kFprLevels)];
     cases.push_back(c);
   }
-  const std::string dir = testing::MakeTempDir("pcid-sklearn");
-  const std::string input = dir + "/cases.txt", output = dir + "/out.txt", err = dir + "/err.txt";
-  {
-    std::ofstream f(input);
-    f << std::setprecision(17) << cases.size() << "\n";
-    for (const SklearnCase& c : cases) {
-      f << c.pos.size() + c.neg.size() << " " << c.tpr_level << " " << c.fpr_level << "\n";
-      for (std::size_t i = 0; i < c.pos.size(); ++i) f << "1 ";
-      for (std::size_t i = 0; i < c.neg.size(); ++i) f << "0 ";
-      f << "\n";
-      for (double x : c.pos) f << x << " ";
-      for (double x : c.neg) f << x << " ";
-      f << "\n";
+  return cases;
+}
+
+// Writes the cases in the reference script's input format: per case its size and levels, its
+// labels, its scores.
+void WriteCases(const std::string& input, const std::vector<SklearnCase>& cases) {
+  std::ofstream f(input);
+  f << std::setprecision(17) << cases.size() << "\n";
+  for (const SklearnCase& c : cases) {
+    f << c.pos.size() + c.neg.size() << " " << c.tpr_level << " " << c.fpr_level << "\n";
+    for (std::size_t i = 0; i < c.pos.size(); ++i) f << "1 ";
+    for (std::size_t i = 0; i < c.neg.size(); ++i) f << "0 ";
+    f << "\n";
+    for (double x : c.pos) f << x << " ";
+    for (double x : c.neg) f << x << " ";
+    f << "\n";
+  }
+}
+
+// Reads the script's curve and metrics of each case into it. ASSERT_* returns from here only.
+void ReadSklearnOutput(const std::string& output, std::vector<SklearnCase>* cases) {
+  std::ifstream f(output);
+  std::string key;
+  for (SklearnCase& c : *cases) {
+    std::size_t k = 0;
+    ASSERT_TRUE(f >> key >> k && key == "roc") << "unexpected output: " << key;
+    c.roc.resize(k);
+    for (RatePoint& p : c.roc) {
+      std::string a, b;
+      ASSERT_TRUE(f >> a >> b);
+      p = {std::stod(a), std::stod(b)};
+    }
+    for (double* v : {&c.ap, &c.ap_in, &c.fpr_at, &c.fpr_at_openood, &c.tpr_at, &c.det}) {
+      std::string value;
+      ASSERT_TRUE(f >> key >> value);
+      *v = std::stod(value);
     }
   }
+}
+
+// Our ROC curve is scikit-learn's, point for point. ASSERT_* returns from here only.
+void ExpectCurveAgrees(const SklearnCase& c, const std::string& at) {
+  const auto curve = RocCurve(c.pos, c.neg);
+  ASSERT_EQ(curve.size(), c.roc.size()) << at;
+  for (std::size_t i = 0; i < curve.size(); ++i) {
+    EXPECT_NEAR(curve[i].first, c.roc[i].fpr, 1e-12) << at << " point " << i;
+    EXPECT_NEAR(curve[i].second, c.roc[i].tpr, 1e-12) << at << " point " << i;
+  }
+}
+
+// The weighted pass with unit weights (rows spread over three clusters) gives the operating
+// points read off scikit-learn's curve and its average precisions.
+void ExpectWeightedPassAgrees(const SklearnCase& c, double fpr_at, double tpr_at, double det,
+                              const std::string& at) {
+  Scores s(c.pos);
+  s.insert(s.end(), c.neg.begin(), c.neg.end());
+  std::vector<std::uint8_t> lab(s.size(), 0);
+  std::fill(lab.begin(), lab.begin() + std::ptrdiff_t(c.pos.size()), 1);
+  std::vector<std::int32_t> cl(s.size());
+  for (std::size_t i = 0; i < cl.size(); ++i) cl[i] = std::int32_t(i % 3);
+  const RankedScores ranked(s, lab, cl, 3);
+  const auto m = ranked.Evaluate(std::vector<double>(3, 1.0), {c.tpr_level, c.fpr_level});
+  EXPECT_NEAR(m.fpr_at_95tpr, fpr_at, 1e-12) << at;
+  EXPECT_NEAR(m.tpr_at_5fpr, tpr_at, 1e-12) << at;
+  EXPECT_NEAR(m.detection_error, det, 1e-12) << at;
+  EXPECT_NEAR(m.ap, c.ap, 1e-12) << at;
+  EXPECT_NEAR(m.aupr_in, c.ap_in, 1e-12) << at;
+}
+
+// Case `t` agrees with scikit-learn: the curve, the operating points read off it, the metrics
+// and their weighted pass; counts in *openood_larger whether OpenOOD's FPR@TPR is larger.
+// ASSERT_* returns from here only.
+void ExpectAgreesWithSklearn(const SklearnCase& c, std::size_t t, int* openood_larger) {
+  const std::string at = "case " + std::to_string(t) + " (P=" + std::to_string(c.pos.size()) +
+                         ", Q=" + std::to_string(c.neg.size()) + ")";
+  // The curve itself.
+  ExpectCurveAgrees(c, at);
+  if (::testing::Test::HasFatalFailure()) return;
+  // The operating points read off scikit-learn's curve here in C++: fpr[argmax(tpr >= level)],
+  // max(tpr[fpr <= level]), min(0.5 (fpr + 1 - tpr)).
+  std::size_t first = 0;
+  while (first < c.roc.size() && !(c.roc[first].tpr >= c.tpr_level)) ++first;
+  ASSERT_LT(first, c.roc.size()) << at;
+  double tpr_at = -kInf, det = kInf;
+  for (const RatePoint& p : c.roc) {
+    if (p.fpr <= c.fpr_level) tpr_at = std::max(tpr_at, p.tpr);
+    det = std::min(det, 0.5 * (p.fpr + (1.0 - p.tpr)));
+  }
+  const double fpr_at = c.roc[first].fpr;
+  EXPECT_NEAR(fpr_at, c.fpr_at, 1e-12) << at;  // the script's own argmax agrees
+  EXPECT_NEAR(tpr_at, c.tpr_at, 1e-12) << at;
+  EXPECT_NEAR(det, c.det, 1e-12) << at;
+  EXPECT_NEAR(FprAtTpr(c.pos, c.neg, c.tpr_level), fpr_at, 1e-12) << at;
+  EXPECT_NEAR(TprAtFpr(c.pos, c.neg, c.fpr_level), tpr_at, 1e-12) << at;
+  EXPECT_NEAR(DetectionError(c.pos, c.neg), det, 1e-12) << at;
+  EXPECT_NEAR(AveragePrecision(c.pos, c.neg), c.ap, 1e-12) << at;
+  EXPECT_NEAR(AuprIn(c.pos, c.neg), c.ap_in, 1e-12) << at;
+  ExpectWeightedPassAgrees(c, fpr_at, tpr_at, det, at);
+  // OpenOOD's call (drop_intermediate=True) can only lose candidate points: never smaller.
+  EXPECT_GE(c.fpr_at_openood, fpr_at - 1e-12) << at;
+  *openood_larger += c.fpr_at_openood > fpr_at + 1e-12;
+}
+
+TEST(OperatingPoints, MatchScikitLearn) {
+  const std::string python = PCID_PYTHON;
+  if (!std::filesystem::exists(python)) {
+    GTEST_SKIP() << python << " not found; the scikit-learn comparison needs it (configure with "
+                 << "-DPCID_TEST_PYTHON=/path/to/python3); skipping";
+  }
+  const std::string probe = "\"" + python + "\" -c \"import numpy, sklearn\" > /dev/null 2>&1";
+  if (std::system(probe.c_str()) != 0) {
+    GTEST_SKIP() << python << " cannot import numpy and sklearn (Debian: apt-get install "
+                 << "python3-sklearn); skipping the scikit-learn comparison";
+  }
+  const std::string script = std::string(PCID_SOURCE_DIR) + "/tests/stats/sklearn_roc_reference.py";
+  ASSERT_TRUE(std::filesystem::exists(script)) << script;
+
+  std::vector<SklearnCase> cases = MakeSklearnCases();
+  const std::string dir = testing::MakeTempDir("pcid-sklearn");
+  const std::string input = dir + "/cases.txt", output = dir + "/out.txt", err = dir + "/err.txt";
+  WriteCases(input, cases);
   const std::string cmd = "\"" + python + "\" \"" + script + "\" \"" + input + "\" > \"" + output +
                           "\" 2> \"" + err + "\"";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << "\n" << Slurp(err);
-  {
-    std::ifstream f(output);
-    std::string key;
-    for (SklearnCase& c : cases) {
-      std::size_t k = 0;
-      ASSERT_TRUE(f >> key >> k && key == "roc") << "unexpected output: " << key;
-      c.roc.resize(k);
-      for (RatePoint& p : c.roc) {
-        std::string a, b;
-        ASSERT_TRUE(f >> a >> b);
-        p = {std::stod(a), std::stod(b)};
-      }
-      for (double* v : {&c.ap, &c.ap_in, &c.fpr_at, &c.fpr_at_openood, &c.tpr_at, &c.det}) {
-        std::string value;
-        ASSERT_TRUE(f >> key >> value);
-        *v = std::stod(value);
-      }
-    }
-  }
+  ReadSklearnOutput(output, &cases);
+  if (::testing::Test::HasFatalFailure()) return;
 
   int openood_larger = 0;
   for (std::size_t t = 0; t < cases.size(); ++t) {
-    const SklearnCase& c = cases[t];
-    const std::string at = "case " + std::to_string(t) + " (P=" + std::to_string(c.pos.size()) +
-                           ", Q=" + std::to_string(c.neg.size()) + ")";
-    // The curve itself.
-    const auto curve = RocCurve(c.pos, c.neg);
-    ASSERT_EQ(curve.size(), c.roc.size()) << at;
-    for (std::size_t i = 0; i < curve.size(); ++i) {
-      EXPECT_NEAR(curve[i].first, c.roc[i].fpr, 1e-12) << at << " point " << i;
-      EXPECT_NEAR(curve[i].second, c.roc[i].tpr, 1e-12) << at << " point " << i;
-    }
-    // The operating points read off scikit-learn's curve here in C++: fpr[argmax(tpr >= level)],
-    // max(tpr[fpr <= level]), min(0.5 (fpr + 1 - tpr)).
-    std::size_t first = 0;
-    while (first < c.roc.size() && !(c.roc[first].tpr >= c.tpr_level)) ++first;
-    ASSERT_LT(first, c.roc.size()) << at;
-    double tpr_at = -kInf, det = kInf;
-    for (const RatePoint& p : c.roc) {
-      if (p.fpr <= c.fpr_level) tpr_at = std::max(tpr_at, p.tpr);
-      det = std::min(det, 0.5 * (p.fpr + (1.0 - p.tpr)));
-    }
-    const double fpr_at = c.roc[first].fpr;
-    EXPECT_NEAR(fpr_at, c.fpr_at, 1e-12) << at;  // the script's own argmax agrees
-    EXPECT_NEAR(tpr_at, c.tpr_at, 1e-12) << at;
-    EXPECT_NEAR(det, c.det, 1e-12) << at;
-    EXPECT_NEAR(FprAtTpr(c.pos, c.neg, c.tpr_level), fpr_at, 1e-12) << at;
-    EXPECT_NEAR(TprAtFpr(c.pos, c.neg, c.fpr_level), tpr_at, 1e-12) << at;
-    EXPECT_NEAR(DetectionError(c.pos, c.neg), det, 1e-12) << at;
-    EXPECT_NEAR(AveragePrecision(c.pos, c.neg), c.ap, 1e-12) << at;
-    EXPECT_NEAR(AuprIn(c.pos, c.neg), c.ap_in, 1e-12) << at;
-    // The weighted pass with unit weights (rows spread over three clusters).
-    Scores s(c.pos);
-    s.insert(s.end(), c.neg.begin(), c.neg.end());
-    std::vector<std::uint8_t> lab(s.size(), 0);
-    std::fill(lab.begin(), lab.begin() + std::ptrdiff_t(c.pos.size()), 1);
-    std::vector<std::int32_t> cl(s.size());
-    for (std::size_t i = 0; i < cl.size(); ++i) cl[i] = std::int32_t(i % 3);
-    const RankedScores ranked(s, lab, cl, 3);
-    const auto m = ranked.Evaluate(std::vector<double>(3, 1.0), {c.tpr_level, c.fpr_level});
-    EXPECT_NEAR(m.fpr_at_95tpr, fpr_at, 1e-12) << at;
-    EXPECT_NEAR(m.tpr_at_5fpr, tpr_at, 1e-12) << at;
-    EXPECT_NEAR(m.detection_error, det, 1e-12) << at;
-    EXPECT_NEAR(m.ap, c.ap, 1e-12) << at;
-    EXPECT_NEAR(m.aupr_in, c.ap_in, 1e-12) << at;
-    // OpenOOD's call (drop_intermediate=True) can only lose candidate points: never smaller.
-    EXPECT_GE(c.fpr_at_openood, fpr_at - 1e-12) << at;
-    openood_larger += c.fpr_at_openood > fpr_at + 1e-12;
+    ExpectAgreesWithSklearn(cases[t], t, &openood_larger);
+    if (::testing::Test::HasFatalFailure()) return;
   }
   EXPECT_DOUBLE_EQ(cases[0].fpr_at, 0.75);
   EXPECT_DOUBLE_EQ(cases[0].fpr_at_openood, 1.0);

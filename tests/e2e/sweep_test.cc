@@ -32,6 +32,7 @@
 #include "eval/runner/sweep_tasks.h"
 #include "reports/compare.h"
 #include "reports/replication.h"
+#include "tests/common/sweep_fixture.h"
 #include "tests/common/test_util.h"
 
 namespace pcid {
@@ -39,25 +40,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A small run (the style of resume_test.cc), rerun protocol so that base_window_id is set.
-const std::string kBase =
-    testing::SmallRunConfig("seed = 5\nnum_threads = 1\n", "name = \"rerun\"\n");
-
-// Three runs: hypothesis "text" for seeds 0 and 1, "scales" for seed 0 alone.
-const char* kSweep = R"(
-config = "base.toml"
-seeds = "0..1"
-[[axis]]
-name = "hypothesis"
-variants = [
-  { name = "text" },
-  { name = "scales", seeds = [0], overrides = { "compat.scale_differences" = "concatenated" } },
-]
-[slurm]
-partition = "debug"
-time = "00:05:00"
-mem = "1G"
-)";
+const std::string& kBase = testing::kSweepBase;
+const char* const kSweep = testing::kSweepFile;
 
 struct Result {
   int exit_code = -1;

@@ -13,6 +13,7 @@
 #include "eval/config/grammar.h"
 #include "eval/runner/sweep.h"
 #include "eval/runner/sweep_tasks.h"
+#include "tests/common/sweep_fixture.h"
 #include "tests/common/test_util.h"
 
 namespace pcid {
@@ -20,26 +21,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The base config of the sweep tests/e2e/sweep_test.cc runs: a small run, rerun protocol.
-const std::string kBase =
-    testing::SmallRunConfig("seed = 5\nnum_threads = 1\n", "name = \"rerun\"\n");
-
-// Three runs: hypothesis "text" for seeds 0 and 1, "scales" for seed 0 alone (the sweep that
-// tests/e2e/sweep_test.cc runs).
-const char* kSweep = R"(
-config = "base.toml"
-seeds = "0..1"
-[[axis]]
-name = "hypothesis"
-variants = [
-  { name = "text" },
-  { name = "scales", seeds = [0], overrides = { "compat.scale_differences" = "concatenated" } },
-]
-[slurm]
-partition = "debug"
-time = "00:05:00"
-mem = "1G"
-)";
+const std::string& kBase = testing::kSweepBase;
+const char* const kSweep = testing::kSweepFile;
 
 eval::Sweep Parse(const std::string& text) {
   const std::string dir = testing::MakeTempDir("pcid-sweep-file");

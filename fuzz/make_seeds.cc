@@ -1,7 +1,7 @@
 // Writes the generated part of the seed corpus: zarr inputs (a .zarray, a NUL byte, one chunk)
 // with raw and blosc chunks of several codecs, dtypes and byte orders, and small HDF5 files in
-// robomimic's layout (as tests/data/hdf5_test.cc writes them) with contiguous, chunked, compressed and
-// compact storage. Usage: fuzz_make_seeds OUT_DIR (writes OUT_DIR/zarr/gen_* and
+// robomimic's layout (as tests/data/hdf5_test.cc writes them) with contiguous, chunked, compressed
+// and compact storage. Usage: fuzz_make_seeds OUT_DIR (writes OUT_DIR/zarr/gen_* and
 // OUT_DIR/hdf5/gen_*). The corpus in fuzz/corpus was made with it; it is not built by default
 // (cmake --build BUILD --target fuzz_make_seeds).
 #include <blosc.h>

@@ -43,7 +43,8 @@ TEST(Compat, EachSwitchReadsItsTwoNamesAndNothingElse) {
   EXPECT_EQ(r, DelayRounding::kHalfEven);
   EXPECT_FALSE(StringToDelayRounding("up", &r));
   EXPECT_EQ(r, DelayRounding::kHalfEven);  // unchanged on failure
-  for (const ScaleDifferences v : {ScaleDifferences::kPerEpisode, ScaleDifferences::kConcatenated}) {
+  for (const ScaleDifferences v :
+       {ScaleDifferences::kPerEpisode, ScaleDifferences::kConcatenated}) {
     ScaleDifferences back{};
     ASSERT_TRUE(StringToScaleDifferences(ScaleDifferencesToString(v), &back));
     EXPECT_EQ(back, v);

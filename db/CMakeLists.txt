@@ -1,4 +1,4 @@
 add_library(pcid_db database.cc dump.cc heartbeat.cc merge.cc queries.cc replay_store.cc results_store.cc
-                   schema.cc vocabulary.cc)
+                   run_lifecycle.cc schema.cc vocabulary.cc)
 target_include_directories(pcid_db PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pcid_db PUBLIC SQLite::SQLite3 Threads::Threads PRIVATE pcid_warnings)

@@ -1,6 +1,6 @@
 #include "db/heartbeat.h"
 
-#include "db/results_store.h"
+#include "db/run_lifecycle.h"
 
 namespace pcid::db {
 

@@ -7,24 +7,13 @@
 
 namespace pcid::db {
 
-RolloutSummary RolloutStats(Database& db, std::int64_t run_id, const std::string& predictor) {
-  Statement st = db.Prepare("SELECT rmse FROM rollouts WHERE run_id = ? AND predictor = ?");
+std::vector<double> RolloutRmses(Database& db, std::int64_t run_id, const std::string& predictor) {
+  Statement st =
+      db.Prepare("SELECT rmse FROM rollouts WHERE run_id = ? AND predictor = ? ORDER BY window_id");
   st.Bind(1, run_id).Bind(2, predictor);
   std::vector<double> v;
   while (st.Step()) v.push_back(st.ColumnDouble(0));
-  RolloutSummary s;
-  s.count = static_cast<std::int64_t>(v.size());
-  s.mean = s.std = std::nan("");
-  if (v.empty()) return s;
-  s.mean = 0.0;
-  for (double x : v) s.mean += x;
-  s.mean /= double(v.size());
-  if (v.size() > 1) {
-    double ss = 0.0;
-    for (double x : v) ss += (x - s.mean) * (x - s.mean);
-    s.std = std::sqrt(ss / double(v.size() - 1));
-  }
-  return s;
+  return v;
 }
 
 std::map<std::int64_t, std::int32_t> TestEpisodeIndex(Database& db, std::int64_t run_id) {

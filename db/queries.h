@@ -15,13 +15,9 @@
 
 namespace pcid::db {
 
-// Mean and sample standard deviation (n - 1; NaN for n < 2) of a predictor's rollout RMSE.
-struct RolloutSummary {
-  double mean = 0.0;
-  double std = 0.0;
-  std::int64_t count = 0;
-};
-RolloutSummary RolloutStats(Database& db, std::int64_t run_id, const std::string& predictor);
+// A predictor's rollout RMSE_K per rollout window, in window order (stats::Summarize gives their
+// mean and spread).
+std::vector<double> RolloutRmses(Database& db, std::int64_t run_id, const std::string& predictor);
 
 // The run's test episodes in episode-id order, mapped to 0, 1, 2, ...: the resampling units of
 // the cluster bootstrap.

@@ -1,11 +1,7 @@
 #include "db/results_store.h"
 
-#include <unistd.h>
-
 #include <bit>
-#include <chrono>
 #include <cstring>
-#include <ctime>
 
 #include "db/queries.h"
 
@@ -44,80 +40,12 @@ struct ResultsStore::Prepared {
   Statement fit, rollout, interval, paired, param, episode, window, score, metric, fitted, channel;
 };
 
-std::string UtcNow() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 ResultsStore::ResultsStore(const std::string& path) : db_(path) {
   CreateOrUpgradeSchema(db_);
   prepared_ = std::make_unique<Prepared>(db_);
 }
 
 ResultsStore::~ResultsStore() = default;
-
-std::string HostName() {
-  char buf[256] = {};
-  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
-  return buf;
-}
-
-std::int64_t ResultsStore::BeginRun(const RunInfo& info) {
-  Statement st = db_.Prepare(
-      "INSERT INTO runs(status, protocol, seed, config, data_source, data_sha256, code_version, "
-      "started_at, uuid, label, host, pid, heartbeat_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)");
-  const std::string now = UtcNow();
-  st.Bind(1, status::kRunning)
-      .Bind(2, info.protocol)
-      .Bind(3, info.seed)
-      .Bind(4, info.config)
-      .Bind(5, info.data_source)
-      .Bind(6, info.data_sha256)
-      .Bind(7, info.code_version)
-      .Bind(8, now)
-      .Bind(9, info.uuid.empty() ? NewUuid() : info.uuid)
-      .Bind(10, info.label)
-      .Bind(11, HostName())
-      .Bind(12, static_cast<std::int64_t>(getpid()))
-      .Bind(13, now);
-  st.Run();
-  return db_.LastInsertRowId();
-}
-
-void ResultsStore::ReopenRun(std::int64_t run_id) {
-  db_.Prepare(
-         "UPDATE runs SET status = ?, error = NULL, finished_at = NULL, host = ?, pid = ?, "
-         "heartbeat_at = ? WHERE run_id = ?")
-      .Bind(1, status::kRunning)
-      .Bind(2, HostName())
-      .Bind(3, static_cast<std::int64_t>(getpid()))
-      .Bind(4, UtcNow())
-      .Bind(5, run_id)
-      .Run();
-}
-
-void ResultsStore::Heartbeat(std::int64_t run_id) {
-  db_.Prepare("UPDATE runs SET heartbeat_at = ? WHERE run_id = ?")
-      .Bind(1, UtcNow())
-      .Bind(2, run_id)
-      .Run();
-}
-
-void ResultsStore::FinishRun(std::int64_t run_id, bool complete, const std::string& error) {
-  Statement st =
-      db_.Prepare("UPDATE runs SET status = ?, finished_at = ?, error = ? WHERE run_id = ?");
-  st.Bind(1, complete ? status::kComplete : status::kFailed).Bind(2, UtcNow());
-  if (error.empty()) {
-    st.BindNull(3);
-  } else {
-    st.Bind(3, error);
-  }
-  st.Bind(4, run_id).Run();
-}
 
 void ResultsStore::SetParam(std::int64_t run_id, const std::string& name, double value) {
   prepared_->param.Bind(1, run_id).Bind(2, name).Bind(3, value).Run();
@@ -251,22 +179,6 @@ void ResultsStore::InsertChannel(std::int64_t run_id, const ChannelRow& c) {
   prepared_->channel.Run();
 }
 
-void ResultsStore::MarkStage(std::int64_t run_id, const std::string& stage) {
-  db_.Prepare("INSERT OR REPLACE INTO stages(run_id, stage, finished_at) VALUES (?,?,?)")
-      .Bind(1, run_id)
-      .Bind(2, stage)
-      .Bind(3, UtcNow())
-      .Run();
-}
-
-std::set<std::string> ResultsStore::Stages(std::int64_t run_id) {
-  Statement st = db_.Prepare("SELECT stage FROM stages WHERE run_id = ?");
-  st.Bind(1, run_id);
-  std::set<std::string> out;
-  while (st.Step()) out.insert(st.ColumnText(0));
-  return out;
-}
-
 std::vector<FittedModelRow> ResultsStore::FittedModels(std::int64_t run_id) {
   Statement st = db_.Prepare(
       "SELECT predictor, member, architecture, theta FROM fitted_models WHERE run_id = ? "
@@ -308,17 +220,11 @@ void ResultsStore::SetModelPath(std::int64_t run_id, const std::string& path) {
 }
 
 std::optional<double> ResultsStore::Param(std::int64_t run_id, const std::string& name) {
-  Statement st = db_.Prepare("SELECT value FROM run_params WHERE run_id = ? AND name = ?");
-  st.Bind(1, run_id).Bind(2, name);
-  if (!st.Step()) return std::nullopt;
-  return st.ColumnDouble(0);
+  return db::Param(db_, run_id, name);
 }
 
 std::optional<std::string> ResultsStore::TextParam(std::int64_t run_id, const std::string& name) {
-  Statement st = db_.Prepare("SELECT text FROM run_params WHERE run_id = ? AND name = ?");
-  st.Bind(1, run_id).Bind(2, name);
-  if (!st.Step() || st.ColumnIsNull(0)) return std::nullopt;
-  return st.ColumnText(0);
+  return db::TextParam(db_, run_id, name);
 }
 
 std::vector<std::string> ResultsStore::Channels(std::int64_t run_id) {
@@ -354,13 +260,6 @@ std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::strin
     out.push_back(std::move(r));
   }
   return out;
-}
-
-std::string ResultsStore::RunStatus(std::int64_t run_id) {
-  Statement st = db_.Prepare("SELECT status FROM runs WHERE run_id = ?");
-  st.Bind(1, run_id);
-  if (!st.Step()) return "";
-  return st.ColumnText(0);
 }
 
 }  // namespace pcid::db

@@ -12,20 +12,10 @@
 #include <vector>
 
 #include "db/database.h"
+#include "db/run_lifecycle.h"
 #include "db/schema.h"
 
 namespace pcid::db {
-
-struct RunInfo {
-  std::string protocol;  // schema.h protocol::
-  std::int64_t seed = 0;
-  std::string config;  // the effective configuration, as TOML text
-  std::string data_source;
-  std::string data_sha256;
-  std::string code_version;
-  std::string uuid;   // empty: a new one is generated
-  std::string label;  // e.g. the replication hypothesis; may be empty
-};
 
 // What the runs table says of one run.
 struct RunRow {
@@ -116,16 +106,6 @@ class ResultsStore {
 
   Database& db() { return db_; }
 
-  // Inserts a run with status 'running', started_at = now (UTC, ISO 8601), this host and process
-  // id and a first heartbeat; returns run_id.
-  std::int64_t BeginRun(const RunInfo& info);
-  // Marks the run 'complete' or 'failed' (with the error message) and stamps finished_at.
-  void FinishRun(std::int64_t run_id, bool complete, const std::string& error = "");
-  // A failed or stale run taken up again by this process: 'running', no error, new host and pid.
-  void ReopenRun(std::int64_t run_id);
-  // Stamps heartbeat_at = now.
-  void Heartbeat(std::int64_t run_id);
-
   // Row writers. Callers group them in a Transaction; statements are prepared once and reused.
   void SetParam(std::int64_t run_id, const std::string& name, double value);
   // A parameter that is text (value NULL), e.g. why a channel is off.
@@ -146,9 +126,8 @@ class ResultsStore {
   void InsertChannel(std::int64_t run_id, const ChannelRow& row);
   // The simulated states of a window (table simulated_windows), as JSON rows in data units.
   void InsertSimulatedWindow(std::int64_t window_id, const std::string& states_json);
-  void MarkStage(std::int64_t run_id, const std::string& stage);
 
-  // Readers.
+  // Readers. Run, Param and TextParam are queries.h's ReadRun, Param and TextParam on db().
   std::optional<RunRow> Run(std::int64_t run_id);
   std::optional<double> Param(std::int64_t run_id, const std::string& name);
   std::optional<std::string> TextParam(std::int64_t run_id, const std::string& name);
@@ -157,8 +136,6 @@ class ResultsStore {
   // window_id.
   std::vector<ScoreRow> Scores(std::int64_t run_id, const std::string& channel,
                                const std::vector<std::string>& roles);
-  std::string RunStatus(std::int64_t run_id);
-  std::set<std::string> Stages(std::int64_t run_id);
   std::vector<FittedModelRow> FittedModels(std::int64_t run_id);
   std::vector<FitRow> Fits(std::int64_t run_id);
 
@@ -167,10 +144,5 @@ class ResultsStore {
   Database db_;
   std::unique_ptr<Prepared> prepared_;
 };
-
-// The current time in UTC as "YYYY-MM-DDTHH:MM:SSZ".
-std::string UtcNow();
-// This machine's host name.
-std::string HostName();
 
 }  // namespace pcid::db

@@ -9,6 +9,7 @@
 #include "db/schema.h"
 #include "reports/table_pictures.h"
 #include "stats/metrics.h"
+#include "stats/summary.h"
 
 namespace pcid::reports {
 namespace {
@@ -241,9 +242,9 @@ Figure RolloutBars(db::Database& db, const RunFacts& facts) {
   };
   std::vector<Bar> bars;
   for (const char* p : {"ensemble", "history", "direct", "variable_horizon"}) {
-    const db::RolloutSummary r = db::RolloutStats(db, facts.run_id, p);
-    if (r.count == 0) continue;
-    bars.push_back({p, r.mean, std::isnan(r.std) ? 0.0 : r.std});
+    const stats::Summary r = stats::Summarize(db::RolloutRmses(db, facts.run_id, p));
+    if (r.n == 0) continue;
+    bars.push_back({p, r.mean, std::isnan(r.sd) ? 0.0 : r.sd});
   }
   double lo = 1e300, hi = 0;
   for (const Bar& b : bars) {

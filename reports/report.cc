@@ -11,6 +11,7 @@
 #include "db/queries.h"
 #include "db/schema.h"
 #include "reports/figures.h"
+#include "stats/summary.h"
 
 namespace pcid::reports {
 namespace {
@@ -165,12 +166,12 @@ Table RolloutTable(db::Database& db, const RunFacts& f) {
           "the l-step output seeing the first l commands only. Paper columns: its Section 5 "
           "(K = 32)."};
   for (const std::string p : {"ensemble", "history", "direct", "variable_horizon"}) {
-    const db::RolloutSummary r = db::RolloutStats(db, f.run_id, p);
-    if (r.count == 0) continue;
+    const stats::Summary r = stats::Summarize(db::RolloutRmses(db, f.run_id, p));
+    if (r.n == 0) continue;
     const auto paper = PaperRollouts().find(p);
     const bool has_paper = paper != PaperRollouts().end();
-    t.rows.push_back({Cell::Text(p), Cell::Number(r.mean, -1), Cell::Number(r.std, -1),
-                      Cell::Number(double(r.count), 0),
+    t.rows.push_back({Cell::Text(p), Cell::Number(r.mean, -1), Cell::Number(r.sd, -1),
+                      Cell::Number(double(r.n), 0),
                       has_paper ? Cell::Number(paper->second.first, 4) : Cell::Text("-"),
                       has_paper ? Cell::Number(paper->second.second, 4) : Cell::Text("-")});
   }

@@ -17,7 +17,8 @@ Summary Summarize(std::span<const double> x) {
   Summary s{f.size(), kNaN, kNaN, kNaN, kNaN};
   if (f.empty()) return s;
   s.mean = 0.0;
-  for (double v : f) s.mean += v / double(f.size());
+  for (double v : f) s.mean += v;
+  s.mean /= double(f.size());
   if (f.size() > 1) {
     double ss = 0.0;
     for (double v : f) ss += (v - s.mean) * (v - s.mean);

@@ -8,7 +8,7 @@ namespace pcid::stats {
 
 struct Summary {
   std::size_t n = 0;  // finite values summarized
-  double mean;        // sum_i x_i / n, accumulated in order; NaN when n = 0
+  double mean;        // (sum_i x_i) / n, the sum accumulated in order; NaN when n = 0
   double sd;          // sqrt(sum_i (x_i - mean)^2 / (n - 1)); NaN when n < 2
   double min, max;    // NaN when n = 0
 };

@@ -19,6 +19,7 @@
 #include "eval/protocol/simulation_scoring.h"
 #include "pcid_version.h"
 #include "stats/random.h"
+#include "stats/summary.h"
 
 namespace pcid::eval {
 namespace {
@@ -37,7 +38,7 @@ template <typename Write>
 void CommitStage(const RunIo& io, std::string_view stage, Write&& write) {
   db::Transaction tx(io.store.db());
   write();
-  io.store.MarkStage(io.run_id, std::string(stage));
+  db::MarkStage(io.store.db(), io.run_id, std::string(stage));
   CrashPoint(stage);
   tx.Commit();
 }
@@ -277,19 +278,19 @@ void WriteGroupRollouts(const RunIo& io, const ModelSet& models,
   const std::vector<Predictor> predictors = RolloutPredictors(models);
   for (std::size_t k = 0; k < predictors.size(); ++k) {
     for (const auto& [name, cols] : groups) {
-      double sum = 0;
+      std::vector<double> rmse(windows.size());
       for (std::size_t i = 0; i < windows.size(); ++i) {
         const Eigen::MatrixXd& pred = predicted[k * windows.size() + i].window.z;
         const Eigen::MatrixXd& rec = windows[i].window.z;
-        sum += std::sqrt((pred.bottomRows(K).middleCols(cols.first, cols.second) -
-                          rec.bottomRows(K).middleCols(cols.first, cols.second))
-                             .squaredNorm() /
-                         double(cols.second * K));
+        rmse[i] = std::sqrt((pred.bottomRows(K).middleCols(cols.first, cols.second) -
+                             rec.bottomRows(K).middleCols(cols.first, cols.second))
+                                .squaredNorm() /
+                            double(cols.second * K));
       }
       io.store.SetParam(io.run_id,
                         std::string(db::param::kRolloutRmseMeanPrefix) +
                             std::string(PredictorName(predictors[k])) + "_" + name,
-                        sum / double(windows.size()));
+                        stats::Summarize(rmse).mean);
     }
   }
 }
@@ -306,10 +307,10 @@ void WriteRollouts(const RunIo& io, const ModelSet& models,
   }
   for (Predictor p : predictors) {
     const std::string name(PredictorName(p));
-    const db::RolloutSummary r = db::RolloutStats(io.store.db(), io.run_id, name);
-    if (r.count > 1) {
+    const stats::Summary r = stats::Summarize(db::RolloutRmses(io.store.db(), io.run_id, name));
+    if (r.n > 1) {
       io.store.SetParam(io.run_id, std::string(db::param::kRolloutRmseMeanPrefix) + name, r.mean);
-      io.store.SetParam(io.run_id, std::string(db::param::kRolloutRmseStdPrefix) + name, r.std);
+      io.store.SetParam(io.run_id, std::string(db::param::kRolloutRmseStdPrefix) + name, r.sd);
     }
   }
 }
@@ -450,7 +451,7 @@ RunSummary WriteRun(const RunOptions& o, const Dataset& data, const RunIo& io) {
   if (!o.IsValid(&error)) throw std::invalid_argument(error);
   RunSummary summary;
   summary.run_id = io.run_id;
-  const std::set<std::string> done = io.store.Stages(io.run_id);
+  const std::set<std::string> done = db::Stages(io.store.db(), io.run_id);
   const PreparedData p = PrepareStage(o, data, io, done);
   TrainingResult trained = FitStage(o, p, io, done);
   ModelSet& models = trained.models;

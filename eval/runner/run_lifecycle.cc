@@ -40,10 +40,10 @@ void WriteAndFinish(const Config& config, const Dataset& data, db::ResultsStore&
     const RunIo io{store, run_id, StageProgress(log, tty), board.get(), ModelPath(config, run_id)};
     const RunSummary summary = WriteRun(config, data, io);
     log << "  models saved to " << summary.model_path << "\n";
-    store.FinishRun(run_id, true);
+    db::FinishRun(store.db(), run_id, true);
   } catch (const std::exception& e) {
     try {
-      store.FinishRun(run_id, false, e.what());
+      db::FinishRun(store.db(), run_id, false, e.what());
     } catch (...) {
     }
     throw;
@@ -91,14 +91,14 @@ std::int64_t ExecuteRun(const Config& config, std::ostream& log) {
   info.data_source = config.data.empty() ? "simulator" : config.data;
   info.code_version = kPcidCodeVersion;
   info.label = config.label;
-  const std::int64_t run_id = store.BeginRun(info);
+  const std::int64_t run_id = db::BeginRun(store.db(), info);
   log << "pcid: run " << run_id << " started (" << config.protocol.name << " protocol, seed "
       << config.seed << ", database " << config.db << ")\n";
   Dataset data;
   try {
     data = LoadRunData(config);
   } catch (const std::exception& e) {
-    store.FinishRun(run_id, false, e.what());
+    db::FinishRun(store.db(), run_id, false, e.what());
     throw;
   }
   DescribeData(data, config.protocol.horizon + 1, log);
@@ -128,11 +128,11 @@ void ResumeRun(const std::string& db_path, std::int64_t run_id, std::ostream& lo
                              run->data_source + " with SHA-256 " + run->data_sha256 +
                              "; it now reads " + data.sha256 + ": the data changed, not resuming");
   }
-  const std::set<std::string> done = store.Stages(run_id);
+  const std::set<std::string> done = db::Stages(store.db(), run_id);
   log << "pcid: resuming run " << run_id << " (" << done.size() << " of " << db::kStages.size()
       << " stages done, " << store.FittedModels(run_id).size() << " networks stored)\n";
   DescribeData(data, config.protocol.horizon + 1, log);
-  store.ReopenRun(run_id);
+  db::ReopenRun(store.db(), run_id);
   WriteAndFinish(config, data, store, run_id, log);
 }
 
@@ -161,7 +161,7 @@ std::vector<RunState> RunStates(const std::string& db_path, bool mark_stale,
       state.status = stale.empty() ? "running (alive)" : "running (stale: " + stale + ")";
     }
     if (!stale.empty() && mark_stale) {
-      store.FinishRun(r.run_id, false, "stale: " + stale);
+      db::FinishRun(store.db(), r.run_id, false, "stale: " + stale);
       state.status = "failed (marked stale: " + stale + ")";
       state.marked_stale = true;
     }

@@ -210,9 +210,9 @@ Next ExamineShard(const std::string& path, std::int64_t& run_id, std::ostream& l
     return Next::kDone;
   }
   if (r.status == db::status::kRunning) {
-    store.FinishRun(r.run_id, false, "stale: its task process is gone");
+    db::FinishRun(store.db(), r.run_id, false, "stale: its task process is gone");
   }
-  if (store.Stages(r.run_id).empty()) {
+  if (db::Stages(store.db(), r.run_id).empty()) {
     log << "pcid sweep: run " << r.run_id << " died before its first stage; starting afresh\n";
     store.db().Exec("DELETE FROM runs");
     return Next::kStart;

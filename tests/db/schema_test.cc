@@ -65,8 +65,8 @@ TEST(Schema, Version1FilesAreUpgradedInPlaceKeepingEveryRow) {
   // New columns and tables work; the run got a UUID.
   EXPECT_EQ(ReadRun(d, 1)->uuid.size(), 36u);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows WHERE source IS NULL"), 3);
-  store.MarkStage(1, "score");
-  EXPECT_EQ(store.Stages(1).count("score"), 1u);
+  db::MarkStage(store.db(), 1, "score");
+  EXPECT_EQ(db::Stages(store.db(), 1).count("score"), 1u);
   store.SetTextParam(1, "trigger_score", "d_max");
   EXPECT_EQ(*store.TextParam(1, "trigger_score"), "d_max");
   store.InsertRollout(1, "variable", 12, 0.5);  // the predictor list is open in version 2
@@ -103,7 +103,7 @@ TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {
     RunInfo info;
     info.protocol = "fixed";
     info.config = "";
-    const std::int64_t run = store.BeginRun(info);
+    const std::int64_t run = db::BeginRun(store.db(), info);
     WindowRow w;
     w.run_id = run;
     w.role = "sideways";

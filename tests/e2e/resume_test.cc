@@ -62,7 +62,7 @@ class ResumeTest : public ::testing::Test {
     EXPECT_EQ(crashed.signal, 9) << point << ": " << crashed.output;
     {
       db::ResultsStore store(db);
-      EXPECT_EQ(store.RunStatus(1), "running") << point;
+      EXPECT_EQ(db::RunStatus(store.db(), 1), "running") << point;
     }
     const Result listed = Pcid("runs --db " + db);
     EXPECT_NE(listed.output.find("running (stale: process"), std::string::npos) << listed.output;
@@ -90,7 +90,7 @@ TEST_F(ResumeTest, KilledDuringFittingResumesWithoutRefittingStoredNetworks) {
     EXPECT_EQ(store.FittedModels(1).size(), 3u);
     before = store.Fits(1);
     EXPECT_EQ(before.size(), 3u);
-    EXPECT_EQ(store.Stages(1), (std::set<std::string>{"prepare"}));
+    EXPECT_EQ(db::Stages(store.db(), 1), (std::set<std::string>{"prepare"}));
   }
   const Result resumed = Pcid("run --resume 1 --db " + db);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
@@ -109,7 +109,7 @@ TEST_F(ResumeTest, KilledDuringFittingResumesWithoutRefittingStoredNetworks) {
     EXPECT_TRUE(found);
   }
   EXPECT_EQ(db::DumpRun(store.db(), 1), *whole_);
-  EXPECT_EQ(store.RunStatus(1), "complete");
+  EXPECT_EQ(db::RunStatus(store.db(), 1), "complete");
 }
 
 TEST_F(ResumeTest, KilledDuringScoringMetricsOrIntervalsResumesToTheSameRows) {
@@ -160,7 +160,7 @@ TEST_F(ResumeTest, StaleRunsAreListedAndMarkedFailed) {
     info.protocol = "fixed";
     info.config = "seed = 1\n";
     for (const char* beat : {"2020-01-01T00:00:00Z", ""}) {
-      const std::int64_t id = store.BeginRun(info);
+      const std::int64_t id = db::BeginRun(store.db(), info);
       store.db()
           .Prepare("UPDATE runs SET host = 'elsewhere', heartbeat_at = ? WHERE run_id = ?")
           .Bind(1, std::string(beat).empty() ? db::UtcNow() : std::string(beat))
@@ -179,9 +179,9 @@ TEST_F(ResumeTest, StaleRunsAreListedAndMarkedFailed) {
   const Result marked = Pcid("runs --stale --db " + db);
   EXPECT_NE(marked.output.find("2 stale run(s) marked failed"), std::string::npos) << marked.output;
   db::ResultsStore store(db);
-  EXPECT_EQ(store.RunStatus(1), "failed");
-  EXPECT_EQ(store.RunStatus(2), "failed");
-  EXPECT_EQ(store.RunStatus(3), "running");
+  EXPECT_EQ(db::RunStatus(store.db(), 1), "failed");
+  EXPECT_EQ(db::RunStatus(store.db(), 2), "failed");
+  EXPECT_EQ(db::RunStatus(store.db(), 3), "running");
   EXPECT_NE(store.Run(1)->error.find("stale: process"), std::string::npos);
   // A failed run can still be resumed to completion.
   EXPECT_EQ(Pcid("run --resume 1 --db " + db).exit_code, 0);

@@ -469,8 +469,8 @@ TEST_F(SweepRuns, ATaskInterruptedOnScratchDiskCopiesItsShardBackAndResumes) {
   EXPECT_EQ(stopped.exit_code, 130) << stopped.output;
   {
     db::ResultsStore store(eval::ShardPath(sw, 2));
-    EXPECT_EQ(store.RunStatus(1), "failed");
-    const std::set<std::string> stages = store.Stages(1);
+    EXPECT_EQ(db::RunStatus(store.db(), 1), "failed");
+    const std::set<std::string> stages = db::Stages(store.db(), 1);
     EXPECT_EQ(stages.count("fit"), 1u);
     EXPECT_LT(stages.size(), 5u);
   }

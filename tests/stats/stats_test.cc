@@ -4,6 +4,7 @@
 #include <random>
 
 #include "stats/metrics.h"
+#include "stats/summary.h"
 
 namespace pcid::stats {
 namespace {
@@ -87,6 +88,23 @@ TEST(OrderStatistic, KthSmallest) {
   EXPECT_EQ(OrderStatistic({5, 1, 4, 2, 3}, 1), 1);
   EXPECT_EQ(OrderStatistic({5, 1, 4, 2, 3}, 4), 4);
   EXPECT_THROW(OrderStatistic({1, 2}, 3), std::invalid_argument);
+}
+
+TEST(Summarize, HandComputedAndNonFiniteValuesLeftOut) {
+  const std::vector<double> x = {2.0, NAN, 4.0, INFINITY, 9.0};
+  const Summary s = Summarize(x);
+  EXPECT_EQ(s.n, 3u);
+  EXPECT_EQ(s.mean, 5.0);                   // (2 + 4 + 9) / 3
+  EXPECT_DOUBLE_EQ(s.sd, std::sqrt(13.0));  // (9 + 1 + 16) / 2
+  EXPECT_EQ(s.min, 2.0);
+  EXPECT_EQ(s.max, 9.0);
+  // The mean is the in-order sum divided once by n, as a hand loop writes it.
+  const std::vector<double> y = {0.1, 0.2, 0.3};
+  EXPECT_EQ(Summarize(y).mean, (0.1 + 0.2 + 0.3) / 3.0);
+  const Summary one = Summarize(std::vector<double>{7.0});
+  EXPECT_EQ(one.mean, 7.0);
+  EXPECT_TRUE(std::isnan(one.sd));
+  EXPECT_TRUE(std::isnan(Summarize(std::vector<double>{NAN}).mean));
 }
 
 }  // namespace

@@ -281,4 +281,26 @@ PairedDifference PairedAucDifference(const RankedScores& a, const RankedScores& 
   return {b.Evaluate(ones).auc - a.Evaluate(ones).auc, PercentileInterval(diff, level)};
 }
 
+JointAucAp JointClusterBootstrap(std::span<const RankedScores* const> channels,
+                                 const BootstrapOptions& options, double level) {
+  JointAucAp out;
+  std::vector<std::vector<double>> ap;
+  ClusterBootstrap(channels, options, out.auc_replicates, ap);
+  for (std::size_t k = 0; k < channels.size(); ++k) {
+    const std::vector<double> ones(static_cast<std::size_t>(channels[k]->num_clusters()), 1.0);
+    const RankedScores::Metrics m = channels[k]->EvaluateAucAp(ones);
+    out.auc.push_back(m.auc);
+    out.ap.push_back(m.ap);
+    out.auc_interval.push_back(PercentileInterval(out.auc_replicates[k], level));
+    out.ap_interval.push_back(PercentileInterval(ap[k], level));
+  }
+  return out;
+}
+
+PairedDifference JointAucAp::AucDifference(std::size_t a, std::size_t b, double level) const {
+  std::vector<double> d(auc_replicates[a].size());
+  for (std::size_t r = 0; r < d.size(); ++r) d[r] = auc_replicates[a][r] - auc_replicates[b][r];
+  return {auc[a] - auc[b], PercentileInterval(d, level)};
+}
+
 }  // namespace pcid::stats

@@ -113,4 +113,18 @@ struct PairedDifference {
 PairedDifference PairedAucDifference(const RankedScores& a, const RankedScores& b,
                                      const BootstrapOptions& options, double level);
 
+// AUC and AP of several channels on the same rows, each with the percentile interval of one
+// cluster bootstrap shared by all of them (ClusterBootstrap's auc/ap form), so that the
+// difference of any two channels' AUCs is paired replicate by replicate. The estimates are the
+// unit-weight metrics (the metrics.h values on the rows as given).
+struct JointAucAp {
+  std::vector<double> auc, ap;  // [channel]
+  std::vector<Interval> auc_interval, ap_interval;
+  std::vector<std::vector<double>> auc_replicates;  // [channel][replicate]
+  // AUC(a) - AUC(b), with the percentile interval of auc_replicates[a][r] - auc_replicates[b][r].
+  PairedDifference AucDifference(std::size_t a, std::size_t b, double level) const;
+};
+JointAucAp JointClusterBootstrap(std::span<const RankedScores* const> channels,
+                                 const BootstrapOptions& options, double level);
+
 }  // namespace pcid::stats

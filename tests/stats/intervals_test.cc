@@ -112,6 +112,42 @@ TEST(ClusterBootstrap, UnitWeightsGiveThePointEstimates) {
   for (double j : jack_auc) EXPECT_NEAR(j, m.auc, 0.05);
 }
 
+TEST(ClusterBootstrap, JointIntervalsAreThoseOfOneSharedBootstrapAndDifferencesArePaired) {
+  std::mt19937_64 gen(5);
+  std::normal_distribution<double> normal;
+  std::vector<double> a, b;
+  std::vector<std::uint8_t> pos;
+  std::vector<std::int32_t> cl;
+  for (int i = 0; i < 300; ++i) {
+    pos.push_back(i % 3 == 0);
+    a.push_back(normal(gen) + pos.back());
+    b.push_back(std::round((normal(gen) + 0.5 * pos.back()) * 2) / 2);  // ties
+    cl.push_back(i % 11);
+  }
+  const RankedScores ra(a, pos, cl, 11), rb(b, pos, cl, 11);
+  const RankedScores* both[] = {&ra, &rb};
+  BootstrapOptions o;
+  o.replicates = 400;
+  o.seed = 9;
+  const JointAucAp joint = JointClusterBootstrap(both, o, 0.9);
+  std::vector<std::vector<double>> auc, ap;
+  ClusterBootstrap(both, o, auc, ap);
+  const std::vector<double> ones(11, 1.0);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(joint.auc[k], both[k]->Evaluate(ones).auc);
+    EXPECT_EQ(joint.ap[k], both[k]->Evaluate(ones).ap);
+    EXPECT_EQ(joint.auc_interval[k].lower, PercentileInterval(auc[k], 0.9).lower);
+    EXPECT_EQ(joint.ap_interval[k].upper, PercentileInterval(ap[k], 0.9).upper);
+  }
+  // AUC(b) - AUC(a) from the joint replicates is PairedAucDifference(a, b), bit for bit.
+  const PairedDifference d = joint.AucDifference(1, 0, 0.9);
+  const PairedDifference ref = PairedAucDifference(ra, rb, o, 0.9);
+  EXPECT_EQ(d.estimate, ref.estimate);
+  EXPECT_EQ(d.interval.lower, ref.interval.lower);
+  EXPECT_EQ(d.interval.upper, ref.interval.upper);
+  EXPECT_LT(d.interval.lower, d.interval.upper);
+}
+
 TEST(DeLong, HandComputedVariance) {
   // V10 = (1, 5/6, 1/3), V01 = (2/3, 1, 1/2): AUC 13/18, S10 = 13/108, S01 = 7/108,
   // Var = S10 / 3 + S01 / 3 = 5/81.

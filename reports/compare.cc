@@ -18,10 +18,16 @@
 namespace pcid::reports {
 namespace {
 
-std::string F(double v, const char* fmt = "%.4f") {
-  if (std::isnan(v)) return "n/a";
+// A rho value as the runs table of rho values prints it (%g).
+std::string G(double v) {
   char buf[48];
-  std::snprintf(buf, sizeof buf, fmt, v);
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string Percent(double level) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%.0f", 100 * level);
   return buf;
 }
 
@@ -92,18 +98,24 @@ double PairedMean(const RerunRows::Cell& a, const RerunRows::Cell& b) {
   return n ? paired / n : std::nan("");
 }
 
-void RerunDifferences(db::Database& db, std::int64_t run, const std::vector<std::string>& channels,
-                      const CompareOptions& o, std::ostringstream& out) {
+// The rerun run's paired differences across rho: one row per family, consecutive rho pair and
+// channel.
+Table RerunDifferences(db::Database& db, std::int64_t run, const std::vector<std::string>& channels,
+                       const CompareOptions& o) {
   const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(db, run);
   const std::vector<std::string> families = db::PerturbedFamilies(db, run);
   const std::vector<double> rhos = db::PerturbedRhos(db, run);
-  out << "\n## Run " << run << " (rerun protocol): paired differences across rho\n\n"
-      << "delta AUC = AUC(cell at rho_b) - AUC(cell at rho_a), both cells against the same "
-      << "nominal rows; " << F(100 * o.level, "%.0f") << " % cluster-bootstrap interval over test "
-      << "episodes (" << o.replicates << " replicates); 'paired mean' is the mean over base "
-      << "windows of score(rho_b) - score(rho_a).\n\n"
-      << "| family | rho_a -> rho_b | channel | delta AUC | interval | paired mean |\n"
-      << "|---|---|---|---|---|---|\n";
+  Table t{"compare_rerun_run" + std::to_string(run),
+          "Run " + std::to_string(run) + " (rerun protocol): paired differences across rho",
+          {"family", "rho_a -> rho_b", "channel", "delta AUC [interval]", "paired mean"},
+          {},
+          "delta AUC = AUC(cell at rho_b) - AUC(cell at rho_a), both cells against the same "
+          "nominal rows; " +
+              Percent(o.level) + " % cluster-bootstrap interval over test episodes (" +
+              std::to_string(o.replicates) +
+              " replicates; the two cells share base windows and operator draws, so resampling "
+              "episodes keeps the pairing); 'paired mean' is the mean over base windows of "
+              "score(rho_b) - score(rho_a)."};
   stats::BootstrapOptions bo;
   bo.replicates = o.replicates;
   bo.seed = o.seed;
@@ -117,55 +129,86 @@ void RerunDifferences(db::Database& db, std::int64_t run, const std::vector<std:
         const RerunRows::Cell& b = rows.cells[{fam, rhos[k + 1]}];
         const stats::PairedDifference d =
             stats::PairedAucDifference(RankCell(rows, a), RankCell(rows, b), bo, o.level);
-        out << "| " << fam << " | " << F(rhos[k], "%g") << " -> " << F(rhos[k + 1], "%g") << " | "
-            << ch << " | " << F(d.estimate) << " | [" << F(d.interval.lower) << ", "
-            << F(d.interval.upper) << "] | " << F(PairedMean(a, b), "%.4g") << " |\n";
+        t.rows.push_back({Cell::Text(fam), Cell::Text(G(rhos[k]) + " -> " + G(rhos[k + 1])),
+                          Cell::Text(ch),
+                          Cell::Estimate(d.estimate, d.interval.lower, d.interval.upper, 4),
+                          Cell::Number(PairedMean(a, b), -1)});
       }
     }
   }
+  return t;
+}
+
+// The runs compared: one row each.
+Table RunsTable(db::Database& db, const std::vector<std::int64_t>& runs) {
+  Table t{"compare_runs", "Runs", {"run", "protocol", "seed", "label", "data", "finished"}, {}, ""};
+  for (std::int64_t r : runs) {
+    const db::RunRow run = *db::ReadRun(db, r);
+    t.rows.push_back({Cell::Number(double(r), 0), Cell::Text(run.protocol),
+                      Cell::Text(std::to_string(run.seed)),
+                      Cell::Text(run.label.empty() ? "-" : run.label), Cell::Text(run.data_source),
+                      Cell::Text(run.finished_at)});
+  }
+  return t;
+}
+
+// One pooled metric of every channel for every run, with the spread across the runs.
+Table SpreadTable(db::Database& db, const std::vector<std::int64_t>& runs,
+                  const std::vector<std::string>& channels, std::string_view metric) {
+  const bool auc = metric == db::metric::kAuc;
+  Table t{
+      std::string("compare_") + std::string(metric),
+      std::string("Pooled ") + (auc ? "ROC AUC" : "AP") + " by run, with the spread across runs",
+      {"channel"},
+      {},
+      "Each run's pooled value as stored in its metrics table; mean, sample standard "
+      "deviation (n - 1) and range across the runs (NaN values left out). The spread is "
+      "seed-to-seed (or protocol-to-protocol) variation, not an interval."};
+  for (std::int64_t r : runs) t.header.push_back("run " + std::to_string(r));
+  for (const char* h : {"mean", "std (n-1)", "min", "max"}) t.header.push_back(h);
+  for (const std::string& ch : channels) {
+    std::vector<Cell> row{Cell::Text(ch)};
+    std::vector<double> v;
+    for (std::int64_t r : runs) {
+      v.push_back(PooledMetric(db, r, ch, metric));
+      row.push_back(Cell::Number(v.back(), 4));
+    }
+    const stats::Summary spread = stats::Summarize(v);
+    for (double x : {spread.mean, spread.sd, spread.min, spread.max}) {
+      row.push_back(Cell::Number(x, 4));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  return t;
 }
 
 }  // namespace
 
-std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs_in,
-                        const CompareOptions& o) {
+Report BuildComparison(db::Database& db, const std::vector<std::int64_t>& runs_in,
+                       const CompareOptions& o) {
   std::vector<std::int64_t> runs = runs_in;
   if (runs.empty()) runs = db::CompleteRuns(db);
   if (runs.empty()) throw std::runtime_error(db.path() + ": no complete runs to compare");
+  for (std::int64_t r : runs) ResolveRun(db, r);  // each must exist and be complete
   const std::vector<std::string> channels =
-      o.channels.empty() ? ScoreChannels(db, ResolveRun(db, runs.front())) : o.channels;
-  std::ostringstream out;
-  out << "# pcid compare: " << runs.size() << " run" << (runs.size() == 1 ? "" : "s") << "\n\n";
-  out << "| run | protocol | seed | data | finished |\n|---|---|---|---|---|\n";
-  std::vector<std::int64_t> rerun;
+      o.channels.empty() ? ScoreChannels(db, runs.front()) : o.channels;
+  Report rep;
+  rep.title =
+      "pcid compare: " + std::to_string(runs.size()) + " run" + (runs.size() == 1 ? "" : "s");
+  rep.run_info = {{"database", db.path()}};
+  rep.tables = {RunsTable(db, runs), SpreadTable(db, runs, channels, db::metric::kAuc),
+                SpreadTable(db, runs, channels, db::metric::kAp)};
   for (std::int64_t r : runs) {
-    ResolveRun(db, r);
-    const db::RunRow run = *db::ReadRun(db, r);
-    out << "| " << r << " | " << run.protocol << " | " << run.seed << " | " << run.data_source
-        << " | " << run.finished_at << " |\n";
-    if (run.protocol == db::protocol::kRerun) rerun.push_back(r);
-  }
-  for (const std::string_view metric : {db::metric::kAuc, db::metric::kAp}) {
-    out << "\n## Pooled " << (metric == db::metric::kAuc ? "ROC AUC" : "AP")
-        << " by run, with the spread across runs\n\n| channel |";
-    for (std::int64_t r : runs) out << " run " << r << " |";
-    out << " mean | std (n-1) | min | max |\n|---|";
-    for (std::size_t i = 0; i < runs.size() + 4; ++i) out << "---|";
-    out << "\n";
-    for (const std::string& ch : channels) {
-      std::vector<double> v;
-      out << "| " << ch << " |";
-      for (std::int64_t r : runs) {
-        v.push_back(PooledMetric(db, r, ch, metric));
-        out << " " << F(v.back()) << " |";
-      }
-      const stats::Summary spread = stats::Summarize(v);
-      out << " " << F(spread.mean) << " | " << F(spread.sd) << " | " << F(spread.min) << " | "
-          << F(spread.max) << " |\n";
+    if (db::ReadRun(db, r)->protocol == db::protocol::kRerun) {
+      rep.tables.push_back(RerunDifferences(db, r, channels, o));
     }
   }
-  for (std::int64_t r : rerun) RerunDifferences(db, r, channels, o, out);
-  return out.str();
+  return rep;
+}
+
+std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs,
+                        const CompareOptions& options) {
+  return RenderMarkdown(BuildComparison(db, runs, options));
 }
 
 }  // namespace pcid::reports

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "db/database.h"
+#include "reports/report.h"
 
 namespace pcid::reports {
 
@@ -19,12 +20,17 @@ struct CompareOptions {
   int num_threads = 2;
 };
 
-// A Markdown document: (1) pooled AUC and AP per channel for every run, with mean, standard
-// deviation (n - 1) and range across the runs; (2) for each rerun-protocol run, for every
-// family and consecutive pair of rho values, the paired AUC difference AUC(rho_b) - AUC(rho_a)
-// of each channel with a cluster-bootstrap interval over test episodes (the two cells share base
-// windows and operator draws, so the episode resampling keeps the pairing), and the mean paired
-// score difference over base windows.
+// The comparison as a report document (rendered like every report: md, LaTeX, CSV, HTML):
+// (1) the runs; (2) pooled AUC and AP per channel for every run, with mean, standard deviation
+// (n - 1) and range across the runs; (3) for each rerun-protocol run, for every family and
+// consecutive pair of rho values, the paired AUC difference AUC(rho_b) - AUC(rho_a) of each
+// channel with a cluster-bootstrap interval over test episodes (stats::PairedAucDifference; the
+// two cells share base windows and operator draws, so the episode resampling keeps the pairing),
+// and the mean paired score difference over base windows. With no runs, every complete run.
+// std::runtime_error for a missing or incomplete run.
+Report BuildComparison(db::Database& db, const std::vector<std::int64_t>& runs,
+                       const CompareOptions& options);
+// BuildComparison rendered as Markdown.
 std::string CompareRuns(db::Database& db, const std::vector<std::int64_t>& runs,
                         const CompareOptions& options);
 

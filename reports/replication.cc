@@ -23,17 +23,32 @@ struct Entry {
   double paper_auc = 0.0, paper_ap = 0.0;
 };
 
-// The paper's two qualitative findings, as paired AUC differences a - b.
+// The paper's two qualitative findings, as paired AUC differences a - b. The paper's value of a
+// difference is read from the channel catalogue's Table 3 AUCs (PaperDifference), never written
+// here.
 struct Finding {
   std::string a, b, claim;
-  double paper = 0.0;
 };
 const std::vector<Finding>& Findings() {
   static const std::vector<Finding> k = {
-      {"d_rms", "r_spread", "d_rms ranks above r_spread", 0.982 - 0.972},
-      {"d_max", "d_rms", "the heterogeneous maximum costs AUC against d_rms", 0.957 - 0.982}};
+      {"d_rms", "r_spread", "d_rms ranks above r_spread"},
+      {"d_max", "d_rms", "the heterogeneous maximum costs AUC against d_rms"}};
   return k;
 }
+
+// paper AUC(a) - paper AUC(b) from the run's catalogue; NaN if either has no Table 3 AUC.
+double PaperDifference(const Finding& f, const std::vector<Entry>& entries) {
+  double a = NAN, b = NAN;
+  for (const Entry& e : entries) {
+    if (e.channel == f.a) a = e.paper_auc;
+    if (e.channel == f.b) b = e.paper_auc;
+  }
+  return a - b;
+}
+
+// Whether a measured difference `d` reproduces a finding whose paper value is `paper`: a positive
+// paper difference holds when d > 0; a negative one when d loses at least half of it.
+bool Holds(double d, double paper) { return paper > 0 ? d > 0 : d <= paper / 2; }
 
 // One hypothesis's numbers.
 struct Summary {
@@ -109,26 +124,21 @@ void PooledIntervals(const PooledRows& p, const std::vector<std::string>& channe
   bo.replicates = o.replicates;
   bo.seed = o.seed;
   bo.num_threads = o.num_threads;
-  std::vector<std::vector<double>> auc, ap;
-  stats::ClusterBootstrap(ptrs, bo, auc, ap);
-  const std::vector<double> ones(static_cast<std::size_t>(p.clusters), 1.0);
+  const stats::JointAucAp joint = stats::JointClusterBootstrap(ptrs, bo, o.level);
   std::map<std::string, std::size_t> index;
   for (std::size_t k = 0; k < channels.size(); ++k) {
     index[channels[k]] = k;
-    const stats::RankedScores::Metrics m = ranked[k].EvaluateAucAp(ones);
-    s.pooled_auc[channels[k]] = m.auc;
-    s.pooled_ap[channels[k]] = m.ap;
-    s.pooled_auc_iv[channels[k]] = stats::PercentileInterval(auc[k], o.level);
-    s.pooled_ap_iv[channels[k]] = stats::PercentileInterval(ap[k], o.level);
+    s.pooled_auc[channels[k]] = joint.auc[k];
+    s.pooled_ap[channels[k]] = joint.ap[k];
+    s.pooled_auc_iv[channels[k]] = joint.auc_interval[k];
+    s.pooled_ap_iv[channels[k]] = joint.ap_interval[k];
   }
   for (const Finding& f : Findings()) {
     if (!index.count(f.a) || !index.count(f.b)) continue;
-    const std::size_t a = index[f.a], b = index[f.b];
-    std::vector<double> d(auc[a].size());
-    for (std::size_t r = 0; r < d.size(); ++r) d[r] = auc[a][r] - auc[b][r];
+    const stats::PairedDifference d = joint.AucDifference(index[f.a], index[f.b], o.level);
     const std::string key = f.a + "-" + f.b;
-    s.diff[key] = s.pooled_auc[f.a] - s.pooled_auc[f.b];
-    s.diff_iv[key] = stats::PercentileInterval(d, o.level);
+    s.diff[key] = d.estimate;
+    s.diff_iv[key] = d.interval;
   }
 }
 
@@ -211,23 +221,24 @@ Table EntriesTable(const std::vector<Entry>& entries, const std::vector<Summary>
   return t;
 }
 
-Table FindingsTable(const std::vector<Summary>& sums) {
+Table FindingsTable(const std::vector<Entry>& entries, const std::vector<Summary>& sums) {
   Table t{"replication_findings",
           "The paper's qualitative findings per hypothesis",
           {"Hypothesis", "Finding", "paper", "mean [seed range]", "pooled", "holds"},
           {},
           "Paired AUC differences on the same rows and bootstrap replicates. The first finding "
           "holds when the difference is positive (d_rms above r_spread); the second when the "
-          "maximum loses at least half the paper's 0.025 against d_rms."};
+          "maximum loses at least half the paper's difference against d_rms. The paper column is "
+          "the difference of the two channels' Table 3 AUCs in the run's channel catalogue."};
   for (const Summary& s : sums) {
     for (const Finding& f : Findings()) {
       const std::string key = f.a + "-" + f.b;
       if (!s.diff.count(key)) continue;
       const double d = s.diff.at(key);
-      const bool holds = f.paper > 0 ? d > 0 : d <= f.paper / 2;
+      const double paper = PaperDifference(f, entries);
       t.rows.push_back({Cell::Text(s.name), Cell::Text(f.claim + " (" + key + ")"),
-                        Cell::Text(Signed(f.paper)), Range(s.diff_runs.at(key)),
-                        Pooled(d, s.diff_iv.at(key)), Cell::Text(holds ? "yes" : "no")});
+                        Cell::Text(Signed(paper)), Range(s.diff_runs.at(key)),
+                        Pooled(d, s.diff_iv.at(key)), Cell::Text(Holds(d, paper) ? "yes" : "no")});
     }
   }
   return t;
@@ -263,8 +274,7 @@ Table VerdictTable(const std::vector<Entry>& entries, const std::vector<Summary>
       ok = ok && std::fabs(Mean(s.auc.at(e.channel)) - e.paper_auc) <= o.tolerance;
     for (const Finding& f : Findings()) {
       const std::string key = f.a + "-" + f.b;
-      ok = ok && s.diff.count(key) &&
-           (f.paper > 0 ? s.diff.at(key) > 0 : s.diff.at(key) <= f.paper / 2);
+      ok = ok && s.diff.count(key) && Holds(s.diff.at(key), PaperDifference(f, entries));
     }
     if (ok) all += (all.empty() ? "" : ", ") + s.name;
   }
@@ -298,7 +308,7 @@ Report BuildReplicationReport(db::Database& db, const ReplicationOptions& o) {
   Report rep;
   rep.title = "pcid replication report: the paper's Table 3 (detection results)";
   rep.run_info = {{"database", db.path()}, {"hypotheses", std::to_string(sums.size())}};
-  rep.tables = {EntriesTable(entries, sums, o), FindingsTable(sums),
+  rep.tables = {EntriesTable(entries, sums, o), FindingsTable(entries, sums),
                 VerdictTable(entries, sums, o)};
   return rep;
 }
@@ -309,15 +319,11 @@ std::vector<std::string> WriteReplicationReport(const std::string& db_path,
   if (!std::filesystem::exists(db_path)) throw std::runtime_error(db_path + ": no such database");
   db::Database db(db_path);
   const Report rep = BuildReplicationReport(db, options);
-  std::filesystem::create_directories(dir);
   std::vector<std::string> paths;
-  for (const char* ext : {".md", ".html"}) {
-    const std::string path =
-        (std::filesystem::path(dir) / (std::string("replication") + ext)).string();
-    std::ofstream out(path);
-    if (!out) throw std::runtime_error(path + ": cannot write");
-    out << (std::string(ext) == ".md" ? RenderMarkdown(rep) : RenderHtml(rep));
-    paths.push_back(path);
+  for (Format format : {Format::kMarkdown, Format::kLatex, Format::kHtml, Format::kCsv}) {
+    for (std::string& path : WriteDocument(rep, format, dir, "replication")) {
+      paths.push_back(std::move(path));
+    }
   }
   return paths;
 }

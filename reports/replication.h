@@ -32,7 +32,8 @@ struct ReplicationOptions {
 
 Report BuildReplicationReport(db::Database& db, const ReplicationOptions& options);
 
-// Writes the report as replication.md and replication.html in `dir`; returns the paths.
+// Writes the report in every format into `dir`: replication.md, replication.tex,
+// replication.html and one CSV per table (replication_entries.csv, ...); returns the paths.
 std::vector<std::string> WriteReplicationReport(const std::string& db_path,
                                                 const ReplicationOptions& options,
                                                 const std::string& dir);

@@ -79,13 +79,29 @@ RunFacts ReadRunFacts(db::Database& db, std::int64_t run_id);
 // operating point, the plant fit, the predicted-dynamics audit; with `figures`, the SVG figures.
 Report BuildReport(db::Database& db, std::int64_t run_id, bool figures);
 
+// The formats every report (a run's, the comparison of runs, the replication report) renders to.
+enum class Format { kMarkdown, kLatex, kCsv, kHtml };
+// "md", "latex", "csv", "html".
+const char* FormatToString(Format format);
+// The inverse of FormatToString; false (and *format unchanged) for any other text.
+bool StringToFormat(const std::string& text, Format* format);
+// The formats, as text, for help and error messages: "md | latex | csv | html".
+std::string FormatNames();
+
 std::string RenderMarkdown(const Report& report);
 std::string RenderLatex(const Report& report);
 std::string RenderHtml(const Report& report);
+// md, latex or html as one text; std::invalid_argument for csv (one file per table: WriteDocument).
+std::string Render(const Report& report, Format format);
 // One CSV file per table, named <table id>.csv, in `dir`; returns the paths written.
 std::vector<std::string> WriteCsv(const Report& report, const std::string& dir);
+// Writes `report` into `dir` (created if missing): <stem>.md, <stem>.tex or <stem>.html, or one
+// <table id>.csv per table; returns the paths written.
+std::vector<std::string> WriteDocument(const Report& report, Format format, const std::string& dir,
+                                       const std::string& stem);
 
-// Writes the report in `format` (md | latex | csv | html) into `dir`; returns the paths written.
+// Writes the report of a run in `format` (md | latex | csv | html) into `dir` as run<ID>.*;
+// returns the paths written.
 std::vector<std::string> WriteReport(const std::string& db_path, std::int64_t run_id,
                                      const std::string& format, const std::string& dir);
 

@@ -20,9 +20,9 @@ int ReplicateMain(const Args& args) {
       "paper's text, each compatibility switch alone and combined, rho grids) for its seeds\n"
       "(default 0..4), two runs at a time, into one database with each run labelled by its\n"
       "hypothesis -- runs already complete there are not made again -- then writes the\n"
-      "replication report (replication.md, replication.html) from the database: every Table 3\n"
-      "detection result of the paper against every hypothesis, the paper's two qualitative\n"
-      "findings, and a verdict per entry.\n\nOptions");
+      "replication report (replication.md, .tex, .html, one CSV per table) from the database:\n"
+      "every Table 3 detection result of the paper against every hypothesis, the paper's two\n"
+      "qualitative findings, and a verdict per entry.\n\nOptions");
   std::string hypotheses = "configs/replication.toml", config_path, data, db = "replication.sqlite",
               out = "replication_report", seeds, only;
   opts.add_options()("help,h", "show this help")("hypotheses", po::value(&hypotheses),

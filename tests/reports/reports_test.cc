@@ -376,6 +376,34 @@ TEST_F(ReportsTest, HtmlRendersInHeadlessChromium) {
   EXPECT_GT(std::filesystem::file_size(shot), 50000u);
 }
 
+// The comparison is one document: LaTeX and HTML carry every table's title, and the CSV of the
+// AUC table holds the first run's pooled d_rms AUC, as SQL reads it, at full precision.
+void ExpectComparisonInEveryFormat(db::Database& db, const std::string& dir) {
+  const double first_auc =
+      Sql(db,
+          "SELECT value FROM metrics WHERE run_id = (SELECT MIN(run_id) FROM runs WHERE "
+          "status = 'complete') AND channel = 'd_rms' AND subset = 'pooled' AND metric = 'auc'");
+  const reports::Report rep = reports::BuildComparison(db, {}, reports::CompareOptions{});
+  ASSERT_GE(rep.tables.size(), 4u);  // runs, AUC, AP, one rerun table per run
+  const std::string latex = reports::Render(rep, reports::Format::kLatex);
+  const std::string html = reports::Render(rep, reports::Format::kHtml);
+  for (const reports::Table& t : rep.tables) {
+    EXPECT_NE(latex.find("\\label{tab:pcid-" + t.id + "}"), std::string::npos) << t.id;
+    EXPECT_NE(html.find("<table id='" + t.id + "'>"), std::string::npos) << t.id;
+  }
+  EXPECT_THROW(reports::Render(rep, reports::Format::kCsv), std::invalid_argument);
+  const std::vector<std::string> csv = reports::WriteDocument(rep, reports::Format::kCsv, dir, "");
+  ASSERT_EQ(csv.size(), rep.tables.size());
+  std::ifstream in(dir + "/compare_auc.csv");
+  std::string line, d_rms;
+  while (std::getline(in, line)) {
+    if (line.rfind("d_rms,", 0) == 0) d_rms = line;
+  }
+  char full[40];
+  std::snprintf(full, sizeof full, "%.17g", first_auc);
+  EXPECT_EQ(d_rms.substr(0, d_rms.find(',', 6)), "d_rms," + std::string(full)) << d_rms;
+}
+
 TEST(Compare, SeedRunsMatchSingleRunsAndSpreadIsTheirs) {
   const std::string dir = testing::MakeTempDir("pcid-compare");
   eval::Config c = Fast(dir + "/seeds.sqlite");
@@ -420,6 +448,7 @@ TEST(Compare, SeedRunsMatchSingleRunsAndSpreadIsTheirs) {
   EXPECT_NE(md.substr(row, md.find('\n', row) - row).find(mean), std::string::npos);
   EXPECT_NE(md.find("paired differences across rho"), std::string::npos);
   EXPECT_NE(md.find("| pulse | 0.5 -> 1 | d_max |"), std::string::npos);
+  ExpectComparisonInEveryFormat(seeds, dir + "/compare");
 }
 
 }  // namespace

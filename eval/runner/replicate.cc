@@ -128,7 +128,8 @@ std::int64_t RunReplicationStudy(const ReplicationStudy& study, const Config& ba
       run.seed = seed;
       run.label = h.name;
       run.model_out = "";
-      runs.push_back({h.name + " seed " + std::to_string(seed), run});
+      runs.push_back({h.name + " seed " + std::to_string(seed), run, h.overrides,
+                      h.config.empty() ? std::string("the replicate base config") : h.config});
     }
   }
   log << "pcid replicate: " << runs.size() << " runs to make (" << done.size()

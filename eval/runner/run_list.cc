@@ -19,7 +19,8 @@ RunList SeedRuns(const Config& config, const std::vector<std::uint64_t>& seeds) 
     Config c = config;
     c.seed = seed;
     c.model_out = "";
-    out.push_back({"seed " + std::to_string(seed), c});
+    out.push_back(
+        {"seed " + std::to_string(seed), c, {{"seed", std::to_string(seed)}}, "the run's config"});
   }
   return out;
 }

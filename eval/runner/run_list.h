@@ -1,16 +1,17 @@
-// Many runs: a list of runs, built by `pcid run --seeds`, `pcid replicate` or a sweep file, and
-// the executors that carry a list out. Every executor gives each run the rows a single
-// `pcid run` of its config gives (runs are independent; each fits with its own threads).
+// Many runs: one list of runs (RunList), however it was built, and the executors that carry a
+// list out. Every executor gives each run the rows a single `pcid run` of its config gives (runs
+// are independent; each fits with its own threads).
 //
-//   builders                                executors
-//   SeedRuns            pcid run --seeds        ExecuteInThreads  this process, kRunsAtATime at
-//   once RunReplicationStudy pcid replicate          RunSweepLocal     one process per run
-//   (sweep_tasks.h) LoadSweep           sweep files             SubmitSweep       a Slurm job array
-//   (sweep_tasks.h)
-//
-// The process and Slurm executors run a list written out as a sweep directory, one config and
-// one SQLite shard per run, so any run can be retried alone; the thread executor writes into the
-// runs' own databases directly.
+// Builders of a RunList:
+// - SeedRuns (below): `pcid run --seeds`, one run per seed;
+// - RunReplicationStudy's list (replicate.h): `pcid replicate`, hypotheses times seeds;
+// - LoadSweep (sweep.h): a sweep file's axes times seeds, as Sweep::runs.
+// Executors:
+// - ExecuteInThreads (below): in this process, kRunsAtATime at once, into the runs' databases;
+// - RunSweepLocal (sweep_tasks.h): one `pcid sweep task` process per run;
+// - SubmitSweep (sweep_tasks.h): one Slurm job-array task per run.
+// The process and Slurm executors run a list written out as a sweep directory (PrepareSweepDir),
+// one config and one SQLite shard per run, so any run can be retried alone.
 #pragma once
 
 #include <cstdint>
@@ -26,9 +27,12 @@ namespace pcid::eval {
 // machines pcid is tuned for, two single-threaded runs beat one run on two threads.
 inline constexpr int kRunsAtATime = 2;
 
+// One run of a list. Its label and seed are config.label and config.seed.
 struct PlannedRun {
-  std::string name;  // how progress lines name the run ("seed 3", "text seed 0")
-  Config config;     // its effective config (config.db is where its rows go)
+  std::string name;           // how progress lines name the run ("seed 3", "text seed 0")
+  Config config;              // its effective config (config.db is where its rows go)
+  ConfigOverrides overrides;  // how config differs from its base, in the order applied
+  std::string base;           // the base config: a path, "[base]" or "built-in"
 };
 using RunList = std::vector<PlannedRun>;
 

@@ -260,9 +260,8 @@ bool SetsKey(const ConfigOverrides& overrides, const std::string& key) {
 }
 
 // The runs of one combination of axis values (`pick`: one choice per axis), one per seed.
-void AddRuns(const SweepSpec& spec, const std::vector<std::size_t>& pick,
-             std::vector<SweepRun>& runs) {
-  SweepRun proto;
+void AddRuns(const SweepSpec& spec, const std::vector<std::size_t>& pick, RunList& runs) {
+  PlannedRun proto;
   std::vector<std::string> parts;
   std::vector<std::uint64_t> seeds = spec.seeds;
   std::string config_file;
@@ -285,26 +284,26 @@ void AddRuns(const SweepSpec& spec, const std::vector<std::size_t>& pick,
   if (!proto.config.data.empty()) proto.config.data = Absolute(".", proto.config.data);
   const std::string prefix = spec.label.empty() ? start.label : spec.label;
   if (!prefix.empty()) parts.insert(parts.begin(), prefix);
-  proto.label = proto.config.label;
+  std::string label = proto.config.label;
   if (!SetsKey(proto.overrides, "label")) {
-    proto.label.clear();
-    for (const std::string& p : parts) proto.label += (proto.label.empty() ? "" : "/") + p;
+    label.clear();
+    for (const std::string& p : parts) label += (label.empty() ? "" : "/") + p;
   }
   for (std::uint64_t seed : seeds) {
-    SweepRun r = proto;
-    r.index = static_cast<int>(runs.size());
-    r.seed = r.config.seed = seed;
-    r.config.label = r.label;
+    PlannedRun r = proto;
+    r.name = (label.empty() ? "" : label + " ") + "seed " + std::to_string(seed);
+    r.config.seed = seed;
+    r.config.label = label;
     r.config.model_out = "";
-    ValidateConfig(r.config, spec.path + ": run " + std::to_string(r.index));
+    ValidateConfig(r.config, spec.path + ": run " + std::to_string(runs.size()));
     runs.push_back(std::move(r));
   }
 }
 
-std::vector<SweepRun> Expand(const SweepSpec& spec) {
+RunList Expand(const SweepSpec& spec) {
   std::size_t total = 1;
   for (const Axis& a : spec.axes) total *= a.choices.size();
-  std::vector<SweepRun> runs;
+  RunList runs;
   std::vector<std::size_t> pick(spec.axes.size(), 0);
   for (std::size_t combo = 0; combo < total; ++combo) {
     std::size_t rest = combo;  // the last axis varies fastest
@@ -314,13 +313,14 @@ std::vector<SweepRun> Expand(const SweepSpec& spec) {
     }
     AddRuns(spec, pick, runs);
   }
-  std::map<std::pair<std::string, std::uint64_t>, int> seen;
-  for (const SweepRun& r : runs) {
-    const auto [it, fresh] = seen.emplace(std::make_pair(r.label, r.seed), r.index);
+  std::map<std::pair<std::string, std::uint64_t>, std::size_t> seen;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const Config& c = runs[i].config;
+    const auto [it, fresh] = seen.emplace(std::make_pair(c.label, c.seed), i);
     if (!fresh) {
-      Fail(spec.path, "runs " + std::to_string(it->second) + " and " + std::to_string(r.index) +
-                          " have the same label '" + r.label + "' and seed " +
-                          std::to_string(r.seed));
+      Fail(spec.path, "runs " + std::to_string(it->second) + " and " + std::to_string(i) +
+                          " have the same label '" + c.label + "' and seed " +
+                          std::to_string(c.seed));
     }
   }
   return runs;
@@ -400,11 +400,12 @@ void PrintPlan(const Sweep& sweep, std::ostream& out) {
   }
   out << "; base config " << sweep.runs.front().base << "\n\n";
   out << "| task | label | seed | overrides |\n|---:|---|---:|---|\n";
-  for (const SweepRun& r : sweep.runs) {
+  for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
+    const PlannedRun& r = sweep.runs[i];
     std::string ov;
     for (const auto& [k, v] : r.overrides) ov += (ov.empty() ? "" : ", ") + k + " = " + v;
-    out << "| " << r.index << " | " << (r.label.empty() ? "-" : r.label) << " | " << r.seed << " | "
-        << (ov.empty() ? "-" : ov) << " |\n";
+    out << "| " << i << " | " << (r.config.label.empty() ? "-" : r.config.label) << " | "
+        << r.config.seed << " | " << (ov.empty() ? "-" : ov) << " |\n";
   }
 }
 

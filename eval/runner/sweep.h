@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "eval/config/config.h"
+#include "eval/runner/run_list.h"
 
 namespace pcid::eval {
 
@@ -64,21 +65,14 @@ struct SlurmOptions {
   std::vector<std::string> extra;  // further sbatch options, e.g. "--constraint=avx2"
 };
 
-struct SweepRun {
-  int index = 0;
-  std::string label;
-  std::uint64_t seed = 0;
-  ConfigOverrides overrides;  // as applied to the base, in axis order
-  std::string base;           // the base config: a path, "[base]" or "built-in"
-  Config config;              // the effective config (its db and model_out are the task's)
-};
-
 struct Sweep {
   std::string path;
   std::string text;                                       // the file as read
   std::vector<std::pair<std::string, std::size_t>> axes;  // name, values; outermost first
   SlurmOptions slurm;
-  std::vector<SweepRun> runs;
+  // Run i is task i. Each run's name is "<label> seed <seed>", its overrides those of its axis
+  // values, its base the base config, its config the effective one (model_out cleared).
+  RunList runs;
 };
 
 // Reads and expands a sweep file; every run's config is validated. ConfigError naming the file

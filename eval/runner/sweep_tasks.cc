@@ -426,18 +426,17 @@ int SweepTaskCount(const std::string& dir) {
 
 std::string PrepareSweepDir(const Sweep& sweep, const std::string& dir_in) {
   const std::string dir = Absolute(dir_in);
-  const auto task_config = [&](const SweepRun& r) {
-    Config c = r.config;
-    c.db = ShardPath(dir, r.index);
-    c.model_out = ModelFile(dir, r.index);
+  const auto task_config = [&](int task) {
+    Config c = sweep.runs[static_cast<std::size_t>(task)].config;
+    c.db = ShardPath(dir, task);
+    c.model_out = ModelFile(dir, task);
     return c;
   };
   if (fs::exists(TaskConfigPath(dir, 0))) {
     const int stored = SweepTaskCount(dir);
     const int n = static_cast<int>(sweep.runs.size());
     for (int i = 0; i < std::max(n, stored); ++i) {
-      if (i < n && i < stored &&
-          TaskConfig(dir, i) == task_config(sweep.runs[static_cast<std::size_t>(i)])) {
+      if (i < n && i < stored && TaskConfig(dir, i) == task_config(i)) {
         continue;
       }
       throw ConfigError(dir + " holds another sweep (" + std::to_string(stored) + " tasks; task " +
@@ -447,8 +446,9 @@ std::string PrepareSweepDir(const Sweep& sweep, const std::string& dir_in) {
     return dir;
   }
   for (const char* sub : {"tasks", "shards", "logs"}) fs::create_directories(fs::path(dir) / sub);
-  for (const SweepRun& r : sweep.runs)
-    WriteText(TaskConfigPath(dir, r.index), ToToml(task_config(r)));
+  for (int i = 0; i < static_cast<int>(sweep.runs.size()); ++i) {
+    WriteText(TaskConfigPath(dir, i), ToToml(task_config(i)));
+  }
   std::ostringstream plan;
   PrintPlan(sweep, plan);
   WriteText((fs::path(dir) / "plan.md").string(), plan.str());

@@ -199,7 +199,7 @@ class SweepRuns : public ::testing::Test {
   // in task order).
   static void MakeReference(const std::string& path) {
     std::ostringstream log;
-    for (const eval::SweepRun& r : eval::LoadSweep(SweepFile()).runs) {
+    for (const eval::PlannedRun& r : eval::LoadSweep(SweepFile()).runs) {
       eval::Config c = r.config;
       c.db = path + ".part";
       eval::ExecuteRun(c, log);

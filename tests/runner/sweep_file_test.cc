@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -54,20 +55,23 @@ values = [6, 8]
   EXPECT_EQ(s.axes.size(), 4u);
   EXPECT_EQ(s.axes.front().first, "data");
   EXPECT_EQ(s.axes.back(), (std::pair<std::string, std::size_t>{"seeds", 2}));
-  EXPECT_EQ(s.runs[0].label, "study/simulator/fixed/protocol.windows_per_cell=6");
-  EXPECT_EQ(s.runs[0].seed, 3u);
-  EXPECT_EQ(s.runs[1].seed, 4u);  // seeds innermost
-  EXPECT_EQ(s.runs[2].label, "study/simulator/fixed/protocol.windows_per_cell=8");
-  EXPECT_EQ(s.runs[4].label, "study/simulator/rerun/protocol.windows_per_cell=6");
-  EXPECT_EQ(s.runs[8].label, "study/a.zarr/fixed/protocol.windows_per_cell=6");
+  EXPECT_EQ(s.runs[0].config.label, "study/simulator/fixed/protocol.windows_per_cell=6");
+  EXPECT_EQ(s.runs[0].config.seed, 3u);
+  EXPECT_EQ(s.runs[1].config.seed, 4u);  // seeds innermost
+  EXPECT_EQ(s.runs[2].config.label, "study/simulator/fixed/protocol.windows_per_cell=8");
+  EXPECT_EQ(s.runs[4].config.label, "study/simulator/rerun/protocol.windows_per_cell=6");
+  EXPECT_EQ(s.runs[8].config.label, "study/a.zarr/fixed/protocol.windows_per_cell=6");
   EXPECT_EQ(s.runs[15].config.protocol.windows_per_cell, 8);
   EXPECT_EQ(s.runs[15].config.protocol.name, "rerun");
   EXPECT_TRUE(fs::path(s.runs[15].config.data).is_absolute());  // relative to the sweep file
   EXPECT_EQ(fs::path(s.runs[15].config.data).filename(), "a.zarr");
   EXPECT_TRUE(s.runs[0].config.data.empty());  // the simulator
   EXPECT_EQ(s.runs[15].config.seed, 4u);
-  EXPECT_EQ(s.runs[15].config.label, s.runs[15].label);
-  for (int i = 0; i < 16; ++i) EXPECT_EQ(s.runs[static_cast<std::size_t>(i)].index, i);
+  EXPECT_EQ(s.runs[15].name,
+            s.runs[15].config.label + " seed " + std::to_string(s.runs[15].config.seed));
+  std::set<std::string> names;  // label and seed name a run, so progress lines tell runs apart
+  for (const eval::PlannedRun& r : s.runs) names.insert(r.name);
+  EXPECT_EQ(names.size(), 16u);
   std::ostringstream plan;
   eval::PrintPlan(s, plan);
   EXPECT_NE(plan.str().find("16 runs = data (2) x protocol (2) x protocol.windows_per_cell (2) x "
@@ -82,11 +86,11 @@ values = [6, 8]
 TEST(SweepFile, VariantsCarryOverridesSeedsAndLabelsAsTheReplicationStudyDoes) {
   const eval::Sweep s = Parse(kSweep);
   ASSERT_EQ(s.runs.size(), 3u);
-  EXPECT_EQ(s.runs[0].label, "text");
-  EXPECT_EQ(s.runs[1].label, "text");
-  EXPECT_EQ(s.runs[1].seed, 1u);
-  EXPECT_EQ(s.runs[2].label, "scales");
-  EXPECT_EQ(s.runs[2].seed, 0u);
+  EXPECT_EQ(s.runs[0].config.label, "text");
+  EXPECT_EQ(s.runs[1].config.label, "text");
+  EXPECT_EQ(s.runs[1].config.seed, 1u);
+  EXPECT_EQ(s.runs[2].config.label, "scales");
+  EXPECT_EQ(s.runs[2].config.seed, 0u);
   EXPECT_EQ(s.runs[2].config.compat.scale_differences, eval::ScaleDifferences::kConcatenated);
   EXPECT_EQ(s.runs[0].config.compat.scale_differences,
             eval::DefaultConfig().compat.scale_differences);
@@ -97,14 +101,14 @@ TEST(SweepFile, VariantsCarryOverridesSeedsAndLabelsAsTheReplicationStudyDoes) {
       Parse("seeds = [0]\n[[axis]]\nhypotheses = \"" + std::string(PCID_SOURCE_DIR) +
             "/configs/replication.toml\"\nonly = [\"scales\", \"text\"]\n");
   ASSERT_EQ(h.runs.size(), 2u);
-  EXPECT_EQ(h.runs[0].label, "text");  // the file's order
-  EXPECT_EQ(h.runs[1].label, "scales");
+  EXPECT_EQ(h.runs[0].config.label, "text");  // the file's order
+  EXPECT_EQ(h.runs[1].config.label, "scales");
   EXPECT_EQ(h.runs[1].config.compat.scale_differences, eval::ScaleDifferences::kConcatenated);
   // Inline base.
   const eval::Sweep inline_base =
       Parse("[base]\nseed = 9\n[base.protocol]\nnominal_windows = 77\n");
   ASSERT_EQ(inline_base.runs.size(), 1u);
-  EXPECT_EQ(inline_base.runs[0].seed, 9u);
+  EXPECT_EQ(inline_base.runs[0].config.seed, 9u);
   EXPECT_EQ(inline_base.runs[0].config.protocol.nominal_windows, 77);
 }
 

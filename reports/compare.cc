@@ -18,7 +18,7 @@
 namespace pcid::reports {
 namespace {
 
-// A rho value as the runs table of rho values prints it (%g).
+// A rho value as %g prints it (0.5, 1, 2).
 std::string G(double v) {
   char buf[48];
   std::snprintf(buf, sizeof buf, "%g", v);

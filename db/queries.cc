@@ -85,8 +85,8 @@ std::optional<std::int64_t> LatestCompleteRun(Database& db) {
 std::vector<ChannelRow> RunChannels(Database& db, std::int64_t run_id) {
   Statement st = db.Prepare(
       "SELECT channel, position, label, definition, equation, table1_row, supports, "
-      "does_not_establish, diagnostic_vector, is_binary, paper_auc, paper_ap, kind FROM channels "
-      "WHERE run_id = ? ORDER BY position");
+      "does_not_establish, diagnostic_vector, is_binary, paper_auc, paper_ap, kind, direction, "
+      "source_file, source_sha256, imported_at FROM channels WHERE run_id = ? ORDER BY position");
   st.Bind(1, run_id);
   std::vector<ChannelRow> out;
   while (st.Step()) {
@@ -104,6 +104,10 @@ std::vector<ChannelRow> RunChannels(Database& db, std::int64_t run_id) {
     if (!st.ColumnIsNull(10)) c.paper_auc = st.ColumnDouble(10);
     if (!st.ColumnIsNull(11)) c.paper_ap = st.ColumnDouble(11);
     c.kind = st.ColumnText(12);
+    std::string* provenance[] = {&c.direction, &c.source_file, &c.source_sha256, &c.imported_at};
+    for (int k = 0; k < 4; ++k) {
+      if (!st.ColumnIsNull(13 + k)) *provenance[k] = st.ColumnText(13 + k);
+    }
     out.push_back(std::move(c));
   }
   return out;

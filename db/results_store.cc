@@ -36,7 +36,8 @@ struct ResultsStore::Prepared {
         channel(db.Prepare(
             "INSERT OR REPLACE INTO channels(run_id, channel, position, kind, label, definition, "
             "equation, table1_row, supports, does_not_establish, diagnostic_vector, is_binary, "
-            "paper_auc, paper_ap) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)")) {}
+            "paper_auc, paper_ap, direction, source_file, source_sha256, imported_at) VALUES "
+            "(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")) {}
   Statement fit, rollout, interval, paired, param, episode, window, score, metric, fitted, channel;
 };
 
@@ -176,6 +177,16 @@ void ResultsStore::InsertChannel(std::int64_t run_id, const ChannelRow& c) {
       .Bind(12, c.binary ? 1 : 0)
       .Bind(13, c.paper_auc)
       .Bind(14, c.paper_ap);
+  // NULL, not '', for pcid's own channels.
+  const std::string* provenance[] = {&c.direction, &c.source_file, &c.source_sha256,
+                                     &c.imported_at};
+  for (int k = 0; k < 4; ++k) {
+    if (provenance[k]->empty()) {
+      prepared_->channel.BindNull(15 + k);
+    } else {
+      prepared_->channel.Bind(15 + k, *provenance[k]);
+    }
+  }
   prepared_->channel.Run();
 }
 

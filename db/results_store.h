@@ -84,6 +84,8 @@ struct ChannelRow {
   std::string label, definition, equation, table1_row, supports, does_not_establish;
   bool diagnostic_vector = false, binary = false;
   std::optional<double> paper_auc, paper_ap;
+  // An imported channel's provenance (pcid import-scores); empty for pcid's own channels.
+  std::string direction, source_file, source_sha256, imported_at;
 };
 
 // One score of one window, joined with what the window is.

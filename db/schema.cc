@@ -227,6 +227,22 @@ std::string Version2Schema() {
 
 std::string Version3Schema() { return Version2Schema() + kVersion3Additions; }
 
+// Version 3 -> 4: where an imported channel came from (NULL for pcid's own channels).
+// direction: 'higher' or 'lower', which values the file marked anomalous (the scores table holds
+// them oriented so that higher is anomalous, negated for 'lower').
+constexpr const char* kVersion4Columns[] = {"direction TEXT", "source_file TEXT",
+                                            "source_sha256 TEXT", "imported_at TEXT"};
+
+// Adds each version-4 column the channels table lacks.
+void AddVersion4Columns(Database& db) {
+  for (const char* column : kVersion4Columns) {
+    const std::string name(column, std::strchr(column, ' '));
+    Statement has = db.Prepare("SELECT 1 FROM pragma_table_info('channels') WHERE name = ?");
+    has.Bind(1, name);
+    if (!has.Step()) db.Exec(std::string("ALTER TABLE channels ADD COLUMN ") + column);
+  }
+}
+
 // Version 1 -> 2: new run columns (every existing run gets a UUID), windows rebuilt with the new
 // role and the source column, rollouts rebuilt without the predictor list, new tables. Run with
 // foreign keys off, as SQLite's table-rebuild procedure asks.
@@ -296,6 +312,7 @@ void CreateOrUpgradeSchema(Database& db) {
     }
     if (found == 0) {
       db.Exec(Version3Schema());
+      AddVersion4Columns(db);
       SetVersion(db);
       tx.Commit();
       return;
@@ -309,6 +326,7 @@ void CreateOrUpgradeSchema(Database& db) {
     const int found = StoredVersion(db);
     if (found == 1) UpgradeFrom1(db);
     if (found <= 2) db.Exec(kVersion3Additions);  // version 2 -> 3: new tables only
+    if (found <= 3) AddVersion4Columns(db);       // version 3 -> 4: new columns only
     if (db.Prepare("PRAGMA foreign_key_check").Step()) {
       throw DbError("database '" + db.path() + "': foreign keys broken by the schema upgrade");
     }

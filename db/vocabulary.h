@@ -139,6 +139,8 @@ inline constexpr std::string_view kStateDim = "state_dim";
 inline constexpr std::string_view kEpsilon = "epsilon";
 inline constexpr std::string_view kStateMeanPrefix = "z_mean_";
 inline constexpr std::string_view kStateStdPrefix = "z_std_";
+inline constexpr std::string_view kCommandMeanPrefix = "a_mean_";  // + command coordinate
+inline constexpr std::string_view kCommandStdPrefix = "a_std_";
 // Text: why the plant channels are off for a run, when they are.
 inline constexpr std::string_view kPlantOffReason = "plant_off_reason";
 // rollout_rmse_mean_<predictor>_<group> (and _std_), one predictor's rollout RMSE on one group.

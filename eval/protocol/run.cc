@@ -79,8 +79,8 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
   }
   for (Eigen::Index k = 0; k < s.a_mean.size(); ++k) {
     const std::string i = std::to_string(k);
-    store.SetParam(run, "a_mean_" + i, s.a_mean[k]);
-    store.SetParam(run, "a_std_" + i, s.a_std[k]);
+    store.SetParam(run, std::string(db::param::kCommandMeanPrefix) + i, s.a_mean[k]);
+    store.SetParam(run, std::string(db::param::kCommandStdPrefix) + i, s.a_std[k]);
   }
   store.SetParam(run, std::string(db::param::kEpsilon), s.epsilon);
   for (int k = 0; k < 3; ++k) store.SetParam(run, "c_z" + std::to_string(k + 1), p.scales.cz[k]);

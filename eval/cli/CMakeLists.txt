@@ -1,7 +1,7 @@
 # CLI: one file per subcommand, each parsing its options and calling the runner or the reports.
 # common.cc holds the command table, the one place a subcommand is registered. pcid_cli is linked
 # by the pcid executable only.
-add_library(pcid_cli common.cc compare.cc dump.cc merge.cc replay.cc replicate.cc report.cc run.cc
+add_library(pcid_cli common.cc compare.cc dump.cc export.cc import_scores.cc merge.cc replay.cc replicate.cc report.cc run.cc
                      runs.cc score.cc sweep.cc)
 target_include_directories(pcid_cli PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${PROJECT_BINARY_DIR}/eval)
 target_link_libraries(pcid_cli PUBLIC pcid_runner pcid_reports Boost::program_options

@@ -43,6 +43,8 @@ int ReplicateMain(const Args& args);
 int SweepMain(const Args& args);
 int MergeMain(const Args& args);
 int DumpMain(const Args& args);
+int ExportMain(const Args& args);
+int ImportScoresMain(const Args& args);
 int ReplayMain(const Args& args);
 int ConfigMain(const Args& args);
 int VersionMain(const Args& args);

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -33,6 +34,14 @@ const std::vector<Command>& Commands() {
        MergeMain},
       {"dump", "print a run's rows in a canonical form without ids, to diff runs across files",
        DumpMain},
+      {"export",
+       "write a run's proposals (every scored window, in data units) as CSV and NumPy .npz,\n"
+       "to score them with a monitor of your own",
+       ExportMain},
+      {"import-scores",
+       "evaluate a monitor of your own: its scores for an exported run's windows become a\n"
+       "channel with pcid's metrics, intervals, paired differences and tau",
+       ImportScoresMain},
       {"replay",
        "replay recorded PushT episodes in pcid's Chipmunk2D physics and store how far each\n"
        "frame lies from the recording (pusher, block position, block angle)",
@@ -47,13 +56,15 @@ std::string Usage() {
   std::ostringstream out;
   out << "pcid - evaluate runtime monitors at the prediction-control interface\n\n"
          "Usage: pcid <command> [options]\n\nCommands:\n";
+  std::size_t width = 0;  // the longest name and one space
+  for (const Command& c : Commands()) width = std::max(width, std::string(c.name).size() + 1);
   for (const Command& c : Commands()) {
     std::string name = c.name;
-    name.resize(10, ' ');
+    name.resize(width, ' ');
     out << "  " << name;
     for (char ch : std::string(c.summary)) {
       out << ch;
-      if (ch == '\n') out << "            ";
+      if (ch == '\n') out << std::string(width + 2, ' ');
     }
     out << "\n";
   }
@@ -64,11 +75,11 @@ std::string Usage() {
 bool ParseOptions(const Args& args, const po::options_description& opts, po::variables_map& vm,
                   const po::positional_options_description& positional) {
   po::store(po::command_line_parser(args).options(opts).positional(positional).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
+  if (vm.count("help")) {  // before notify: --help needs none of the required options
     std::cout << opts << "\n";
     return false;
   }
+  po::notify(vm);
   return true;
 }
 

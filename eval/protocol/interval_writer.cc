@@ -23,6 +23,10 @@ const std::vector<std::pair<std::string, std::string>>& PairedComparisons() {
 
 namespace {
 
+bool Selected(const IntervalWriterOptions& o, const std::string& channel) {
+  return o.only.empty() || std::find(o.only.begin(), o.only.end(), channel) != o.only.end();
+}
+
 // The run's labeled rows (nominal and perturbed), in window order; every channel has the same
 // rows.
 struct LabeledRows {
@@ -35,11 +39,31 @@ struct LabeledRows {
   std::map<std::string, std::vector<double>> values;
 };
 
-LabeledRows LoadLabeledRows(db::ResultsStore& store, std::int64_t run_id) {
+// The channels whose rows the writer needs: every channel, or with `only` those and the other
+// members of the pairs that involve them.
+std::vector<std::string> NeededChannels(db::ResultsStore& store, std::int64_t run_id,
+                                        const IntervalWriterOptions& o) {
+  std::vector<std::string> all = store.Channels(run_id);
+  if (o.only.empty()) return all;
+  std::vector<std::pair<std::string, std::string>> pairs = PairedComparisons();
+  pairs.insert(pairs.end(), o.pairs.begin(), o.pairs.end());
+  std::vector<std::string> out;
+  for (const std::string& ch : all) {
+    bool needed = Selected(o, ch);
+    for (const auto& [a, b] : pairs) {
+      needed = needed || (a == ch && Selected(o, b)) || (b == ch && Selected(o, a));
+    }
+    if (needed) out.push_back(ch);
+  }
+  return out;
+}
+
+LabeledRows LoadLabeledRows(db::ResultsStore& store, std::int64_t run_id,
+                            const IntervalWriterOptions& o) {
   LabeledRows rows;
   const std::map<std::int64_t, std::int32_t> cluster_of = db::TestEpisodeIndex(store.db(), run_id);
   rows.clusters = static_cast<std::int32_t>(cluster_of.size());
-  rows.channels = store.Channels(run_id);
+  rows.channels = NeededChannels(store, run_id, o);
   const std::vector<std::string> roles = {std::string(db::role::kNominal),
                                           std::string(db::role::kPerturbed)};
   for (const std::string& ch : rows.channels) {
@@ -212,6 +236,7 @@ void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
   const double level = out.options().level;
   for (std::size_t k = 0; k < rows.channels.size(); ++k) {
     const std::string& ch = rows.channels[k];
+    if (!Selected(out.options(), ch)) continue;
     const auto& [p, n] = s.split.at(ch);
     const double a = stats::RocAuc(p, n), b = stats::AveragePrecision(p, n);
     out.Put(ch, subset, db::metric::kAuc, db::method::kClusterBootstrap, a,
@@ -234,8 +259,11 @@ void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
 void WritePairedDifferences(const std::string& subset, const SubsetScores& s, IntervalRows& out) {
   const double level = out.options().level;
   const auto R = static_cast<std::size_t>(out.options().replicates);
-  for (const auto& [ca, cb] : PairedComparisons()) {
+  std::vector<std::pair<std::string, std::string>> pairs = PairedComparisons();
+  pairs.insert(pairs.end(), out.options().pairs.begin(), out.options().pairs.end());
+  for (const auto& [ca, cb] : pairs) {
     if (!s.index.count(ca) || !s.index.count(cb)) continue;
+    if (!Selected(out.options(), ca) && !Selected(out.options(), cb)) continue;
     const std::size_t ka = s.index.at(ca), kb = s.index.at(cb);
     const std::string name = ca + "-" + cb;
     const auto& [pa, na] = s.split.at(ca);
@@ -297,7 +325,7 @@ void WriteRate(const std::string& channel, const std::string& subset, const Clus
 void WriteDecisionRates(const LabeledRows& rows, const Subset& sub, IntervalRows& out) {
   for (const std::string& channel : rows.channels) {
     const std::optional<ChannelId> id = ChannelByName(channel);
-    if (!id || !Info(*id).binary) continue;
+    if (!id || !Info(*id).binary || !Selected(out.options(), channel)) continue;
     const std::vector<double>& decided = rows.values.at(channel);
     ClusterCounts detect(rows.clusters), alarm(rows.clusters);
     for (std::size_t row : sub.rows) {
@@ -341,6 +369,7 @@ void WriteAuditIntervals(db::ResultsStore& store, std::int64_t run_id, IntervalR
   const std::vector<std::string> roles = {std::string(db::role::kNominal),
                                           std::string(db::role::kPredicted)};
   for (const std::string& channel : store.Channels(run_id)) {
+    if (!Selected(out.options(), channel)) continue;
     const std::optional<ChannelId> id = ChannelByName(channel);
     const bool binary = id && Info(*id).binary;
     const std::optional<double> tau = store.Param(run_id, db::param::Tau(channel));
@@ -368,7 +397,7 @@ void WriteAuditIntervals(db::ResultsStore& store, std::int64_t run_id, IntervalR
 }  // namespace
 
 void WriteIntervals(db::ResultsStore& store, std::int64_t run_id, const IntervalWriterOptions& o) {
-  const LabeledRows rows = LoadLabeledRows(store, run_id);
+  const LabeledRows rows = LoadLabeledRows(store, run_id, o);
   if (rows.clusters == 0 || rows.channels.empty()) return;
   IntervalRows out(store, run_id, o);
   for (const Subset& sub : BuildSubsets(rows)) {

@@ -29,6 +29,13 @@ struct IntervalWriterOptions {
   double level = 0.95;
   std::uint64_t seed = 0;  // replicate r draws from DeriveSeed(seed, {r})
   int num_threads = 2;
+  // Only these channels' intervals are written (empty: every channel's), and of the paired
+  // differences only those involving one of them. Replicates depend on (seed, r) alone, so a
+  // channel's rows are the same whichever others are written beside it.
+  std::vector<std::string> only;
+  // Paired differences a - b written beside PairedComparisons()'s, e.g. every built-in channel
+  // against an imported one.
+  std::vector<std::pair<std::string, std::string>> pairs;
 };
 
 // Channel pairs (a, b) whose difference a - b gets paired intervals and a paired DeLong test.

@@ -76,8 +76,9 @@ std::map<std::string, std::vector<double>> AuditGroups(db::ResultsStore& store, 
 // Per channel and audit subset: the fraction above the channel's tau, the median, the 0.95
 // quantile and the row count; for binary channels the rate on each predictor's rows; for d_sim
 // and its parts also the realisable fraction (values <= 1).
-void WriteAuditMetrics(db::ResultsStore& store, std::int64_t run_id) {
-  for (const std::string& channel : store.Channels(run_id)) {
+void WriteAuditMetrics(db::ResultsStore& store, std::int64_t run_id,
+                       const std::vector<std::string>& channels) {
+  for (const std::string& channel : channels) {
     const std::map<std::string, std::vector<double>> groups = AuditGroups(store, run_id, channel);
     if (groups.size() < 2) continue;  // no predicted windows (or no nominal ones)
     const bool binary = IsBinary(channel);
@@ -106,10 +107,12 @@ void WriteAuditMetrics(db::ResultsStore& store, std::int64_t run_id) {
 
 }  // namespace
 
-void WriteMetrics(db::ResultsStore& store, std::int64_t run_id) {
+void WriteMetrics(db::ResultsStore& store, std::int64_t run_id,
+                  const std::vector<std::string>& only) {
   const std::vector<std::string> roles = {std::string(db::role::kNominal),
                                           std::string(db::role::kPerturbed)};
-  for (const std::string& channel : store.Channels(run_id)) {
+  const std::vector<std::string> channels = only.empty() ? store.Channels(run_id) : only;
+  for (const std::string& channel : channels) {
     std::vector<double> negatives, pooled;
     std::map<std::string, std::vector<double>> by_subset;
     for (const db::ScoreRow& r : store.Scores(run_id, channel, roles)) {
@@ -131,7 +134,7 @@ void WriteMetrics(db::ResultsStore& store, std::int64_t run_id) {
                          Sum(negatives) / double(negatives.size()));
     }
   }
-  WriteAuditMetrics(store, run_id);
+  WriteAuditMetrics(store, run_id, channels);
 }
 
 }  // namespace pcid::eval

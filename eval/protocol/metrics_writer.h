@@ -23,12 +23,15 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <vector>
 
 #include "db/results_store.h"
 
 namespace pcid::eval {
 
-// Inside the caller's transaction.
-void WriteMetrics(db::ResultsStore& store, std::int64_t run_id);
+// Inside the caller's transaction. With `only`, the metrics of those channels alone.
+void WriteMetrics(db::ResultsStore& store, std::int64_t run_id,
+                  const std::vector<std::string>& only = {});
 
 }  // namespace pcid::eval

@@ -171,10 +171,65 @@ class Results:
     def channels(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
         """The run's channel catalogue (table ``channels``): run_id, channel, position, kind
         ('score' / 'component' / 'decision'), label, definition, equation, table1_row, supports,
-        does_not_establish, diagnostic_vector, is_binary, paper_auc, paper_ap."""
+        does_not_establish, diagnostic_vector, is_binary, paper_auc, paper_ap, and for a channel
+        brought in by ``pcid import-scores`` direction, source_file, source_sha256, imported_at."""
         return self._select("channels", "run_id, position", run_id=run_id)
 
     def params(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
         """The ``run_params`` table: run_id, name, value, text (standardization, reference
         scales, plant gains, c_sr, tau, ...)."""
         return self._select("run_params", "run_id, name", run_id=run_id)
+
+    def proposals(self, run_id: int) -> tuple[dict[str, "numpy.ndarray"], "pandas.DataFrame"]:  # noqa: F821
+        """Every scored window of a run, calibration windows included, as ``pcid export`` writes
+        it (docs/own_monitor.md): what a monitor of your own scores.
+
+        Returns ``(arrays, frame)``. ``arrays`` holds "window_id" (N,) int64, "states"
+        (N, K + 1, d_z) and "commands" (N, K, d_a) float64 in data units (the stored
+        standardized proposal mapped back with the run's train-split statistics,
+        x = x~ (std + epsilon) + mean). ``frame`` has one row per window, in the same order:
+        window_id, role, family, rho, episode, start, base_window_id, label (1 perturbed,
+        0 nominal, -1 otherwise) and source.
+
+        Raises
+        ------
+        ValueError
+            The run does not exist or has no scored windows.
+        """
+        import json
+
+        import numpy
+        import pandas
+
+        frame = self.query(
+            "SELECT window_id, role, family, rho, episode, start, base_window_id, source, states, "
+            "commands FROM windows w WHERE run_id = ? AND EXISTS (SELECT 1 FROM scores s WHERE "
+            "s.window_id = w.window_id) ORDER BY window_id", (int(run_id),))
+        if frame.empty:
+            raise ValueError(f"run {run_id} has no scored windows (or does not exist)")
+        params = dict(self.query("SELECT name, value FROM run_params WHERE run_id = ?",
+                                 (int(run_id),)).itertuples(index=False, name=None))
+        eps = params.get("epsilon", 0.0)
+
+        def restore(column, prefix):
+            values = numpy.array([json.loads(text) for text in frame[column]], dtype=numpy.float64)
+            d = values.shape[2]
+            try:
+                mean = numpy.array([params[f"{prefix}_mean_{j}"] for j in range(d)])
+                scale = numpy.array([params[f"{prefix}_std_{j}"] for j in range(d)]) + eps
+            except KeyError as missing:
+                raise ValueError(f"run {run_id} stores no {missing.args[0]}") from None
+            return values * scale + mean
+
+        arrays = {
+            "window_id": frame["window_id"].to_numpy(dtype=numpy.int64),
+            "states": restore("states", "z"),
+            "commands": restore("commands", "a"),
+        }
+        frame = frame.drop(columns=["states", "commands"])
+        frame["label"] = numpy.where(frame["role"] == "perturbed", 1,
+                                     numpy.where(frame["role"] == "nominal", 0, -1))
+        frame["base_window_id"] = frame["base_window_id"].fillna(0).astype(numpy.int64)
+        frame = frame[["window_id", "role", "family", "rho", "episode", "start", "base_window_id",
+                       "label", "source"]]
+        return arrays, frame

@@ -39,3 +39,17 @@ def test_bench_runs(small_run, python_env):
                   "--repeat", "1"], python_env)
     assert any(l.startswith("score: median") for l in lines)
     assert sum(l.startswith("score_batch: N = 300") for l in lines) == 2
+
+
+def test_own_monitor(cli, small_run, python_env, tmp_path):
+    import shutil
+
+    db = tmp_path / "own.sqlite"
+    shutil.copy(small_run["db"], db)
+    lines = _run([str(SOURCE_DIR / "examples" / "own_monitor.py"), str(db), "--pcid", cli],
+                 python_env)
+    assert lines[0].startswith(f"run {small_run['run_id']}: pooled ROC AUC")
+    names = [l.split()[0] for l in lines[1:4]]
+    assert names == ["d_rms", "knn", "iforest"]
+    assert lines[4].lstrip().startswith("d_rms - knn")
+    assert any(l.startswith("SELECT channel, estimate") for l in lines)

@@ -1,0 +1,288 @@
+#include "eval/runner/import_scores.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <ostream>
+#include <sstream>
+
+#include "db/proposals.h"
+#include "db/queries.h"
+#include "db/results_store.h"
+#include "eval/config/config.h"
+#include "eval/data/sha256.h"
+#include "eval/monitor/channel_catalogue.h"
+#include "eval/protocol/interval_writer.h"
+#include "eval/protocol/metrics_writer.h"
+#include "eval/protocol/run.h"
+#include "stats/metrics.h"
+#include "stats/random.h"
+
+namespace pcid::eval {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+[[noreturn]] void Refuse(const std::string& path, std::size_t line, const std::string& problem) {
+  throw ImportError(path + (line ? ":" + std::to_string(line) : std::string()) + ": " + problem);
+}
+
+std::string ReadWhole(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) Refuse(path, 0, "cannot be read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The fields of one CSV line (no quoting: ids and numbers only).
+std::vector<std::string> Fields(const std::string& line) {
+  std::vector<std::string> out(1);
+  for (char c : line) {
+    if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  for (std::string& f : out) {
+    while (!f.empty() && (f.back() == ' ' || f.back() == '\r')) f.pop_back();
+    while (!f.empty() && f.front() == ' ') f.erase(f.begin());
+  }
+  return out;
+}
+
+ScoreLine ParseLine(const std::string& text, std::size_t line, const std::string& path) {
+  const std::vector<std::string> f = Fields(text);
+  if (f.size() != 2) {
+    Refuse(path, line,
+           std::to_string(f.size()) + " fields where 2 (window_id,score) were expected");
+  }
+  ScoreLine s;
+  s.line = line;
+  char* end = nullptr;
+  errno = 0;
+  const long long id = std::strtoll(f[0].c_str(), &end, 10);
+  if (f[0].empty() || *end || errno)
+    Refuse(path, line, "window_id '" + f[0] + "' is not an integer");
+  s.window_id = id;
+  s.score = std::strtod(f[1].c_str(), &end);
+  if (f[1].empty() || *end) Refuse(path, line, "score '" + f[1] + "' is not a number");
+  if (!std::isfinite(s.score)) Refuse(path, line, "score '" + f[1] + "' is not finite");
+  return s;
+}
+
+// The run an import goes into: the latest complete one for 0; it must be complete.
+db::RunRow ResolveCompleteRun(db::Database& db, std::int64_t run_id) {
+  if (run_id == 0) {
+    const std::vector<std::int64_t> complete = db::CompleteRuns(db);
+    if (complete.empty()) throw ImportError(db.path() + ": no complete run to import into");
+    run_id = complete.back();
+  }
+  const std::optional<db::RunRow> run = db::ReadRun(db, run_id);
+  if (!run) throw ImportError(db.path() + ": no run " + std::to_string(run_id));
+  if (run->status != db::status::kComplete) {
+    throw ImportError(db.path() + ": run " + std::to_string(run_id) + " is " + run->status +
+                      ", not complete");
+  }
+  return *run;
+}
+
+// The name must be new to the run and to pcid's catalogue, and fit the paired-difference names
+// ("a-b") and subset names.
+void CheckName(db::ResultsStore& store, std::int64_t run_id, const std::string& name) {
+  const bool well_formed = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.';
+  });
+  if (!well_formed) {
+    throw ImportError("channel name '" + name + "': use letters, digits, '_' and '.' only");
+  }
+  if (ChannelByName(name)) {
+    throw ImportError("channel name '" + name + "' clashes with pcid's channel of that name");
+  }
+  for (const db::ChannelRow& c : db::RunChannels(store.db(), run_id)) {
+    if (c.channel == name) {
+      throw ImportError("channel name '" + name + "' clashes with a channel run " +
+                        std::to_string(run_id) + " already has");
+    }
+  }
+  const std::vector<std::string> scored = store.Channels(run_id);
+  if (std::find(scored.begin(), scored.end(), name) != scored.end()) {
+    throw ImportError("channel name '" + name + "' clashes with scores run " +
+                      std::to_string(run_id) + " already has");
+  }
+}
+
+db::ChannelRow CatalogueRow(db::ResultsStore& store, const ImportOptions& o, std::int64_t run_id,
+                            const std::string& sha256) {
+  std::int64_t position = 0;
+  for (const db::ChannelRow& c : db::RunChannels(store.db(), run_id)) {
+    position = std::max(position, c.position + 1);
+  }
+  db::ChannelRow row;
+  row.channel = o.channel;
+  row.position = position;
+  row.kind = std::string(KindName(ChannelKind::kScore));
+  row.label = o.channel;
+  row.definition = o.description.empty() ? "imported scores" : o.description;
+  row.table1_row = "imported";
+  row.supports = "what its provider states of it; here, how it ranks these windows";
+  row.does_not_establish =
+      "how it was computed, or anything pcid did not measure: pcid stores and evaluates the "
+      "scores, it did not compute them";
+  row.direction = DirectionToString(o.direction);
+  row.source_file = std::filesystem::absolute(o.file).string();
+  row.source_sha256 = sha256;
+  row.imported_at = db::UtcNow();
+  return row;
+}
+
+// tau of the new channel from its calibration-window scores, with the run's k and B.
+double WriteTau(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
+                const Config& config) {
+  std::vector<double> cal;
+  for (const db::ScoreRow& r :
+       store.Scores(run_id, channel, {std::string(db::role::kCalibration)})) {
+    cal.push_back(r.value);
+  }
+  if (cal.empty()) return std::nan("");
+  const auto b = static_cast<std::int64_t>(cal.size());
+  const std::int64_t k = static_cast<std::int64_t>(
+      store.Param(run_id, std::string(db::param::kTauK))
+          .value_or(static_cast<double>(ThresholdIndex(b, config.trigger.level))));
+  const double tau = stats::OrderStatistic(cal, static_cast<std::size_t>(std::min(k, b)));
+  store.SetParam(run_id, db::param::Tau(channel), tau);
+  store.SetParam(run_id, db::param::TauK(channel), static_cast<double>(k));
+  store.SetParam(run_id, db::param::TauB(channel), static_cast<double>(b));
+  return tau;
+}
+
+// Metrics and intervals of the new channel alone, with the run's replicates, level and seed, and
+// every score channel of the run minus the new one as paired differences.
+void WriteEvaluation(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
+                     const Config& config) {
+  WriteMetrics(store, run_id, {channel});
+  IntervalWriterOptions iw;
+  iw.replicates = config.intervals.replicates;
+  iw.level = config.intervals.level;
+  iw.seed = stats::DeriveSeed(config.seed, {stats::Tag("bootstrap")});
+  iw.num_threads = config.num_threads;
+  iw.only = {channel};
+  for (const db::ChannelRow& c : db::RunChannels(store.db(), run_id)) {
+    if (c.kind == KindName(ChannelKind::kScore) && c.channel != channel) {
+      iw.pairs.emplace_back(c.channel, channel);
+    }
+  }
+  WriteIntervals(store, run_id, iw);
+}
+
+}  // namespace
+
+const char* DirectionToString(Direction d) { return d == Direction::kLower ? "lower" : "higher"; }
+
+bool StringToDirection(const std::string& text, Direction* d) {
+  if (text == "higher" || text == "lower") {
+    *d = text == "lower" ? Direction::kLower : Direction::kHigher;
+    return true;
+  }
+  return false;
+}
+
+std::vector<ScoreLine> ReadScoreCsv(const std::string& path) {
+  return ParseScoreCsv(ReadWhole(path), path);
+}
+
+std::vector<ScoreLine> ParseScoreCsv(const std::string& text, const std::string& path) {
+  if (text.empty()) Refuse(path, 0, "empty file (expected the header window_id,score)");
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = Fields(line);
+  if (header != std::vector<std::string>{"window_id", "score"}) {
+    Refuse(path, 1, "header '" + line + "' is not window_id,score");
+  }
+  std::vector<ScoreLine> out;
+  for (std::size_t n = 2; std::getline(in, line); ++n) {
+    if (line.empty() || line == "\r") continue;
+    out.push_back(ParseLine(line, n, path));
+  }
+  if (out.empty()) Refuse(path, 0, "no scores after the header");
+  return out;
+}
+
+std::vector<double> MatchWindows(const std::vector<ScoreLine>& lines,
+                                 const std::vector<std::int64_t>& scored, const std::string& path) {
+  std::vector<double> out(scored.size());
+  std::vector<std::size_t> seen(scored.size(), 0);  // the line that scored each window
+  for (const ScoreLine& l : lines) {
+    const auto it = std::lower_bound(scored.begin(), scored.end(), l.window_id);
+    if (it == scored.end() || *it != l.window_id) {
+      Refuse(path, l.line,
+             "window " + std::to_string(l.window_id) + " is not a scored window of this run");
+    }
+    const auto i = static_cast<std::size_t>(it - scored.begin());
+    if (seen[i]) {
+      Refuse(path, l.line,
+             "window " + std::to_string(l.window_id) + " is scored twice (first on line " +
+                 std::to_string(seen[i]) + ")");
+    }
+    seen[i] = l.line;
+    out[i] = l.score;
+  }
+  std::size_t missing = 0;
+  std::string first;
+  for (std::size_t i = 0; i < scored.size(); ++i) {
+    if (seen[i]) continue;
+    if (missing++ < 5) first += (first.empty() ? "" : ", ") + std::to_string(scored[i]);
+  }
+  if (missing) {
+    Refuse(path, 0,
+           std::to_string(missing) + " of the run's " + std::to_string(scored.size()) +
+               " scored windows have no score (" + first + (missing > 5 ? ", ..." : "") +
+               "); pcid export lists them");
+  }
+  return out;
+}
+
+ImportResult ImportScores(const ImportOptions& o, std::ostream& log) {
+  if (!std::filesystem::exists(o.db)) throw std::runtime_error(o.db + ": no such database");
+  db::ResultsStore store(o.db);
+  const db::RunRow run = ResolveCompleteRun(store.db(), o.run_id);
+  CheckName(store, run.run_id, o.channel);
+  ImportResult result;
+  result.run_id = run.run_id;
+  const Clock::time_point read_start = Clock::now();
+  const std::string text = ReadWhole(o.file);
+  Sha256 hash;
+  hash.Update(text);
+  result.sha256 = hash.HexDigest();
+  const std::vector<std::int64_t> scored = db::ScoredWindowIds(store.db(), run.run_id);
+  const std::vector<double> scores = MatchWindows(ParseScoreCsv(text, o.file), scored, o.file);
+  const Config config = ParseConfig(run.config, "run " + std::to_string(run.run_id) + "'s config");
+  result.seconds_read = Seconds(read_start);
+  result.windows = scores.size();
+  log << "pcid import-scores: " << scores.size() << " scores for run " << run.run_id
+      << " checked in " << result.seconds_read << " s; evaluating channel " << o.channel << "\n";
+  const Clock::time_point eval_start = Clock::now();
+  db::Transaction tx(store.db());
+  const double sign = o.direction == Direction::kLower ? -1.0 : 1.0;
+  for (std::size_t i = 0; i < scored.size(); ++i) {
+    store.InsertScore(scored[i], o.channel, sign * scores[i]);
+  }
+  store.InsertChannel(run.run_id, CatalogueRow(store, o, run.run_id, result.sha256));
+  result.tau = WriteTau(store, run.run_id, o.channel, config);
+  WriteEvaluation(store, run.run_id, o.channel, config);
+  tx.Commit();
+  result.seconds_metrics = Seconds(eval_start);
+  return result;
+}
+
+}  // namespace pcid::eval

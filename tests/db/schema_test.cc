@@ -88,12 +88,30 @@ TEST(Schema, Version2FilesGetTheReplayTables) {
         "DROP TABLE replay_deviations; DROP TABLE replays;"
         "UPDATE schema_info SET value = '2' WHERE key = 'schema_version'");
   }
-  ResultsStore store(path);  // upgrades 2 -> 3
-  EXPECT_EQ(Count(store.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"), 3);
+  ResultsStore store(path);  // upgrades 2 -> the current version
+  EXPECT_EQ(Count(store.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
   EXPECT_EQ(Count(store.db(),
                   "SELECT COUNT(*) FROM sqlite_master WHERE name IN ('replays', "
                   "'replay_deviations')"),
             2);
+}
+
+TEST(Schema, Version3FilesGetTheImportProvenanceColumns) {
+  const std::string path = testing::MakeTempDir("pcid-schema-v3") + "/v3.sqlite";
+  {
+    ResultsStore store(path);
+    store.db().Exec(
+        "ALTER TABLE channels DROP COLUMN direction; ALTER TABLE channels DROP COLUMN "
+        "source_file; ALTER TABLE channels DROP COLUMN source_sha256; ALTER TABLE channels DROP "
+        "COLUMN imported_at; UPDATE schema_info SET value = '3' WHERE key = 'schema_version'");
+  }
+  ResultsStore store(path);  // upgrades 3 -> 4
+  EXPECT_EQ(Count(store.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"), 4);
+  EXPECT_EQ(Count(store.db(),
+                  "SELECT COUNT(*) FROM pragma_table_info('channels') WHERE name IN "
+                  "('direction', 'source_file', 'source_sha256', 'imported_at')"),
+            4);
 }
 
 TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {

@@ -29,8 +29,8 @@ struct Proposals {
   std::size_t horizon = 0, state_dim = 0, command_dim = 0;  // K, d_z, d_a
   std::vector<ProposalRow> rows;                            // in window_id order
   // Row-major: states[(n * (K + 1) + t) * d_z + j], commands[(n * K + t) * d_a + k]; data units:
-  // x = x~ (std + epsilon) + mean with the run's stored train-split statistics (eq. 4 inverted),
-  // so they equal the proposal the data held up to rounding.
+  // x = x~ (std + epsilon) + mean with the run's stored train-split statistics (the standardization
+  // of eq. 4, inverted), so they equal the proposal the data held up to rounding.
   std::vector<double> states, commands;
 };
 

@@ -66,6 +66,9 @@ max_iterations = 20
 [direct]
 samples = 1024
 max_iterations = 100
+[variable_horizon]
+samples = 1024
+max_iterations = 100
 [intervals]
 replicates = 500
 EOF

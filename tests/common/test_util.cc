@@ -50,6 +50,9 @@ max_iterations = 6
 [direct]
 samples = 256
 max_iterations = 20
+[variable_horizon]
+samples = 256
+max_iterations = 20
 [channels]
 spread_calibration_windows = 50
 [rollout]

@@ -1,15 +1,17 @@
-// A NumPy .npz writer: a zip archive (stored, not compressed; zip64 is not written) of .npy
-// version 1.0 arrays, which numpy.load reads as a mapping of names to arrays. It writes
-// little-endian float64, int64 and int8 arrays and fixed-width unicode ('<U') string arrays of
-// any shape; it reads nothing.
+// NumPy .npz files: a writer and a reader. An .npz is a zip archive of .npy arrays (numpy.savez
+// stores them, numpy.savez_compressed deflates them), which numpy.load reads as a mapping of
+// names to arrays.
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
 namespace pcid::db {
 
+// The writer: stored (not compressed) entries, no zip64, .npy version 1.0; little-endian float64,
+// int64 and int8 arrays and fixed-width unicode ('<U') string arrays of any shape.
 class NpzWriter {
  public:
   // Opens `path` for writing (std::runtime_error naming the path when it cannot).
@@ -43,5 +45,29 @@ class NpzWriter {
   std::vector<Entry> entries_;
   std::uint32_t offset_ = 0;
 };
+
+// One array of an .npz as stored: its dtype descriptor ('<f8', '<i4', ...), its shape, whether
+// it is Fortran-ordered, and its bytes.
+struct NpyArray {
+  std::string descr;
+  std::vector<std::size_t> shape;
+  bool fortran_order = false;
+  std::string bytes;
+  std::size_t size() const;  // the product of shape (1 for a 0-d array)
+};
+
+// Every array of the .npz at `path`, by name without ".npy": stored and deflated entries, zip64
+// sizes, .npy versions 1.0 to 3.0. std::runtime_error naming the file (and the member) for a file
+// that is not such an archive, a corrupt entry (checked by CRC-32) or an array whose header and
+// size disagree. Object arrays (pickles) are refused, never unpickled.
+std::map<std::string, NpyArray> ReadNpz(const std::string& path);
+// The same from the archive's bytes; `path` names it in errors.
+std::map<std::string, NpyArray> ParseNpz(const std::string& bytes, const std::string& path);
+
+// An array's values as int64 (from any integer dtype of at most 8 bytes, either byte order) or as
+// double (from float32, float64 or an integer dtype). std::runtime_error naming `what` and the
+// dtype for any other dtype, and for an unsigned value beyond int64.
+std::vector<std::int64_t> NpyToInt64(const NpyArray& a, const std::string& what);
+std::vector<double> NpyToDouble(const NpyArray& a, const std::string& what);
 
 }  // namespace pcid::db

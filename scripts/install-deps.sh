@@ -15,7 +15,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config clang-format
   libceres-dev libeigen3-dev libboost-dev libboost-program-options-dev
-  libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev
+  libsqlite3-dev sqlite3 zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
   libblosc-dev nlohmann-json3-dev libtomlplusplus-dev libhdf5-dev hdf5-tools libchipmunk-dev
   python3-dev python3-pybind11 pybind11-dev python3-numpy python3-pandas python3-pytest
   python3-sklearn

@@ -15,5 +15,8 @@ if(benchmark_FOUND)
 else()
   message(STATUS "Google Benchmark not found: bench/online_scoring_bench is not built")
 endif()
+# Importing 10^6 scores of a monitor of one's own (CSV and .npz) against the built-in evaluation.
+add_executable(import_bench import_bench.cc)
+target_link_libraries(import_bench PRIVATE pcid_runner pcid_warnings)
 add_executable(bootstrap_bench bootstrap_bench.cc)
 target_link_libraries(bootstrap_bench PRIVATE pcid_stats pcid_db pcid_warnings)

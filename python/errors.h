@@ -12,6 +12,7 @@
 #include "eval/config/config.h"
 #include "eval/data/dataset.h"
 #include "eval/protocol/interrupt.h"
+#include "eval/runner/import_scores.h"
 
 namespace pcid::python {
 
@@ -24,8 +25,8 @@ namespace pe = pcid::eval;
 [[noreturn]] void ThrowFileNotFound(const std::string& message, const std::string& path);
 [[noreturn]] void ThrowKeyboardInterrupt(const std::string& message);
 
-// Runs f, mapping pcid's C++ exceptions to Python ones: configuration, data and proposal errors
-// to ValueError (the message names the file, key or field), an interruption to
+// Runs f, mapping pcid's C++ exceptions to Python ones: configuration, data, proposal and score
+// errors to ValueError (the message names the file, key or field), an interruption to
 // KeyboardInterrupt, anything else to RuntimeError. Python exceptions pass through.
 template <typename F>
 auto Translate(F&& f) -> decltype(f()) {
@@ -41,6 +42,8 @@ auto Translate(F&& f) -> decltype(f()) {
     ThrowValue(std::string("config error: ") + e.what());
   } catch (const pe::DataError& e) {
     ThrowValue(std::string("data error: ") + e.what());
+  } catch (const pe::ImportError& e) {
+    ThrowValue(e.what());
   } catch (const std::invalid_argument& e) {
     ThrowValue(e.what());
   } catch (const std::bad_alloc&) {

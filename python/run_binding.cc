@@ -3,9 +3,12 @@
 #include <signal.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -169,17 +172,131 @@ pe::Config MakeConfig(py::handle config, py::handle data, py::handle db, py::han
   return pe::ApplyOverrides(c, edits, "pcid.run arguments");
 }
 
+// The first Python exception a channel function raised, kept (with the GIL) to be raised again
+// once the run is marked failed.
+struct SavedError {
+  py::object type, value, trace;
+};
+
+// A batch as the two arrays a channel function takes, copied: float64 states (n, K + 1, d_z)
+// and commands (n, K, d_a) in data units.
+std::pair<py::array_t<double>, py::array_t<double>> BatchArrays(const pe::ProposalBatch& b) {
+  const auto n = static_cast<py::ssize_t>(b.n), K = static_cast<py::ssize_t>(b.horizon);
+  py::array_t<double> states({n, K + 1, static_cast<py::ssize_t>(b.state_dim)});
+  py::array_t<double> commands({n, K, static_cast<py::ssize_t>(b.command_dim)});
+  std::copy(b.states, b.states + states.size(), states.mutable_data());
+  std::copy(b.commands, b.commands + commands.size(), commands.mutable_data());
+  return {std::move(states), std::move(commands)};
+}
+
+// What a channel function returned as n doubles; ValueError naming the channel otherwise.
+std::vector<double> ReturnedScores(const std::string& name, py::handle returned, std::size_t n) {
+  static py::object* const asarray = new py::object(py::module_::import("numpy").attr("asarray"));
+  py::array a;
+  try {
+    a = (*asarray)(returned, "float64");
+  } catch (py::error_already_set& e) {
+    ThrowValue("channel " + name + ": returned " +
+               py::str(returned.get_type().attr("__name__")).cast<std::string>() +
+               ", not an array of numbers (" + py::str(e.value()).cast<std::string>() + ")");
+  }
+  if (a.ndim() != 1 || static_cast<std::size_t>(a.shape(0)) != n) {
+    ThrowValue("channel " + name + ": returned an array of shape " + ShapeText(a) +
+               " for a batch of " + std::to_string(n) + " proposals; expected (" +
+               std::to_string(n) + ",)");
+  }
+  const auto* d = static_cast<const double*>(a.data());
+  return std::vector<double>(d, d + n);
+}
+
+// The C++ side of one channel function: takes the GIL, calls it, checks what it returns. A
+// Python exception is kept in `saved` and becomes a C++ one carrying its type and message.
+std::function<std::vector<double>(const pe::ProposalBatch&)> CallWithGil(
+    const std::string& name, std::shared_ptr<py::object> fn, std::shared_ptr<SavedError> saved) {
+  return [name, fn, saved](const pe::ProposalBatch& b) -> std::vector<double> {
+    py::gil_scoped_acquire gil;
+    try {
+      auto [states, commands] = BatchArrays(b);
+      return ReturnedScores(name, (*fn)(states, commands), b.n);
+    } catch (py::error_already_set& e) {
+      if (!saved->value) *saved = {e.type(), e.value(), e.trace()};
+      throw std::runtime_error("channel " + name + ": " +
+                               py::str(e.type().attr("__name__")).cast<std::string>() + ": " +
+                               py::str(e.value()).cast<std::string>());
+    } catch (py::builtin_exception& e) {
+      e.set_error();
+      py::error_already_set fetched;
+      if (!saved->value) *saved = {fetched.type(), fetched.value(), fetched.trace()};
+      throw std::runtime_error("channel " + name + ": " + e.what());
+    }
+  };
+}
+
+// "python:module.qualname" of a callable, as far as it has them.
+std::string CallableName(py::handle fn) {
+  const auto attr = [&](const char* a) {
+    return py::str(py::getattr(fn, a, py::str("?"))).cast<std::string>();
+  };
+  return "python:" + attr("__module__") + "." + attr("__qualname__");
+}
+
+// pcid.run's `channels`: a dict of names to callables.
+pe::ExtraChannels PythonChannels(py::handle channels, py::ssize_t batch_size,
+                                 const std::shared_ptr<SavedError>& saved) {
+  pe::ExtraChannels extra;
+  if (batch_size < 1) ThrowValue("channel_batch_size must be at least 1");
+  extra.batch_size = static_cast<std::size_t>(batch_size);
+  if (channels.is_none()) return extra;
+  if (!PyDict_Check(channels.ptr())) {
+    ThrowValue("channels must be a dict of names to functions, e.g. {\"mine\": score}");
+  }
+  for (auto [k, v] : py::reinterpret_borrow<py::dict>(channels)) {
+    if (!PyUnicode_Check(k.ptr())) ThrowValue("channels: names must be str");
+    pe::FunctionChannel f;
+    f.name = k.cast<std::string>();
+    if (!PyCallable_Check(v.ptr())) ThrowValue("channels: " + f.name + " is not callable");
+    f.source = CallableName(v);
+    const py::object doc = py::getattr(v, "__doc__", py::none());
+    if (!doc.is_none()) {
+      const std::string text = doc.cast<std::string>();
+      const std::size_t first = text.find_first_not_of(" \n\t");
+      if (first != std::string::npos)
+        f.description = text.substr(first, text.find('\n', first) - first);
+    }
+    f.score = CallWithGil(
+        f.name, std::make_shared<py::object>(py::reinterpret_borrow<py::object>(v)), saved);
+    extra.channels.push_back(std::move(f));
+  }
+  return extra;
+}
+
+// The channel function's own exception, raised again, noting that the run is marked failed.
+[[noreturn]] void RaiseSaved(SavedError& saved, const std::string& db) {
+  if (py::hasattr(saved.value, "add_note")) {
+    saved.value.attr("add_note")(
+        "pcid.run: a channel function raised this; the run is marked "
+        "failed in " +
+        db);
+  }
+  PyErr_Restore(saved.type.release().ptr(), saved.value.release().ptr(),
+                saved.trace.release().ptr());
+  throw py::error_already_set();
+}
+
 std::int64_t Run(py::handle config, py::handle data, py::handle db, py::handle seed,
-                 py::handle protocol, py::handle overrides, bool quiet) {
+                 py::handle protocol, py::handle overrides, bool quiet, py::handle channels,
+                 py::ssize_t channel_batch_size) {
   return Translate([&]() -> std::int64_t {
     const pe::Config c = MakeConfig(config, data, db, seed, protocol, overrides);
+    const auto saved = std::make_shared<SavedError>();
+    const pe::ExtraChannels extra = PythonChannels(channels, channel_batch_size, saved);
     std::ostream null_log(nullptr);  // discards everything
     std::ostream& log = quiet ? null_log : std::clog;
     InterruptScope scope;
     std::int64_t run_id = 0;
     try {
       py::gil_scoped_release release;
-      run_id = pe::ExecuteRun(c, log);
+      run_id = pe::ExecuteRun(c, log, extra);
     } catch (const std::exception& e) {
       // An interruption reaches here as Interruption (possibly carried through a worker thread);
       // the run is already marked failed.
@@ -188,6 +305,7 @@ std::int64_t Run(py::handle config, py::handle data, py::handle db, py::handle s
         scope.Restore();
         ThrowKeyboardInterrupt(std::string(e.what()) + "; the run is marked failed in " + c.db);
       }
+      if (saved->value) RaiseSaved(*saved, c.db);
       throw;
     }
     if (pe::Interrupted()) {
@@ -207,7 +325,7 @@ std::string ConfigText(py::handle config, py::handle data, py::handle db, py::ha
 }
 
 constexpr const char* kRunDoc =
-    R"doc(run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False) -> int
+    R"doc(run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False, channels=None, channel_batch_size=4096) -> int
 
 Runs the evaluation protocol, as ``pcid run`` does, and returns the run id.
 
@@ -231,6 +349,22 @@ overrides : dict, optional
     as in a file.
 quiet : bool
     No progress lines (otherwise on stderr, as the CLI prints them).
+channels : dict of str to callable, optional
+    Monitors of your own, each ``fn(states, commands) -> scores``: ``states`` float64 of shape
+    (N, K + 1, d_z) and ``commands`` float64 of shape (N, K, d_a), the proposals in data units
+    (the run's standardization undone, as ``pcid export`` writes them), and ``scores`` N finite
+    numbers, higher meaning more anomalous (negate a score for which lower is). Each is called
+    after the built-in stages on every scored window of the run, calibration windows included,
+    in window-id order, and its scores are stored and evaluated as ``pcid import-scores`` does
+    (metrics, intervals, paired differences against every built-in channel, its own tau) before
+    the run is marked complete. The channels table records it with source
+    ``python:<module>.<qualname>`` and the first line of its docstring as its definition.
+    Threading: always called from the thread that called ``run``, with the GIL held, one batch
+    at a time, never concurrently; the arrays are copies the function may keep. An exception it
+    raises marks the run failed (with its type and message) and is raised again here. Names are
+    checked before the run begins: letters, digits, ``_`` and ``.``, none of pcid's channels.
+channel_batch_size : int
+    Proposals per call of a channel function (default 4096; the last batch is smaller).
 
 The fitted model set is saved beside the database (``<db>.run<ID>.model.json``, or the
 ``model_out`` key); load it with ``Monitor.load``.
@@ -240,8 +374,10 @@ Raises
 FileNotFoundError
     The config file does not exist.
 ValueError
-    A configuration error (an unknown key or a bad value, named) or a data error (naming the
-    file); a run that had begun is marked failed with the message.
+    A configuration error (an unknown key or a bad value, named), a data error (naming the
+    file), a bad channel name, or a channel function that returned something other than N
+    finite numbers (naming the channel and window); a run that had begun is marked failed with
+    the message.
 KeyboardInterrupt
     Ctrl-C or SIGTERM: while the call runs, pcid's own handler is installed (the previous ones are
     put back afterwards) and the run stops at its next safe point, is marked failed ("interrupted
@@ -254,9 +390,11 @@ The GIL is released during the run.)doc";
 
 // run, config_text, default_config.
 void BindRun(py::module_& m) {
-  m.def("run", &Run, py::arg("config") = py::none(), py::arg("data") = py::none(),
-        py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),
-        py::arg("overrides") = py::none(), py::arg("quiet") = false, kRunDoc);
+  m.def(
+      "run", &Run, py::arg("config") = py::none(), py::arg("data") = py::none(),
+      py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),
+      py::arg("overrides") = py::none(), py::arg("quiet") = false, py::arg("channels") = py::none(),
+      py::arg("channel_batch_size") = static_cast<py::ssize_t>(pe::kDefaultChannelBatch), kRunDoc);
   m.def(
       "config_text", &ConfigText, py::arg("config") = py::none(), py::arg("data") = py::none(),
       py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),

@@ -10,6 +10,7 @@
 #include <ostream>
 #include <sstream>
 
+#include "db/npz.h"
 #include "db/proposals.h"
 #include "db/queries.h"
 #include "db/results_store.h"
@@ -80,6 +81,37 @@ ScoreLine ParseLine(const std::string& text, std::size_t line, const std::string
   return s;
 }
 
+std::string FormatNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+const db::NpyArray& NpzMember(const std::map<std::string, db::NpyArray>& arrays,
+                              const std::string& path, const std::string& name) {
+  const auto it = arrays.find(name);
+  if (it == arrays.end()) {
+    std::string have;
+    for (const auto& [k, v] : arrays) have += (have.empty() ? "" : ", ") + k;
+    Refuse(path, 0,
+           "no array '" + name + "' (it has: " + (have.empty() ? "none" : have) +
+               "); expected window_id and score");
+  }
+  if (it->second.shape.size() != 1) {
+    Refuse(path, 0,
+           "array '" + name + "' has " + std::to_string(it->second.shape.size()) +
+               " dimensions; expected a 1-d array");
+  }
+  return it->second;
+}
+
+// The zip signature tells an .npz from CSV text.
+bool IsZip(const std::string& text) { return text.rfind("PK\x03\x04", 0) == 0; }
+
+std::vector<ScoreLine> ParseScoreText(const std::string& text, const std::string& path) {
+  return IsZip(text) ? ParseScoreNpz(text, path) : ParseScoreCsv(text, path);
+}
+
 // The run an import goes into: the latest complete one for 0; it must be complete.
 db::RunRow ResolveCompleteRun(db::Database& db, std::int64_t run_id) {
   if (run_id == 0) {
@@ -99,15 +131,7 @@ db::RunRow ResolveCompleteRun(db::Database& db, std::int64_t run_id) {
 // The name must be new to the run and to pcid's catalogue, and fit the paired-difference names
 // ("a-b") and subset names.
 void CheckName(db::ResultsStore& store, std::int64_t run_id, const std::string& name) {
-  const bool well_formed = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.';
-  });
-  if (!well_formed) {
-    throw ImportError("channel name '" + name + "': use letters, digits, '_' and '.' only");
-  }
-  if (ChannelByName(name)) {
-    throw ImportError("channel name '" + name + "' clashes with pcid's channel of that name");
-  }
+  CheckChannelName(name);
   for (const db::ChannelRow& c : db::RunChannels(store.db(), run_id)) {
     if (c.channel == name) {
       throw ImportError("channel name '" + name + "' clashes with a channel run " +
@@ -121,8 +145,7 @@ void CheckName(db::ResultsStore& store, std::int64_t run_id, const std::string& 
   }
 }
 
-db::ChannelRow CatalogueRow(db::ResultsStore& store, const ImportOptions& o, std::int64_t run_id,
-                            const std::string& sha256) {
+db::ChannelRow CatalogueRow(db::ResultsStore& store, const ChannelScores& o, std::int64_t run_id) {
   std::int64_t position = 0;
   for (const db::ChannelRow& c : db::RunChannels(store.db(), run_id)) {
     position = std::max(position, c.position + 1);
@@ -132,15 +155,20 @@ db::ChannelRow CatalogueRow(db::ResultsStore& store, const ImportOptions& o, std
   row.position = position;
   row.kind = std::string(KindName(ChannelKind::kScore));
   row.label = o.channel;
-  row.definition = o.description.empty() ? "imported scores" : o.description;
-  row.table1_row = "imported";
+  const bool function = o.sha256.empty();
+  row.definition = !o.description.empty() ? o.description
+                   : function             ? "scores of " + o.source
+                                          : "imported scores";
+  row.table1_row = function ? "function" : "imported";
   row.supports = "what its provider states of it; here, how it ranks these windows";
   row.does_not_establish =
-      "how it was computed, or anything pcid did not measure: pcid stores and evaluates the "
-      "scores, it did not compute them";
+      function ? "anything about how the function computes its score: pcid called it on each "
+                 "proposal and evaluates what it returned"
+               : "how it was computed, or anything pcid did not measure: pcid stores and "
+                 "evaluates the scores, it did not compute them";
   row.direction = DirectionToString(o.direction);
-  row.source_file = std::filesystem::absolute(o.file).string();
-  row.source_sha256 = sha256;
+  row.source_file = o.source;
+  row.source_sha256 = o.sha256;
   row.imported_at = db::UtcNow();
   return row;
 }
@@ -184,7 +212,60 @@ void WriteEvaluation(db::ResultsStore& store, std::int64_t run_id, const std::st
   WriteIntervals(store, run_id, iw);
 }
 
+// One function channel's scores of every proposal, `batch_size` windows per call, checked: n
+// finite numbers for a batch of n.
+std::vector<double> CallFunction(const FunctionChannel& f, const db::Proposals& p,
+                                 const std::vector<std::int64_t>& ids, std::size_t batch_size) {
+  const std::size_t n = p.rows.size(), K = p.horizon, dz = p.state_dim, da = p.command_dim;
+  std::vector<double> out;
+  out.reserve(n);
+  for (std::size_t begin = 0; begin < n; begin += batch_size) {
+    ProposalBatch b;
+    b.n = std::min(batch_size, n - begin);
+    b.horizon = K;
+    b.state_dim = dz;
+    b.command_dim = da;
+    b.states = p.states.data() + begin * (K + 1) * dz;
+    b.commands = p.commands.data() + begin * K * da;
+    b.window_ids = ids.data() + begin;
+    const std::vector<double> s = f.score(b);
+    if (s.size() != b.n) {
+      throw ImportError("channel " + f.name + ": " + std::to_string(s.size()) +
+                        " scores returned for a batch of " + std::to_string(b.n) + " windows");
+    }
+    for (std::size_t k = 0; k < b.n; ++k) {
+      if (!std::isfinite(s[k])) {
+        throw ImportError("channel " + f.name + ": the score of window " +
+                          std::to_string(ids[begin + k]) + " is " + FormatNumber(s[k]) +
+                          ", not finite");
+      }
+    }
+    out.insert(out.end(), s.begin(), s.end());
+  }
+  return out;
+}
+
 }  // namespace
+
+void ScoreFunctionChannels(db::ResultsStore& store, std::int64_t run_id, const Config& config,
+                           const std::vector<FunctionChannel>& channels, std::size_t batch_size,
+                           std::ostream& log) {
+  if (channels.empty()) return;
+  if (batch_size == 0) throw std::invalid_argument("channel batch size: must be at least 1");
+  const db::Proposals proposals = db::ReadProposals(store.db(), run_id);
+  std::vector<std::int64_t> ids(proposals.rows.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = proposals.rows[i].window_id;
+  for (const FunctionChannel& f : channels) {
+    const Clock::time_point start = Clock::now();
+    const ChannelScores c{f.name, f.direction, f.description, f.source, "",
+                          CallFunction(f, proposals, ids, batch_size)};
+    db::Transaction tx(store.db());
+    AddChannel(store, run_id, config, c);
+    tx.Commit();
+    log << "  channel " << f.name << ": " << ids.size() << " proposals scored and evaluated ("
+        << Seconds(start) << " s)\n";
+  }
+}
 
 const char* DirectionToString(Direction d) { return d == Direction::kLower ? "lower" : "higher"; }
 
@@ -198,6 +279,49 @@ bool StringToDirection(const std::string& text, Direction* d) {
 
 std::vector<ScoreLine> ReadScoreCsv(const std::string& path) {
   return ParseScoreCsv(ReadWhole(path), path);
+}
+
+std::vector<ScoreLine> ReadScoreFile(const std::string& path) {
+  return ParseScoreText(ReadWhole(path), path);
+}
+
+std::vector<ScoreLine> ReadScoreNpz(const std::string& path) {
+  return ParseScoreNpz(ReadWhole(path), path);
+}
+
+std::vector<ScoreLine> ParseScoreNpz(const std::string& bytes, const std::string& path) {
+  std::map<std::string, db::NpyArray> arrays;
+  try {
+    arrays = db::ParseNpz(bytes, path);
+  } catch (const std::runtime_error& e) {
+    throw ImportError(e.what());
+  }
+  const db::NpyArray& ids = NpzMember(arrays, path, "window_id");
+  const db::NpyArray& values = NpzMember(arrays, path, "score");
+  if (ids.size() != values.size()) {
+    Refuse(path, 0,
+           "window_id has " + std::to_string(ids.size()) + " items and score " +
+               std::to_string(values.size()) + "; one score per window id");
+  }
+  std::vector<std::int64_t> id;
+  std::vector<double> score;
+  try {
+    id = db::NpyToInt64(ids, path + ": window_id");
+    score = db::NpyToDouble(values, path + ": score");
+  } catch (const std::runtime_error& e) {
+    throw ImportError(e.what());
+  }
+  std::vector<ScoreLine> out(id.size());
+  for (std::size_t i = 0; i < id.size(); ++i) {
+    if (!std::isfinite(score[i])) {
+      Refuse(path, 0,
+             "score[" + std::to_string(i) + "] (window " + std::to_string(id[i]) + ") is " +
+                 FormatNumber(score[i]) + ", not finite");
+    }
+    out[i] = {id[i], score[i], i + 1};
+  }
+  if (out.empty()) Refuse(path, 0, "window_id and score are empty");
+  return out;
 }
 
 std::vector<ScoreLine> ParseScoreCsv(const std::string& text, const std::string& path) {
@@ -265,24 +389,62 @@ ImportResult ImportScores(const ImportOptions& o, std::ostream& log) {
   hash.Update(text);
   result.sha256 = hash.HexDigest();
   const std::vector<std::int64_t> scored = db::ScoredWindowIds(store.db(), run.run_id);
-  const std::vector<double> scores = MatchWindows(ParseScoreCsv(text, o.file), scored, o.file);
+  std::vector<double> scores = MatchWindows(ParseScoreText(text, o.file), scored, o.file);
   const Config config = ParseConfig(run.config, "run " + std::to_string(run.run_id) + "'s config");
   result.seconds_read = Seconds(read_start);
   result.windows = scores.size();
   log << "pcid import-scores: " << scores.size() << " scores for run " << run.run_id
       << " checked in " << result.seconds_read << " s; evaluating channel " << o.channel << "\n";
-  const Clock::time_point eval_start = Clock::now();
   db::Transaction tx(store.db());
-  const double sign = o.direction == Direction::kLower ? -1.0 : 1.0;
-  for (std::size_t i = 0; i < scored.size(); ++i) {
-    store.InsertScore(scored[i], o.channel, sign * scores[i]);
-  }
-  store.InsertChannel(run.run_id, CatalogueRow(store, o, run.run_id, result.sha256));
-  result.tau = WriteTau(store, run.run_id, o.channel, config);
-  WriteEvaluation(store, run.run_id, o.channel, config);
+  ChannelScores add;
+  add.channel = o.channel;
+  add.direction = o.direction;
+  add.description = o.description;
+  add.source = std::filesystem::absolute(o.file).string();
+  add.sha256 = result.sha256;
+  add.scores = std::move(scores);
+  const AddedChannel added = AddChannel(store, run.run_id, config, add);
+  const Clock::time_point commit = Clock::now();
   tx.Commit();
-  result.seconds_metrics = Seconds(eval_start);
+  result.tau = added.tau;
+  result.seconds_store = added.seconds_store + Seconds(commit);
+  result.seconds_metrics = added.seconds_metrics;
   return result;
+}
+
+void CheckChannelName(const std::string& name) {
+  const bool well_formed = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.';
+  });
+  if (!well_formed) {
+    throw ImportError("channel name '" + name + "': use letters, digits, '_' and '.' only");
+  }
+  if (ChannelByName(name)) {
+    throw ImportError("channel name '" + name + "' clashes with pcid's channel of that name");
+  }
+}
+
+AddedChannel AddChannel(db::ResultsStore& store, std::int64_t run_id, const Config& config,
+                        const ChannelScores& c) {
+  const Clock::time_point start = Clock::now();
+  CheckName(store, run_id, c.channel);
+  const std::vector<std::int64_t> scored = db::ScoredWindowIds(store.db(), run_id);
+  if (scored.size() != c.scores.size()) {
+    throw ImportError("channel " + c.channel + ": " + std::to_string(c.scores.size()) +
+                      " scores for the run's " + std::to_string(scored.size()) + " scored windows");
+  }
+  const double sign = c.direction == Direction::kLower ? -1.0 : 1.0;
+  for (std::size_t i = 0; i < scored.size(); ++i) {
+    store.InsertScore(scored[i], c.channel, sign * c.scores[i]);
+  }
+  store.InsertChannel(run_id, CatalogueRow(store, c, run_id));
+  AddedChannel out;
+  out.seconds_store = Seconds(start);
+  const Clock::time_point evaluate = Clock::now();
+  out.tau = WriteTau(store, run_id, c.channel, config);
+  WriteEvaluation(store, run_id, c.channel, config);
+  out.seconds_metrics = Seconds(evaluate);
+  return out;
 }
 
 }  // namespace pcid::eval

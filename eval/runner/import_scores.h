@@ -6,17 +6,25 @@
 // ceil(level (B - 1)), with the run's k and B).
 //
 // The score file is CSV with the header `window_id,score` and one line per scored window of the
-// run (`pcid export` lists them, calibration windows included). It is checked whole before
-// anything is written, and the import is one transaction: a refused file leaves the database as
-// it was, byte for byte.
+// run (`pcid export` lists them, calibration windows included), or a NumPy .npz with the 1-d
+// arrays `window_id` (an integer dtype) and `score` (float or integer) of one length. It is
+// checked whole before anything is written, and the import is one transaction: a refused file
+// leaves the database as it was, byte for byte.
+//
+// The same evaluation serves scores computed while a run executes (FunctionChannel: a Python
+// callable given to pcid.run), written before the run is marked complete.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "db/results_store.h"
+#include "eval/config/config.h"
 
 namespace pcid::eval {
 
@@ -37,17 +45,26 @@ struct ImportOptions {
   std::string db;
   std::int64_t run_id = 0;  // 0: the latest complete run
   std::string channel;      // the new channel's name: letters, digits, '_' and '.'
-  std::string file;         // CSV window_id,score
+  std::string file;         // CSV window_id,score, or .npz with arrays window_id and score
   Direction direction = Direction::kHigher;
   std::string description;  // one line: what the score is (stored as the channel's definition)
 };
 
-// The (window_id, score) lines of a score file, in file order, with their line numbers.
+// The (window_id, score) lines of a score file, in file order, with their positions: the CSV
+// line number, or the .npz item index + 1.
 struct ScoreLine {
   std::int64_t window_id = 0;
   double score = 0.0;
   std::size_t line = 0;
 };
+// The lines of a CSV or .npz score file (told apart by the zip signature at its start), checked
+// as ReadScoreCsv / ReadScoreNpz check them.
+std::vector<ScoreLine> ReadScoreFile(const std::string& path);
+// The .npz form: arrays window_id and score, 1-d, of one length, nothing else required (other
+// arrays are ignored); every score finite. ImportError naming the file, the array and the item.
+std::vector<ScoreLine> ReadScoreNpz(const std::string& path);
+// The same from the file's bytes; `path` names it in errors.
+std::vector<ScoreLine> ParseScoreNpz(const std::string& bytes, const std::string& path);
 // Reads and checks the file's form: the header, two fields per line, an integer id, a finite
 // number. ImportError otherwise.
 std::vector<ScoreLine> ReadScoreCsv(const std::string& path);
@@ -64,12 +81,68 @@ struct ImportResult {
   std::size_t windows = 0;
   std::string sha256;
   double tau = 0.0;
-  double seconds_read = 0.0, seconds_metrics = 0.0;  // reading + checking; metrics + intervals
+  double seconds_read = 0.0;     // reading and checking the file
+  double seconds_store = 0.0;    // inserting the scores and the catalogue row
+  double seconds_metrics = 0.0;  // tau, metrics, intervals and paired differences
 };
 
 // Imports the file as channel `options.channel` of the run and writes its metrics, intervals,
 // paired differences and tau. ImportError for a refused file or name; std::runtime_error for a
 // missing database or run. Progress lines go to `log`.
 ImportResult ImportScores(const ImportOptions& options, std::ostream& log);
+
+// ImportError unless `name` is a well-formed channel name (letters, digits, '_', '.') that is
+// not one of pcid's channels.
+void CheckChannelName(const std::string& name);
+
+// A new channel's scores, one per scored window of the run in ScoredWindowIds order, and where
+// they came from (the channels table's provenance columns).
+struct ChannelScores {
+  std::string channel;
+  Direction direction = Direction::kHigher;
+  std::string description;
+  std::string source;  // the score file's absolute path, or "python:<module>.<qualname>"
+  std::string sha256;  // the file's SHA-256; empty for a function
+  std::vector<double> scores;
+};
+
+// Stores the scores (negated for kLower), the catalogue row, tau, metrics, intervals and paired
+// differences of the channel, inside the caller's transaction. ImportError when the name clashes
+// with a channel of the run or the count is not the run's scored windows'.
+struct AddedChannel {
+  double tau = 0.0;
+  double seconds_store = 0.0, seconds_metrics = 0.0;
+};
+AddedChannel AddChannel(db::ResultsStore& store, std::int64_t run_id, const Config& config,
+                        const ChannelScores& scores);
+
+// A batch of a run's scored proposals in data units, row-major: states n x (K + 1) x d_z and
+// commands n x K x d_a, and their window ids (db/proposals.h's layout).
+struct ProposalBatch {
+  std::size_t n = 0, horizon = 0, state_dim = 0, command_dim = 0;
+  const double* states = nullptr;
+  const double* commands = nullptr;
+  const std::int64_t* window_ids = nullptr;
+};
+
+// A monitor computed while the run executes: `score` maps a batch to its n scores (higher is
+// anomalous unless `direction` says otherwise). It is called for every scored window of the run,
+// calibration windows included, in window-id order, `batch_size` windows per call, from the
+// thread that runs the run, never concurrently; it may throw to fail the run.
+struct FunctionChannel {
+  std::string name;
+  std::string description;
+  std::string source;  // e.g. "python:mymodule.score"
+  Direction direction = Direction::kHigher;
+  std::function<std::vector<double>(const ProposalBatch&)> score;
+};
+inline constexpr std::size_t kDefaultChannelBatch = 4096;
+
+// Calls every function channel on the run's proposals and adds each as AddChannel does, in one
+// transaction per channel. An exception from a function, or scores that are not n finite
+// numbers, propagate (as ImportError naming the channel and the window for bad values).
+void ScoreFunctionChannels(db::ResultsStore& store, std::int64_t run_id, const Config& config,
+                           const std::vector<FunctionChannel>& channels, std::size_t batch_size,
+                           std::ostream& log);
 
 }  // namespace pcid::eval

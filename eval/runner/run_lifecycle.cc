@@ -32,7 +32,7 @@ namespace {
 // Writes every stage of an open run under a heartbeat and marks it complete, or failed with the
 // message (and rethrows).
 void WriteAndFinish(const Config& config, const Dataset& data, db::ResultsStore& store,
-                    std::int64_t run_id, std::ostream& log) {
+                    std::int64_t run_id, std::ostream& log, const ExtraChannels& extra) {
   try {
     const db::Heartbeat heartbeat(config.db, run_id);
     const bool tty = IsTerminal(log);
@@ -40,6 +40,7 @@ void WriteAndFinish(const Config& config, const Dataset& data, db::ResultsStore&
     const RunIo io{store, run_id, StageProgress(log, tty), board.get(), ModelPath(config, run_id)};
     const RunSummary summary = WriteRun(config, data, io);
     log << "  models saved to " << summary.model_path << "\n";
+    ScoreFunctionChannels(store, run_id, config, extra.channels, extra.batch_size, log);
     db::FinishRun(store.db(), run_id, true);
   } catch (const std::exception& e) {
     try {
@@ -47,6 +48,17 @@ void WriteAndFinish(const Config& config, const Dataset& data, db::ResultsStore&
     } catch (...) {
     }
     throw;
+  }
+}
+
+// Names well formed, none of pcid's and none twice; a function to call; a batch of >= 1.
+void CheckExtraChannels(const ExtraChannels& extra) {
+  if (extra.batch_size == 0) throw std::invalid_argument("channel batch size: must be at least 1");
+  std::set<std::string> seen;
+  for (const FunctionChannel& f : extra.channels) {
+    CheckChannelName(f.name);
+    if (!seen.insert(f.name).second) throw ImportError("channel name '" + f.name + "' given twice");
+    if (!f.score) throw std::invalid_argument("channel " + f.name + ": no function to call");
   }
 }
 
@@ -82,7 +94,8 @@ std::string ModelPath(const Config& config, std::int64_t run_id) {
   return base + ".run" + std::to_string(run_id) + ".model.json";
 }
 
-std::int64_t ExecuteRun(const Config& config, std::ostream& log) {
+std::int64_t ExecuteRun(const Config& config, std::ostream& log, const ExtraChannels& extra) {
+  CheckExtraChannels(extra);
   db::ResultsStore store(config.db);
   db::RunInfo info;
   info.protocol = config.protocol.name;
@@ -103,7 +116,7 @@ std::int64_t ExecuteRun(const Config& config, std::ostream& log) {
   }
   DescribeData(data, config.protocol.horizon + 1, log);
   db::SetRunData(store.db(), run_id, data.source, data.sha256);
-  WriteAndFinish(config, data, store, run_id, log);
+  WriteAndFinish(config, data, store, run_id, log, extra);
   return run_id;
 }
 
@@ -133,7 +146,7 @@ void ResumeRun(const std::string& db_path, std::int64_t run_id, std::ostream& lo
       << " stages done, " << store.FittedModels(run_id).size() << " networks stored)\n";
   DescribeData(data, config.protocol.horizon + 1, log);
   db::ReopenRun(store.db(), run_id);
-  WriteAndFinish(config, data, store, run_id, log);
+  WriteAndFinish(config, data, store, run_id, log, ExtraChannels{});
 }
 
 std::string StaleReason(const std::string& status, const std::string& host, std::int64_t pid,

@@ -12,6 +12,7 @@
 #include "db/queries.h"
 #include "eval/config/config.h"
 #include "eval/data/dataset.h"
+#include "eval/runner/import_scores.h"
 
 namespace pcid::eval {
 
@@ -21,10 +22,20 @@ Dataset LoadRunData(const Config& config);
 // Where a run's model set goes: config.model_out, or <db without .sqlite>.run<ID>.model.json.
 std::string ModelPath(const Config& config, std::int64_t run_id);
 
-// Loads the data the config names (or simulates it), begins a run in config.db, writes it and
-// marks it complete; on any error marks the run failed with the message and rethrows. Progress
-// goes to `log`. Returns the run id.
-std::int64_t ExecuteRun(const Config& config, std::ostream& log);
+// Monitors a run computes beyond its config's channels: functions called on every scored
+// proposal after the built-in stages and evaluated as imported channels are
+// (eval/runner/import_scores.h), before the run is marked complete. They are not part of the
+// stored config: a resumed run (ResumeRun) does not call them again.
+struct ExtraChannels {
+  std::vector<FunctionChannel> channels;
+  std::size_t batch_size = kDefaultChannelBatch;  // windows per call
+};
+
+// Loads the data the config names (or simulates it), begins a run in config.db, writes it (and
+// the extra channels) and marks it complete; on any error marks the run failed with the message
+// and rethrows. A malformed or clashing extra channel name is refused before the run begins.
+// Progress goes to `log`. Returns the run id.
+std::int64_t ExecuteRun(const Config& config, std::ostream& log, const ExtraChannels& extra = {});
 
 // Continues run `run_id` of `db_path` that died (killed, interrupted, machine lost) from its last
 // completed stage, with the configuration stored in the run; networks already stored are not

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 import pcid
+from conftest import REGRESSION_CONFIG
 
 sklearn_metrics = pytest.importorskip("sklearn.metrics")
 
@@ -71,3 +72,85 @@ def test_imported_metrics_equal_scikit_learn(cli, small_run, tmp_path):
         assert abs(mine[(f"family:{family}", "auc")] - sklearn_metrics.roc_auc_score(y, s)) < 1e-12
         assert abs(mine[(f"family:{family}", "ap")] -
                    sklearn_metrics.average_precision_score(y, s)) < 1e-12
+
+
+def test_compressed_npz_of_other_dtypes_imports_as_csv_does(cli, small_run, tmp_path):
+    db = tmp_path / "copy.sqlite"
+    shutil.copy(small_run["db"], db)
+    run_id = small_run["run_id"]
+    with pcid.Results(db) as results:
+        arrays, _ = results.proposals(run_id)
+    motion = np.abs(np.diff(arrays["states"], axis=1)).sum(axis=(1, 2)).astype(np.float32)
+    ids = arrays["window_id"].astype(np.int32)
+    np.savez_compressed(tmp_path / "mine.npz", window_id=ids, score=motion)
+    pd.DataFrame({"window_id": ids, "score": motion.astype(np.float64)}).to_csv(
+        tmp_path / "mine.csv", index=False, float_format="%.17g")
+    for name, file in (("from_npz", "mine.npz"), ("from_csv", "mine.csv")):
+        subprocess.run([cli, "import-scores", "--db", str(db), "--run", str(run_id), "--channel",
+                        name, "--file", str(tmp_path / file)], capture_output=True, text=True,
+                       check=True)
+    with pcid.Results(db) as results:
+        m = results.metrics(run_id)
+    npz = m[m.channel == "from_npz"].drop(columns="channel").reset_index(drop=True)
+    csv = m[m.channel == "from_csv"].drop(columns="channel").reset_index(drop=True)
+    assert len(npz) > 20
+    pd.testing.assert_frame_equal(npz, csv)
+    np.savez(tmp_path / "bad.npz", window_id=ids.astype(np.float64), score=motion)
+    bad = subprocess.run([cli, "import-scores", "--db", str(db), "--run", str(run_id),
+                          "--channel", "bad", "--file", str(tmp_path / "bad.npz")],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "window_id" in bad.stderr and "not an integer" in bad.stderr
+
+
+def _motion(states, commands):
+    """Summed absolute state steps of each proposal."""
+    assert states.ndim == 3 and commands.ndim == 3 and len(states) == len(commands)
+    return np.abs(np.diff(states, axis=1)).sum(axis=(1, 2))
+
+
+def test_python_channels_score_every_proposal_and_are_evaluated(tmp_path):
+    db = tmp_path / "f.sqlite"
+    calls = []
+
+    def counted(states, commands):
+        """Motion, counting the calls."""
+        calls.append(len(states))
+        return _motion(states, commands)
+
+    run_id = pcid.run(config=REGRESSION_CONFIG, db=db, quiet=True, channels={"motion": counted},
+                      channel_batch_size=100)
+    with pcid.Results(db) as results:
+        arrays, frame = results.proposals(run_id)
+        scores = results.scores(run_id, channel="motion")
+        metrics = results.metrics(run_id)
+        channels = results.channels(run_id)
+        runs = results.runs()
+    assert sum(calls) == len(frame) and max(calls) == 100 and "calibration" in set(frame.role)
+    stored = scores.sort_values("window_id")["value"].to_numpy()
+    np.testing.assert_array_equal(stored, _motion(arrays["states"], arrays["commands"]))
+    assert {"auc", "ap"} <= set(metrics[metrics.channel == "motion"].metric)
+    row = channels[channels.channel == "motion"].iloc[0]
+    assert row.source_file == ("python:test_own_monitor.test_python_channels_score_every_"
+                               "proposal_and_are_evaluated.<locals>.counted")
+    assert row.definition == "Motion, counting the calls." and row.direction == "higher"
+    assert runs.set_index("run_id").status[run_id] == "complete"
+
+
+def test_a_raising_python_channel_fails_the_run_with_its_exception(tmp_path):
+    db = tmp_path / "f.sqlite"
+
+    def broken(states, commands):
+        raise ZeroDivisionError("the monitor fell over")
+
+    with pytest.raises(ZeroDivisionError, match="the monitor fell over"):
+        pcid.run(config=REGRESSION_CONFIG, db=db, quiet=True, channels={"broken": broken})
+    with pcid.Results(db) as results:
+        run = results.runs().iloc[-1]
+    assert run.status == "failed" and "ZeroDivisionError: the monitor fell over" in run.error
+    with pytest.raises(ValueError, match=r"shape \(3,\).*expected \(1"):
+        pcid.run(config=REGRESSION_CONFIG, db=db, quiet=True,
+                 channels={"short": lambda s, c: np.zeros(3)}, channel_batch_size=1)
+    with pytest.raises(ValueError, match="clashes with pcid's channel"):
+        pcid.run(config=REGRESSION_CONFIG, db=db, quiet=True, channels={"d_rms": _motion})
+    with pytest.raises(ValueError, match="not callable"):
+        pcid.run(config=REGRESSION_CONFIG, db=db, quiet=True, channels={"x": 3})

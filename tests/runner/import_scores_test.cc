@@ -10,9 +10,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
+#include "db/npz.h"
 #include "db/proposals.h"
 #include "db/queries.h"
 #include "db/results_store.h"
@@ -253,10 +255,164 @@ void ExpectMalformedRefused(const std::string& path, const std::string& dir) {
   EXPECT_EQ(Bytes(path), after);
 }
 
+// The stored values of `channel` for every scored window of `run`, in window-id order.
+std::vector<double> ChannelValues(db::Database& d, std::int64_t run, const std::string& channel) {
+  db::Statement st = d.Prepare(
+      "SELECT s.value FROM scores s JOIN windows w USING (window_id) WHERE w.run_id = ? AND "
+      "s.channel = ? ORDER BY s.window_id");
+  st.Bind(1, run).Bind(2, channel);
+  std::vector<double> out;
+  while (st.Step()) out.push_back(st.ColumnDouble(0));
+  return out;
+}
+
+// The stored values of `channel` for every scored window of `run` as an .npz score file, with
+// `ids` and `scores` edited by `edit` first.
+template <typename Edit>
+void WriteChannelNpz(db::Database& d, std::int64_t run, const std::string& channel,
+                     const std::string& path, Edit edit) {
+  std::vector<std::int64_t> ids = db::ScoredWindowIds(d, run);
+  std::vector<double> scores = ChannelValues(d, run, channel);
+  edit(ids, scores);
+  db::NpzWriter npz(path);
+  npz.Add("window_id", {ids.size()}, ids);
+  npz.Add("score", {scores.size()}, scores);
+  npz.Close();
+}
+
+// The .npz form: a built-in channel's values in, the built-in's every metric and interval out;
+// each malformed archive refused by name, the database unchanged.
+void ExpectNpzImports(const std::string& path, const std::string& dir) {
+  std::int64_t run = 0;
+  {
+    db::Database d(path);
+    run = db::CompleteRuns(d).front();
+    WriteChannelNpz(d, run, "d_rms", dir + "/copy.npz", [](auto&, auto&) {});
+  }
+  std::ostringstream log;
+  eval::ImportScores(Options(path, run, "d_rms_npz", dir + "/copy.npz"), log);
+  {
+    db::Database d(path);
+    for (const char* sql : {kMetrics, kIntervals}) {
+      EXPECT_EQ(Rows(d, sql, run, "d_rms_npz"), Rows(d, sql, run, "d_rms")) << sql;
+    }
+  }
+  struct Bad {
+    const char* kind;
+    std::function<void(std::vector<std::int64_t>&, std::vector<double>&)> edit;
+    const char* expect;
+  };
+  const std::vector<Bad> bad = {
+      {"npz missing window", [](auto& i, auto& s) { i.pop_back(), s.pop_back(); }, "have no score"},
+      {"npz lengths differ", [](auto&, auto& s) { s.pop_back(); }, "one score per window id"},
+      {"npz NaN", [](auto&, auto& s) { s[3] = std::nan(""); }, "score[3]"},
+      {"npz duplicate", [](auto& i, auto&) { i[1] = i[0]; }, "scored twice"},
+  };
+  const std::string before = Bytes(path);
+  const auto refused = [&](const std::string& file, const char* kind, const char* expect) {
+    try {
+      eval::ImportScores(Options(path, run, "mine", file), log);
+      ADD_FAILURE() << kind << ": accepted";
+    } catch (const eval::ImportError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << kind << ": " << e.what();
+    }
+    EXPECT_EQ(Bytes(path), before) << kind << ": the database changed";
+  };
+  for (const Bad& b : bad) {
+    {
+      db::Database d(path);
+      WriteChannelNpz(d, run, "u", dir + "/bad.npz", b.edit);
+    }
+    refused(dir + "/bad.npz", b.kind, b.expect);
+  }
+  {  // an archive without `score`, and one whose bytes are cut short
+    db::NpzWriter npz(dir + "/noscore.npz");
+    npz.Add("window_id", {1}, std::vector<std::int64_t>{1});
+    npz.Close();
+  }
+  refused(dir + "/noscore.npz", "npz without score", "no array 'score'");
+  const std::string whole = Bytes(dir + "/copy.npz");
+  testing::WriteText(dir + "/cut.npz", whole.substr(0, whole.size() / 2));
+  refused(dir + "/cut.npz", "npz truncated", "zip");
+}
+
 // One test, so that the suite's run is made once (ctest runs each test in its own process).
 TEST_F(ImportScores, ABuiltInChannelReimportedIsBitForBitAndMalformedFilesChangeNothing) {
   ExpectRoundTrip(FreshDb("roundtrip"), *dir_);
   ExpectMalformedRefused(FreshDb("malformed"), *dir_);
+  ExpectNpzImports(FreshDb("npz"), *dir_);
+}
+
+// A monitor given as a function to the run: called on every scored proposal in data units,
+// calibration windows included, its values stored as returned and evaluated before the run is
+// complete; a throwing or NaN-returning function fails the run with its message.
+TEST(FunctionChannels, ScoreEveryProposalBeforeTheRunCompletesAndFailTheRunWhenTheyThrow) {
+  const std::string dir = testing::MakeTempDir("pcid-function-channels");
+  eval::Config c = eval::ParseConfig(testing::SmallRunConfig(""), "small run");
+  c.db = dir + "/f.sqlite";
+  std::vector<double> returned;
+  std::size_t calls = 0;
+  eval::ExtraChannels extra;
+  extra.batch_size = 100;
+  eval::FunctionChannel motion;
+  motion.name = "motion";
+  motion.source = "test:motion";
+  motion.score = [&](const eval::ProposalBatch& b) {
+    ++calls;
+    std::vector<double> s(b.n, 0.0);
+    const std::size_t per = (b.horizon + 1) * b.state_dim;
+    for (std::size_t n = 0; n < b.n; ++n) {
+      for (std::size_t j = b.state_dim; j < per; ++j) {
+        s[n] += std::abs(b.states[n * per + j] - b.states[n * per + j - b.state_dim]);
+      }
+    }
+    returned.insert(returned.end(), s.begin(), s.end());
+    return s;
+  };
+  extra.channels.push_back(motion);
+  std::ostringstream log;
+  const std::int64_t run = eval::ExecuteRun(c, log, extra);
+  db::ResultsStore store(c.db);
+  const db::Proposals p = db::ReadProposals(store.db(), run);
+  ASSERT_EQ(returned.size(), p.rows.size());
+  EXPECT_EQ(calls, (p.rows.size() + 99) / 100);
+  EXPECT_EQ(ChannelValues(store.db(), run, "motion"), returned);
+  EXPECT_EQ(db::ReadRun(store.db(), run)->status, "complete");
+  EXPECT_TRUE(db::Param(store.db(), run, "tau_motion").has_value());
+  EXPECT_FALSE(Rows(store.db(), kMetrics, run, "motion").empty());
+  EXPECT_FALSE(Rows(store.db(), kPaired, run, "motion").empty());
+  for (const db::ChannelRow& r : db::RunChannels(store.db(), run)) {
+    if (r.channel == "motion") {
+      EXPECT_EQ(r.source_file, "test:motion");
+    }
+  }
+
+  eval::FunctionChannel broken = motion;
+  broken.name = "broken";
+  broken.score = [](const eval::ProposalBatch&) -> std::vector<double> {
+    throw std::runtime_error("the monitor fell over");
+  };
+  eval::FunctionChannel nan = motion;
+  nan.name = "nan";
+  nan.score = [](const eval::ProposalBatch& b) {
+    std::vector<double> s(b.n, 1.0);
+    s.back() = std::nan("");
+    return s;
+  };
+  for (const auto& [f, expect] :
+       {std::pair{broken, "the monitor fell over"}, std::pair{nan, "not finite"}}) {
+    eval::ExtraChannels one;
+    one.channels = {f};
+    EXPECT_THROW(eval::ExecuteRun(c, log, one), std::exception);
+    const std::int64_t last = db::ListRuns(store.db()).back().run_id;
+    const std::optional<db::RunRow> r = db::ReadRun(store.db(), last);
+    EXPECT_EQ(r->status, "failed");
+    EXPECT_NE(r->error.find(expect), std::string::npos) << r->error;
+  }
+  eval::ExtraChannels clash;
+  clash.channels = {motion};
+  clash.channels[0].name = "d_rms";
+  EXPECT_THROW(eval::ExecuteRun(c, log, clash), eval::ImportError);
 }
 
 }  // namespace

@@ -1,0 +1,175 @@
+// Importing a monitor's scores at scale: a run of N scored windows (default 10^6) is written
+// directly into a fresh database -- 1 % calibration windows, 29 % nominal and 70 % perturbed
+// windows over six families x three rho levels, clustered in 2,000 test episodes, with the
+// built-in channel d_rms -- and then:
+//   built-in    d_rms's metrics and intervals computed again (WriteMetrics + WriteIntervals for
+//               d_rms alone), the time pcid spends on one of its own channels;
+//   csv, npz    `pcid import-scores` of N scores as CSV and as NumPy .npz: reading and checking
+//               the file, storing the scores, and evaluating the channel (tau, metrics, intervals
+//               and the paired difference with d_rms).
+// The bootstrap's cost grows with its replicates; both evaluations use the same number.
+// Usage: import_bench [windows=1000000] [replicates=200] [dir=a new temporary directory]
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "db/npz.h"
+#include "db/proposals.h"
+#include "db/results_store.h"
+#include "db/run_lifecycle.h"
+#include "eval/config/config.h"
+#include "eval/protocol/interval_writer.h"
+#include "eval/protocol/metrics_writer.h"
+#include "eval/protocol/perturb.h"
+#include "eval/runner/import_scores.h"
+#include "stats/random.h"
+
+namespace {
+
+using namespace pcid;
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// The window's role, family and rho for window k of n.
+struct Kind {
+  const char* role;
+  std::string family;
+  double rho;
+};
+Kind KindOf(std::size_t k, std::size_t n) {
+  if (k < n / 100) return {"calibration", "", 0.0};
+  if (k < 30 * n / 100) return {"nominal", "", 0.0};
+  static const double kRho[] = {0.5, 1.0, 2.0};
+  return {"perturbed", std::string(eval::FamilyName(eval::kAllFamilies[k % 6])), kRho[(k / 6) % 3]};
+}
+
+// A complete run of n scored windows with d_rms, as the protocol would have written it.
+std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, const eval::Config& config) {
+  db::RunInfo info;
+  info.protocol = config.protocol.name;
+  info.seed = static_cast<std::int64_t>(config.seed);
+  info.config = eval::ToToml(config);
+  info.data_source = "synthetic";
+  const std::int64_t run = db::BeginRun(store.db(), info);
+  constexpr std::int64_t kEpisodes = 2000;
+  stats::Rng rng(11);
+  db::Transaction tx(store.db());
+  for (std::int64_t e = 0; e < kEpisodes; ++e) store.InsertEpisode(run, e, "test", 200);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Kind kind = KindOf(k, n);
+    db::WindowRow w;
+    w.run_id = run;
+    w.role = kind.role;
+    w.episode = static_cast<std::int64_t>(rng.UniformInt(0, kEpisodes - 1));
+    if (!kind.family.empty()) {
+      w.family = kind.family;
+      w.rho = kind.rho;
+    }
+    w.states_json = "[[0, 0], [0, 0]]";
+    w.commands_json = "[[0, 0]]";
+    const double shift = kind.family.empty() ? 0.0 : kind.rho;
+    store.InsertScore(store.InsertWindow(w), "d_rms", rng.Normal() + shift);
+  }
+  db::ChannelRow c;
+  c.channel = "d_rms";
+  c.kind = "score";
+  c.label = "d_rms";
+  store.InsertChannel(run, c);
+  tx.Commit();
+  db::FinishRun(store.db(), run, true);
+  return run;
+}
+
+// d_rms's metrics and intervals computed again, as the run computes them, in seconds.
+double BuiltInEvaluation(db::ResultsStore& store, std::int64_t run, const eval::Config& config) {
+  const Clock::time_point t = Clock::now();
+  db::Transaction tx(store.db());
+  eval::WriteMetrics(store, run, {"d_rms"});
+  eval::IntervalWriterOptions iw;
+  iw.replicates = config.intervals.replicates;
+  iw.level = config.intervals.level;
+  iw.seed = stats::DeriveSeed(config.seed, {stats::Tag("bootstrap")});
+  iw.num_threads = config.num_threads;
+  iw.only = {"d_rms"};
+  eval::WriteIntervals(store, run, iw);
+  tx.Commit();
+  return Since(t);
+}
+
+// d_rms plus noise for every scored window, as CSV and as .npz.
+void WriteScoreFiles(db::Database& db, std::int64_t run, const std::string& dir) {
+  const std::vector<std::int64_t> ids = db::ScoredWindowIds(db, run);
+  stats::Rng rng(12);
+  std::vector<double> scores(ids.size());
+  std::FILE* csv = std::fopen((dir + "/scores.csv").c_str(), "w");
+  std::fprintf(csv, "window_id,score\n");
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    scores[i] = rng.Normal();
+    std::fprintf(csv, "%lld,%.17g\n", static_cast<long long>(ids[i]), scores[i]);
+  }
+  std::fclose(csv);
+  db::NpzWriter npz(dir + "/scores.npz");
+  npz.Add("window_id", {ids.size()}, ids);
+  npz.Add("score", {scores.size()}, scores);
+  npz.Close();
+}
+
+void Report(const char* what, const eval::ImportResult& r, double total) {
+  std::printf("%-8s %9zu %10.2f %10.2f %12.2f %10.2f %10.2f\n", what, r.windows, r.seconds_read,
+              r.seconds_store, r.seconds_read + r.seconds_store, r.seconds_metrics, total);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::size_t n = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 1000000;
+  eval::Config config = eval::DefaultConfig();
+  config.intervals.replicates = argc > 2 ? std::atoll(argv[2]) : 200;
+  const std::string dir = argc > 3 ? argv[3]
+                                   : (std::filesystem::temp_directory_path() /
+                                      ("pcid-import-bench-" + std::to_string(::getpid())))
+                                         .string();
+  std::filesystem::create_directories(dir);
+  const std::string base = dir + "/base.sqlite";
+  std::filesystem::remove(base);
+  Clock::time_point t = Clock::now();
+  std::int64_t run = 0;
+  {
+    db::ResultsStore store(base);
+    run = WriteSyntheticRun(store, n, config);
+    std::fprintf(stderr, "wrote a run of %zu scored windows in %.1f s (%s)\n", n, Since(t),
+                 base.c_str());
+    WriteScoreFiles(store.db(), run, dir);
+    std::printf("windows %zu, replicates %lld, threads %d\n", n,
+                static_cast<long long>(config.intervals.replicates), config.num_threads);
+    std::printf("built-in d_rms: metrics + intervals %.2f s\n",
+                BuiltInEvaluation(store, run, config));
+  }
+  std::printf("%-8s %9s %10s %10s %12s %10s %10s\n", "import", "scores", "read+check", "store",
+              "import (s)", "evaluate", "total");
+  for (const char* format : {"csv", "npz"}) {
+    const std::string db = dir + "/" + format + ".sqlite";
+    std::filesystem::copy_file(base, db, std::filesystem::copy_options::overwrite_existing);
+    eval::ImportOptions o;
+    o.db = db;
+    o.run_id = run;
+    o.channel = std::string("mine_") + format;
+    o.file = dir + "/scores." + format;
+    std::ostream quiet(nullptr);
+    t = Clock::now();
+    const eval::ImportResult r = eval::ImportScores(o, quiet);
+    Report(format, r, Since(t));
+  }
+  if (argc <= 3) std::filesystem::remove_all(dir);
+  return 0;
+}

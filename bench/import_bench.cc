@@ -1,13 +1,16 @@
 // Importing a monitor's scores at scale: a run of N scored windows (default 10^6) is written
 // directly into a fresh database -- 1 % calibration windows, 29 % nominal and 70 % perturbed
-// windows over six families x three rho levels, clustered in 2,000 test episodes, with the
-// built-in channel d_rms -- and then:
+// windows over six families x three rho levels, clustered in 200 test episodes (the real PushT
+// replay has 206 episodes in all), with the built-in channel d_rms -- and then:
 //   built-in    d_rms's metrics and intervals computed again (WriteMetrics + WriteIntervals for
 //               d_rms alone), the time pcid spends on one of its own channels;
-//   csv, npz    `pcid import-scores` of N scores as CSV and as NumPy .npz: reading and checking
-//               the file, storing the scores, and evaluating the channel (tau, metrics, intervals
-//               and the paired difference with d_rms).
-// The bootstrap's cost grows with its replicates; both evaluations use the same number.
+//   csv         `pcid import-scores` of N scores as CSV: reading and checking the file, storing
+//               the scores, and evaluating the channel (tau, metrics, intervals and the paired
+//               difference d_rms - it, which every import computes against each score channel);
+//   npz         the same as NumPy .npz, into a copy whose catalogue lists no score channel, so
+//               that its evaluation is the built-in's work alone (no paired difference).
+// The bootstrap's cost grows with its replicates, and the BCa jackknife's with the episodes
+// times the rows (it leaves out one episode at a time); every evaluation uses the same numbers.
 // Usage: import_bench [windows=1000000] [replicates=200] [dir=a new temporary directory]
 #include <unistd.h>
 
@@ -61,7 +64,7 @@ std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, const eva
   info.config = eval::ToToml(config);
   info.data_source = "synthetic";
   const std::int64_t run = db::BeginRun(store.db(), info);
-  constexpr std::int64_t kEpisodes = 2000;
+  constexpr std::int64_t kEpisodes = 200;
   stats::Rng rng(11);
   db::Transaction tx(store.db());
   for (std::int64_t e = 0; e < kEpisodes; ++e) store.InsertEpisode(run, e, "test", 200);
@@ -160,6 +163,7 @@ int main(int argc, char** argv) {
   for (const char* format : {"csv", "npz"}) {
     const std::string db = dir + "/" + format + ".sqlite";
     std::filesystem::copy_file(base, db, std::filesystem::copy_options::overwrite_existing);
+    if (std::string(format) == "npz") db::Database(db).Exec("DELETE FROM channels");
     eval::ImportOptions o;
     o.db = db;
     o.run_id = run;

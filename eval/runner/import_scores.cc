@@ -1,6 +1,7 @@
 #include "eval/runner/import_scores.h"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -9,6 +10,7 @@
 #include <map>
 #include <ostream>
 #include <sstream>
+#include <string_view>
 
 #include "db/npz.h"
 #include "db/proposals.h"
@@ -44,40 +46,51 @@ std::string ReadWhole(const std::string& path) {
   return s.str();
 }
 
-// The fields of one CSV line (no quoting: ids and numbers only).
-std::vector<std::string> Fields(const std::string& line) {
-  std::vector<std::string> out(1);
-  for (char c : line) {
-    if (c == ',') {
-      out.emplace_back();
-    } else {
-      out.back() += c;
-    }
-  }
-  for (std::string& f : out) {
-    while (!f.empty() && (f.back() == ' ' || f.back() == '\r')) f.pop_back();
-    while (!f.empty() && f.front() == ' ') f.erase(f.begin());
-  }
-  return out;
+// A CSV field without surrounding spaces (and a line's '\r').
+std::string_view Trim(std::string_view f) {
+  while (!f.empty() && (f.back() == ' ' || f.back() == '\r')) f.remove_suffix(1);
+  while (!f.empty() && f.front() == ' ') f.remove_prefix(1);
+  return f;
 }
 
-ScoreLine ParseLine(const std::string& text, std::size_t line, const std::string& path) {
-  const std::vector<std::string> f = Fields(text);
-  if (f.size() != 2) {
-    Refuse(path, line,
-           std::to_string(f.size()) + " fields where 2 (window_id,score) were expected");
+// The fields of one CSV line (no quoting: ids and numbers only).
+std::vector<std::string_view> Fields(std::string_view line) {
+  std::vector<std::string_view> out;
+  for (std::size_t begin = 0;;) {
+    const std::size_t comma = line.find(',', begin);
+    out.push_back(Trim(line.substr(begin, comma - begin)));
+    if (comma == std::string_view::npos) return out;
+    begin = comma + 1;
   }
+}
+
+// One "window_id,score" line, parsed with std::from_chars (no locale, no allocation).
+ScoreLine ParseLine(std::string_view text, std::size_t line, const std::string& path) {
+  const std::size_t comma = text.find(',');
+  const std::size_t fields =
+      1 + static_cast<std::size_t>(std::count(text.begin(), text.end(), ','));
+  if (fields != 2) {
+    Refuse(path, line, std::to_string(fields) + " fields where 2 (window_id,score) were expected");
+  }
+  const std::string_view id = Trim(text.substr(0, comma));
+  std::string_view value = Trim(text.substr(comma + 1));
   ScoreLine s;
   s.line = line;
-  char* end = nullptr;
-  errno = 0;
-  const long long id = std::strtoll(f[0].c_str(), &end, 10);
-  if (f[0].empty() || *end || errno)
-    Refuse(path, line, "window_id '" + f[0] + "' is not an integer");
-  s.window_id = id;
-  s.score = std::strtod(f[1].c_str(), &end);
-  if (f[1].empty() || *end) Refuse(path, line, "score '" + f[1] + "' is not a number");
-  if (!std::isfinite(s.score)) Refuse(path, line, "score '" + f[1] + "' is not finite");
+  const auto [id_end, id_error] = std::from_chars(id.data(), id.data() + id.size(), s.window_id);
+  if (id.empty() || id_error != std::errc() || id_end != id.data() + id.size()) {
+    Refuse(path, line, "window_id '" + std::string(id) + "' is not an integer");
+  }
+  const std::string shown(value);
+  if (!value.empty() && value.front() == '+') value.remove_prefix(1);
+  const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), s.score);
+  const bool out_of_range = error == std::errc::result_out_of_range;
+  if (value.empty() || (error != std::errc() && !out_of_range) ||
+      end != value.data() + value.size()) {
+    Refuse(path, line, "score '" + shown + "' is not a number");
+  }
+  if (out_of_range || !std::isfinite(s.score)) {
+    Refuse(path, line, "score '" + shown + "' is not finite");
+  }
   return s;
 }
 
@@ -111,6 +124,30 @@ bool IsZip(const std::string& text) { return text.rfind("PK\x03\x04", 0) == 0; }
 std::vector<ScoreLine> ParseScoreText(const std::string& text, const std::string& path) {
   return IsZip(text) ? ParseScoreNpz(text, path) : ParseScoreCsv(text, path);
 }
+
+// The connection set up for a bulk insert while it lives (outside a transaction, as SQLite
+// requires): foreign-key checks off -- an import's window ids were all matched to the run's
+// scored windows, and checking each insert's reference again costs a third of the insert -- and
+// a page cache of 256 MiB, since a new channel's rows land between the existing channels' rows
+// of every window (the scores table is keyed by window, then channel).
+class BulkInsertScope {
+ public:
+  explicit BulkInsertScope(db::Database& d) : d_(d) {
+    d_.Exec("PRAGMA foreign_keys=OFF; PRAGMA cache_size=-262144");
+  }
+  ~BulkInsertScope() {
+    try {
+      d_.Exec("PRAGMA foreign_keys=ON; PRAGMA cache_size=-2000");
+    } catch (const std::exception&) {
+      // The connection is closed by its owner right after a failed import.
+    }
+  }
+  BulkInsertScope(const BulkInsertScope&) = delete;
+  BulkInsertScope& operator=(const BulkInsertScope&) = delete;
+
+ private:
+  db::Database& d_;
+};
 
 // The run an import goes into: the latest complete one for 0; it must be complete.
 db::RunRow ResolveCompleteRun(db::Database& db, std::int64_t run_id) {
@@ -257,8 +294,14 @@ void ScoreFunctionChannels(db::ResultsStore& store, std::int64_t run_id, const C
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = proposals.rows[i].window_id;
   for (const FunctionChannel& f : channels) {
     const Clock::time_point start = Clock::now();
-    const ChannelScores c{f.name, f.direction, f.description, f.source, "",
+    const ChannelScores c{f.name,
+                          f.direction,
+                          f.description,
+                          f.source,
+                          "",
+                          ids,
                           CallFunction(f, proposals, ids, batch_size)};
+    const BulkInsertScope unchecked(store.db());
     db::Transaction tx(store.db());
     AddChannel(store, run_id, config, c);
     tx.Commit();
@@ -326,15 +369,18 @@ std::vector<ScoreLine> ParseScoreNpz(const std::string& bytes, const std::string
 
 std::vector<ScoreLine> ParseScoreCsv(const std::string& text, const std::string& path) {
   if (text.empty()) Refuse(path, 0, "empty file (expected the header window_id,score)");
-  std::istringstream in(text);
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = Fields(line);
-  if (header != std::vector<std::string>{"window_id", "score"}) {
-    Refuse(path, 1, "header '" + line + "' is not window_id,score");
+  const std::string_view all(text);
+  std::size_t begin = std::min(all.find('\n'), all.size());
+  const std::string_view header = all.substr(0, begin);
+  if (Fields(header) != std::vector<std::string_view>{"window_id", "score"}) {
+    Refuse(path, 1, "header '" + std::string(Trim(header)) + "' is not window_id,score");
   }
   std::vector<ScoreLine> out;
-  for (std::size_t n = 2; std::getline(in, line); ++n) {
+  out.reserve(static_cast<std::size_t>(std::count(all.begin(), all.end(), '\n')));
+  for (std::size_t n = 2; begin < all.size(); ++n) {
+    const std::size_t end = std::min(all.find('\n', begin + 1), all.size());
+    const std::string_view line = all.substr(begin + 1, end - begin - 1);
+    begin = end;
     if (line.empty() || line == "\r") continue;
     out.push_back(ParseLine(line, n, path));
   }
@@ -395,6 +441,7 @@ ImportResult ImportScores(const ImportOptions& o, std::ostream& log) {
   result.windows = scores.size();
   log << "pcid import-scores: " << scores.size() << " scores for run " << run.run_id
       << " checked in " << result.seconds_read << " s; evaluating channel " << o.channel << "\n";
+  const BulkInsertScope unchecked(store.db());
   db::Transaction tx(store.db());
   ChannelScores add;
   add.channel = o.channel;
@@ -402,6 +449,7 @@ ImportResult ImportScores(const ImportOptions& o, std::ostream& log) {
   add.description = o.description;
   add.source = std::filesystem::absolute(o.file).string();
   add.sha256 = result.sha256;
+  add.window_ids = scored;
   add.scores = std::move(scores);
   const AddedChannel added = AddChannel(store, run.run_id, config, add);
   const Clock::time_point commit = Clock::now();
@@ -428,14 +476,13 @@ AddedChannel AddChannel(db::ResultsStore& store, std::int64_t run_id, const Conf
                         const ChannelScores& c) {
   const Clock::time_point start = Clock::now();
   CheckName(store, run_id, c.channel);
-  const std::vector<std::int64_t> scored = db::ScoredWindowIds(store.db(), run_id);
-  if (scored.size() != c.scores.size()) {
+  if (c.window_ids.size() != c.scores.size()) {
     throw ImportError("channel " + c.channel + ": " + std::to_string(c.scores.size()) +
-                      " scores for the run's " + std::to_string(scored.size()) + " scored windows");
+                      " scores for " + std::to_string(c.window_ids.size()) + " windows");
   }
   const double sign = c.direction == Direction::kLower ? -1.0 : 1.0;
-  for (std::size_t i = 0; i < scored.size(); ++i) {
-    store.InsertScore(scored[i], c.channel, sign * c.scores[i]);
+  for (std::size_t i = 0; i < c.scores.size(); ++i) {
+    store.InsertScore(c.window_ids[i], c.channel, sign * c.scores[i]);
   }
   store.InsertChannel(run_id, CatalogueRow(store, c, run_id));
   AddedChannel out;

@@ -103,12 +103,15 @@ struct ChannelScores {
   std::string description;
   std::string source;  // the score file's absolute path, or "python:<module>.<qualname>"
   std::string sha256;  // the file's SHA-256; empty for a function
-  std::vector<double> scores;
+  std::vector<std::int64_t> window_ids;  // ScoredWindowIds of the run
+  std::vector<double> scores;            // scores[i] of window_ids[i]
 };
 
 // Stores the scores (negated for kLower), the catalogue row, tau, metrics, intervals and paired
-// differences of the channel, inside the caller's transaction. ImportError when the name clashes
-// with a channel of the run or the count is not the run's scored windows'.
+// differences of the channel, inside the caller's transaction. window_ids must be the run's
+// ScoredWindowIds (the callers have just read them; their references to windows are not checked
+// again, so a caller may turn SQLite's foreign-key checks off for speed). ImportError when the
+// name clashes with a channel of the run or the counts differ.
 struct AddedChannel {
   double tau = 0.0;
   double seconds_store = 0.0, seconds_metrics = 0.0;

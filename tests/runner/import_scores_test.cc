@@ -343,22 +343,15 @@ TEST_F(ImportScores, ABuiltInChannelReimportedIsBitForBitAndMalformedFilesChange
   ExpectNpzImports(FreshDb("npz"), *dir_);
 }
 
-// A monitor given as a function to the run: called on every scored proposal in data units,
-// calibration windows included, its values stored as returned and evaluated before the run is
-// complete; a throwing or NaN-returning function fails the run with its message.
-TEST(FunctionChannels, ScoreEveryProposalBeforeTheRunCompletesAndFailTheRunWhenTheyThrow) {
-  const std::string dir = testing::MakeTempDir("pcid-function-channels");
-  eval::Config c = eval::ParseConfig(testing::SmallRunConfig(""), "small run");
-  c.db = dir + "/f.sqlite";
-  std::vector<double> returned;
-  std::size_t calls = 0;
-  eval::ExtraChannels extra;
-  extra.batch_size = 100;
-  eval::FunctionChannel motion;
-  motion.name = "motion";
-  motion.source = "test:motion";
-  motion.score = [&](const eval::ProposalBatch& b) {
-    ++calls;
+// A function channel named `name` that scores each proposal by its summed absolute state steps
+// and records every call's batch size and scores.
+eval::FunctionChannel MotionChannel(const std::string& name, std::vector<std::size_t>& calls,
+                                    std::vector<double>& returned) {
+  eval::FunctionChannel f;
+  f.name = name;
+  f.source = "test:" + name;
+  f.score = [&calls, &returned](const eval::ProposalBatch& b) {
+    calls.push_back(b.n);
     std::vector<double> s(b.n, 0.0);
     const std::size_t per = (b.horizon + 1) * b.state_dim;
     for (std::size_t n = 0; n < b.n; ++n) {
@@ -369,13 +362,41 @@ TEST(FunctionChannels, ScoreEveryProposalBeforeTheRunCompletesAndFailTheRunWhenT
     returned.insert(returned.end(), s.begin(), s.end());
     return s;
   };
-  extra.channels.push_back(motion);
+  return f;
+}
+
+// The run with `f` as its one extra channel fails, and is marked failed with `expect` in its
+// error.
+void ExpectFailsTheRun(const eval::Config& c, const eval::FunctionChannel& f, const char* expect) {
+  eval::ExtraChannels one;
+  one.channels = {f};
+  std::ostringstream log;
+  EXPECT_THROW(eval::ExecuteRun(c, log, one), std::exception);
+  db::Database d(c.db);
+  const std::optional<db::RunRow> r = db::ReadRun(d, db::ListRuns(d).back().run_id);
+  EXPECT_EQ(r->status, "failed");
+  EXPECT_NE(r->error.find(expect), std::string::npos) << r->error;
+}
+
+// A monitor given as a function to the run: called on every scored proposal in data units,
+// calibration windows included, its values stored as returned and evaluated before the run is
+// complete; a throwing or NaN-returning function fails the run with its message.
+TEST(FunctionChannels, ScoreEveryProposalBeforeTheRunCompletesAndFailTheRunWhenTheyThrow) {
+  const std::string dir = testing::MakeTempDir("pcid-function-channels");
+  eval::Config c = eval::ParseConfig(testing::SmallRunConfig(""), "small run");
+  c.db = dir + "/f.sqlite";
+  std::vector<std::size_t> calls;
+  std::vector<double> returned;
+  eval::ExtraChannels extra;
+  extra.batch_size = 100;
+  extra.channels.push_back(MotionChannel("motion", calls, returned));
   std::ostringstream log;
   const std::int64_t run = eval::ExecuteRun(c, log, extra);
   db::ResultsStore store(c.db);
   const db::Proposals p = db::ReadProposals(store.db(), run);
   ASSERT_EQ(returned.size(), p.rows.size());
-  EXPECT_EQ(calls, (p.rows.size() + 99) / 100);
+  EXPECT_EQ(calls.size(), (p.rows.size() + 99) / 100);
+  EXPECT_EQ(calls.front(), 100u);
   EXPECT_EQ(ChannelValues(store.db(), run, "motion"), returned);
   EXPECT_EQ(db::ReadRun(store.db(), run)->status, "complete");
   EXPECT_TRUE(db::Param(store.db(), run, "tau_motion").has_value());
@@ -387,30 +408,19 @@ TEST(FunctionChannels, ScoreEveryProposalBeforeTheRunCompletesAndFailTheRunWhenT
     }
   }
 
-  eval::FunctionChannel broken = motion;
-  broken.name = "broken";
+  eval::FunctionChannel broken = extra.channels[0];
   broken.score = [](const eval::ProposalBatch&) -> std::vector<double> {
     throw std::runtime_error("the monitor fell over");
   };
-  eval::FunctionChannel nan = motion;
-  nan.name = "nan";
+  ExpectFailsTheRun(c, broken, "the monitor fell over");
+  eval::FunctionChannel nan = extra.channels[0];
   nan.score = [](const eval::ProposalBatch& b) {
     std::vector<double> s(b.n, 1.0);
     s.back() = std::nan("");
     return s;
   };
-  for (const auto& [f, expect] :
-       {std::pair{broken, "the monitor fell over"}, std::pair{nan, "not finite"}}) {
-    eval::ExtraChannels one;
-    one.channels = {f};
-    EXPECT_THROW(eval::ExecuteRun(c, log, one), std::exception);
-    const std::int64_t last = db::ListRuns(store.db()).back().run_id;
-    const std::optional<db::RunRow> r = db::ReadRun(store.db(), last);
-    EXPECT_EQ(r->status, "failed");
-    EXPECT_NE(r->error.find(expect), std::string::npos) << r->error;
-  }
-  eval::ExtraChannels clash;
-  clash.channels = {motion};
+  ExpectFailsTheRun(c, nan, "not finite");
+  eval::ExtraChannels clash = extra;
   clash.channels[0].name = "d_rms";
   EXPECT_THROW(eval::ExecuteRun(c, log, clash), eval::ImportError);
 }

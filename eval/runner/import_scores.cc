@@ -175,8 +175,12 @@ void CheckName(db::ResultsStore& store, std::int64_t run_id, const std::string& 
                         std::to_string(run_id) + " already has");
     }
   }
-  const std::vector<std::string> scored = store.Channels(run_id);
-  if (std::find(scored.begin(), scored.end(), name) != scored.end()) {
+  // One probe of the channel index, not a scan of the run's scores.
+  db::Statement st = store.db().Prepare(
+      "SELECT 1 FROM scores s JOIN windows w USING (window_id) WHERE s.channel = ? AND "
+      "w.run_id = ? LIMIT 1");
+  st.Bind(1, name).Bind(2, run_id);
+  if (st.Step()) {
     throw ImportError("channel name '" + name + "' clashes with scores run " +
                       std::to_string(run_id) + " already has");
   }
@@ -289,6 +293,7 @@ void ScoreFunctionChannels(db::ResultsStore& store, std::int64_t run_id, const C
                            std::ostream& log) {
   if (channels.empty()) return;
   if (batch_size == 0) throw std::invalid_argument("channel batch size: must be at least 1");
+  for (const FunctionChannel& f : channels) CheckName(store, run_id, f.name);
   const db::Proposals proposals = db::ReadProposals(store.db(), run_id);
   std::vector<std::int64_t> ids(proposals.rows.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = proposals.rows[i].window_id;
@@ -475,7 +480,6 @@ void CheckChannelName(const std::string& name) {
 AddedChannel AddChannel(db::ResultsStore& store, std::int64_t run_id, const Config& config,
                         const ChannelScores& c) {
   const Clock::time_point start = Clock::now();
-  CheckName(store, run_id, c.channel);
   if (c.window_ids.size() != c.scores.size()) {
     throw ImportError("channel " + c.channel + ": " + std::to_string(c.scores.size()) +
                       " scores for " + std::to_string(c.window_ids.size()) + " windows");

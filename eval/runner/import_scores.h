@@ -110,8 +110,9 @@ struct ChannelScores {
 // Stores the scores (negated for kLower), the catalogue row, tau, metrics, intervals and paired
 // differences of the channel, inside the caller's transaction. window_ids must be the run's
 // ScoredWindowIds (the callers have just read them; their references to windows are not checked
-// again, so a caller may turn SQLite's foreign-key checks off for speed). ImportError when the
-// name clashes with a channel of the run or the counts differ.
+// again, so a caller may turn SQLite's foreign-key checks off for speed), and the name checked
+// against the run's channels first, as ImportScores and ScoreFunctionChannels do (a clash left
+// unchecked fails on the scores table's key). ImportError when the counts differ.
 struct AddedChannel {
   double tau = 0.0;
   double seconds_store = 0.0, seconds_metrics = 0.0;

@@ -12,7 +12,13 @@ if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3
       CACHE FILEPATH "Python interpreter the pcid module is built for (needs numpy and pandas)")
 endif()
-find_package(Python3 COMPONENTS Interpreter Development.Module NumPy REQUIRED)
+# A pip build (SKBUILD, scikit-build-core) runs in an isolated environment without NumPy; the
+# extension needs only pybind11's NumPy support at build time, NumPy at run time.
+if(SKBUILD)
+  find_package(Python3 COMPONENTS Interpreter Development.Module REQUIRED)
+else()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy REQUIRED)
+endif()
 # Debian's pybind11-dev: /usr/lib/cmake/pybind11 (uses the Python3 found above).
 find_package(pybind11 CONFIG REQUIRED)
 message(STATUS "pcid Python module: ${Python3_EXECUTABLE} (Python ${Python3_VERSION}, NumPy "
@@ -31,14 +37,21 @@ target_link_libraries(_pcid PRIVATE pcid_runner pcid_physics tomlplusplus::tomlp
 set_target_properties(_pcid PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PCID_PYTHON_PACKAGE_DIR})
 
 # The package's Python part beside the extension; CMake re-copies it when the source changes.
-foreach(file __init__.py physics.py)
+foreach(file __init__.py physics.py gym_env.py)
   configure_file(pcid/${file} ${PCID_PYTHON_PACKAGE_DIR}/${file} COPYONLY)
 endforeach()
 
-set(PCID_PYTHON_INSTALL_DIR "lib/python3/dist-packages"
-    CACHE STRING "Where `cmake --install` puts the pcid package (relative: under the prefix)")
+if(SKBUILD)
+  # pip install .: the wheel's platlib is the install prefix; the pcid command goes to the
+  # environment's bin/ (scripts).
+  set(PCID_PYTHON_INSTALL_DIR ".")
+  install(TARGETS pcid RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+else()
+  set(PCID_PYTHON_INSTALL_DIR "lib/python3/dist-packages"
+      CACHE STRING "Where `cmake --install` puts the pcid package (relative: under the prefix)")
+endif()
 install(TARGETS _pcid LIBRARY DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
-install(FILES pcid/__init__.py pcid/physics.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
+install(FILES pcid/__init__.py pcid/physics.py pcid/gym_env.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
 
 if(PCID_BUILD_TESTS)
   # The tests live in tests/python (pytest's rootdir; conftest.py there holds the fixtures).

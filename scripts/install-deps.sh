@@ -8,8 +8,9 @@
 #                (tests/slurm; skipped without them)
 #   --fuzz       also clang-14 and libFuzzer, for bench/fuzz.sh (the corpus replays in the test
 #                suite need neither)
-#   --gym        also a virtual environment .venv-gym with gym-pusht from the package index, for
-#                the cross-check of pcid's PushT physics against gym-pusht (skipped without it)
+#   --gym        also a virtual environment .venv-gym with gym-pusht (and so gymnasium) from the
+#                package index, for the cross-check of pcid's PushT physics against gym-pusht and
+#                the test of gymnasium.make("pcid/PushT-v0") (both skipped without it)
 set -euo pipefail
 
 packages=(
@@ -18,7 +19,7 @@ packages=(
   libsqlite3-dev sqlite3 zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
   libblosc-dev nlohmann-json3-dev libtomlplusplus-dev libhdf5-dev hdf5-tools libchipmunk-dev
   python3-dev python3-pybind11 pybind11-dev python3-numpy python3-pandas python3-pytest
-  python3-sklearn
+  python3-sklearn python3-venv
   chromium
 )
 
@@ -26,10 +27,7 @@ gym=0
 for arg in "$@"; do
   case "$arg" in
     --slurm) packages+=(slurm-wlm munge) ;;
-    --gym)
-      packages+=(python3-venv)
-      gym=1
-      ;;
+    --gym) gym=1 ;;
     --fuzz) packages+=(clang-14 libclang-rt-14-dev llvm-14) ;;
     -h | --help)
       sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'

@@ -33,6 +33,8 @@ simulate           episodes of the embedded PushT pusher simulator, as arrays
 catalogue          the channel catalogue (definitions, equations, what each channel supports)
 Results            the results database as pandas DataFrames
 PushTEnv           PushT's rigid-body physics (Chipmunk2D) with gymnasium's reset/step API
+GYM_ENV_ID         "pcid/PushT-v0": ``gymnasium.make(pcid.GYM_ENV_ID)`` where gymnasium is
+                   installed (pcid.gym_env.PushTGymEnv, gym-pusht's spaces and render mode)
 reset_state        the state the reference PushT's reset draws for a seed
 DIAGNOSTIC_VECTOR  the channel names of the diagnostic vector g, in the paper's order
 ProposalShape      the namedtuple of ``Monitor.shape``
@@ -62,8 +64,27 @@ from .physics import PushTEnv, reset_state
 
 __version__ = code_version.split("+", 1)[0]
 
+GYM_ENV_ID = "pcid/PushT-v0"
+
+
+def _register_gymnasium() -> None:
+    """Registers pcid/PushT-v0 (pcid.gym_env.PushTGymEnv) with gymnasium, where it is installed."""
+    import importlib.util
+
+    if importlib.util.find_spec("gymnasium") is None:
+        return
+    import gymnasium
+
+    if GYM_ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=GYM_ENV_ID, entry_point="pcid.gym_env:PushTGymEnv",
+                           max_episode_steps=300)
+
+
+_register_gymnasium()
+
 __all__ = [
     "DIAGNOSTIC_VECTOR",
+    "GYM_ENV_ID",
     "Monitor",
     "ProposalShape",
     "PushTEnv",

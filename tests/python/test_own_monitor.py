@@ -42,12 +42,17 @@ def test_export_matches_results_proposals(cli, small_run, tmp_path):
         pcid.Results(small_run["db"]).proposals(9999)
 
 
-def test_imported_metrics_equal_scikit_learn(cli, small_run, tmp_path):
+def _copied_run(small_run, tmp_path):
+    """A copy of the small run's database to import into: (db, run_id, proposal arrays)."""
     db = tmp_path / "copy.sqlite"
     shutil.copy(small_run["db"], db)
-    run_id = small_run["run_id"]
     with pcid.Results(db) as results:
-        arrays, frame = results.proposals(run_id)
+        arrays, _ = results.proposals(small_run["run_id"])
+    return db, small_run["run_id"], arrays
+
+
+def test_imported_metrics_equal_scikit_learn(cli, small_run, tmp_path):
+    db, run_id, arrays = _copied_run(small_run, tmp_path)
     rng = np.random.default_rng(7)
     # A score that sees the proposal, rounded so that ties occur.
     motion = np.abs(np.diff(arrays["states"], axis=1)).sum(axis=(1, 2))
@@ -75,11 +80,7 @@ def test_imported_metrics_equal_scikit_learn(cli, small_run, tmp_path):
 
 
 def test_compressed_npz_of_other_dtypes_imports_as_csv_does(cli, small_run, tmp_path):
-    db = tmp_path / "copy.sqlite"
-    shutil.copy(small_run["db"], db)
-    run_id = small_run["run_id"]
-    with pcid.Results(db) as results:
-        arrays, _ = results.proposals(run_id)
+    db, run_id, arrays = _copied_run(small_run, tmp_path)
     motion = np.abs(np.diff(arrays["states"], axis=1)).sum(axis=(1, 2)).astype(np.float32)
     ids = arrays["window_id"].astype(np.int32)
     np.savez_compressed(tmp_path / "mine.npz", window_id=ids, score=motion)

@@ -27,6 +27,16 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
 
+# The LeRobot reader (eval/data/lerobot.cc) reads Parquet with the Arrow C++ libraries that the
+# pyarrow wheel ships (headers under pyarrow/include, libarrow.so.<N> and libparquet.so.<N>
+# beside them); Debian 12 has no Arrow package. PCID_ARROW=AUTO looks for pyarrow in the
+# interpreter PCID_PYARROW_PYTHON, by default .venv-lerobot/bin/python (scripts/install-deps.sh
+# --lerobot makes it) or else python3; ON requires it, OFF builds without it (a LeRobot path then
+# fails with a message saying how to get the reader).
+set(PCID_ARROW AUTO CACHE STRING "Build the LeRobot (Parquet) reader against pyarrow: AUTO, ON or OFF")
+set_property(CACHE PCID_ARROW PROPERTY STRINGS AUTO ON OFF)
+include(cmake/pyarrow.cmake)
+
 # The code version recorded in every run row: `git describe` of the source tree when configured.
 execute_process(
   COMMAND git describe --always --dirty --tags

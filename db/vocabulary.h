@@ -141,6 +141,8 @@ inline constexpr std::string_view kStateMeanPrefix = "z_mean_";
 inline constexpr std::string_view kStateStdPrefix = "z_std_";
 inline constexpr std::string_view kCommandMeanPrefix = "a_mean_";  // + command coordinate
 inline constexpr std::string_view kCommandStdPrefix = "a_std_";
+// Text: the data set's picture features (video, image) that pcid did not read, when it has some.
+inline constexpr std::string_view kPicturesNotRead = "data_pictures_not_read";
 // Text: why the plant channels are off for a run, when they are.
 inline constexpr std::string_view kPlantOffReason = "plant_off_reason";
 // rollout_rmse_mean_<predictor>_<group> (and _std_), one predictor's rollout RMSE on one group.

@@ -37,7 +37,7 @@ target_link_libraries(_pcid PRIVATE pcid_runner pcid_physics tomlplusplus::tomlp
 set_target_properties(_pcid PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PCID_PYTHON_PACKAGE_DIR})
 
 # The package's Python part beside the extension; CMake re-copies it when the source changes.
-foreach(file __init__.py physics.py gym_env.py)
+foreach(file __init__.py physics.py gym_env.py lerobot.py)
   configure_file(pcid/${file} ${PCID_PYTHON_PACKAGE_DIR}/${file} COPYONLY)
 endforeach()
 
@@ -51,12 +51,20 @@ else()
       CACHE STRING "Where `cmake --install` puts the pcid package (relative: under the prefix)")
 endif()
 install(TARGETS _pcid LIBRARY DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
-install(FILES pcid/__init__.py pcid/physics.py pcid/gym_env.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
+install(FILES pcid/__init__.py pcid/physics.py pcid/gym_env.py pcid/lerobot.py DESTINATION ${PCID_PYTHON_INSTALL_DIR}/pcid)
 
 if(PCID_BUILD_TESTS)
   # The tests live in tests/python (pytest's rootdir; conftest.py there holds the fixtures).
+  # They run in .venv-lerobot where scripts/install-deps.sh --lerobot made it (this interpreter's
+  # packages plus pyarrow, for tests/python/test_lerobot.py), else in the module's interpreter.
+  if(EXISTS ${PROJECT_SOURCE_DIR}/.venv-lerobot/bin/python)
+    set(_pytest_python ${PROJECT_SOURCE_DIR}/.venv-lerobot/bin/python)
+  else()
+    set(_pytest_python ${Python3_EXECUTABLE})
+  endif()
+  set(PCID_PYTEST_PYTHON ${_pytest_python} CACHE FILEPATH "The interpreter that runs tests/python")
   add_test(NAME python_tests
-           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+           COMMAND ${PCID_PYTEST_PYTHON} -m pytest -q -p no:cacheprovider
                    --rootdir=${PROJECT_SOURCE_DIR}/tests/python ${PROJECT_SOURCE_DIR}/tests/python)
   # The tests import the package from the build tree, compare against the pcid binary and read
   # tests/fixtures/regression.toml from the source tree.

@@ -1,5 +1,6 @@
 #include "python/run_binding.h"
 
+#include <pybind11/stl.h>
 #include <signal.h>
 #include <toml++/toml.h>
 
@@ -9,14 +10,18 @@
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <type_traits>
 #include <utility>
 
 #include "eval/config/config.h"
+#include "eval/data/lerobot.h"
+#include "eval/data/simulator.h"
 #include "eval/protocol/interrupt.h"
 #include "eval/runner/run_lifecycle.h"
+#include "python/arrays.h"
 #include "python/errors.h"
 
 namespace pcid::python {
@@ -324,6 +329,32 @@ std::string ConfigText(py::handle config, py::handle data, py::handle db, py::ha
       [&] { return pe::ToToml(MakeConfig(config, data, db, seed, protocol, overrides)); });
 }
 
+// The episodes of the data the arguments name, as a run reads them (or with another minimum
+// length).
+py::list LoadData(py::handle config, py::handle data, py::handle overrides,
+                  std::optional<std::int64_t> min_frames) {
+  return Translate([&] {
+    pe::Config c = MakeConfig(config, data, py::none(), py::none(), py::none(), overrides);
+    pe::Dataset d;
+    if (min_frames && *min_frames < 2) ThrowValue("min_frames must be >= 2");
+    {
+      py::gil_scoped_release release;
+      if (!min_frames) {
+        d = pe::LoadRunData(c);
+      } else {
+        c.load.min_frames = *min_frames;
+        d = c.data.empty() ? pe::SimulateDataset(c.simulator, c.simulator_seed, c.load)
+                           : pe::LoadDataset(c.data, c.load);
+      }
+    }
+    py::list out;
+    for (const pe::Episode& e : d.episodes) {
+      out.append(py::make_tuple(e.id, ToArray(e.z), ToArray(e.a)));
+    }
+    return out;
+  });
+}
+
 constexpr const char* kRunDoc =
     R"doc(run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False, channels=None, channel_batch_size=4096) -> int
 
@@ -403,6 +434,18 @@ void BindRun(py::module_& m) {
 
 The effective configuration ``run`` would use with these arguments, as TOML (every key), without
 running anything. Raises what ``run`` raises for a bad config.)doc");
+  m.def("load_data", &LoadData, py::arg("config") = py::none(), py::arg("data") = py::none(),
+        py::arg("overrides") = py::none(), py::arg("min_frames") = py::none(),
+        R"doc(load_data(config=None, data=None, overrides=None, min_frames=None) -> list
+
+The episodes a run would read (the ``[data]`` keys of the config and overrides; the embedded
+simulator without data), before any split: a list of (episode_id, states, commands), states a
+float64 array of shape (frames, d_z) and commands (frames, d_a), in data units and dataset order.
+Episodes shorter than ``min_frames`` (default K + 1, as a run drops them) are left out; the
+``data.angle_columns`` are unwrapped.)doc");
+  m.def("have_lerobot_reader", &pe::HaveLeRobotReader,
+        "have_lerobot_reader() -> bool\n\nWhether this build reads LeRobot datasets in C++ "
+        "(built with Arrow, PCID_ARROW); without it pcid.lerobot reads them with pyarrow.");
   m.def(
       "default_config", [] { return std::string(pe::DefaultConfigText()); },
       "default_config() -> str\n\nThe built-in default configuration (configs/pusht.toml) as TOML "

@@ -486,6 +486,9 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
                   {"code version", f.run.code_version},
                   {"started", f.run.started_at},
                   {"finished", f.run.finished_at}};
+  if (const auto p = db::TextParam(db, f.run_id, std::string(db::param::kPicturesNotRead))) {
+    rep.run_info.push_back({"not read (pictures)", *p});
+  }
   rep.tables = {DetectionTable(db, f), SemanticsTable(f),  PairedTable(db, f),
                 RolloutTable(db, f),   FamilyTable(db, f), CellTable(db, f),
                 TriggerTable(db, f),   PlantTable(db, f),  AuditTable(db, f)};

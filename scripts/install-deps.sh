@@ -2,7 +2,7 @@
 # Installs pcid's build and test dependencies from Debian 12 packages. Idempotent: packages that are
 # already installed are left alone, and apt-get is only called when something is missing.
 #
-# Usage: scripts/install-deps.sh [--slurm] [--fuzz] [--gym]
+# Usage: scripts/install-deps.sh [--slurm] [--fuzz] [--gym] [--lerobot]
 #   (no option)  what the build and the README's test command need
 #   --slurm      also Slurm and munge, for the cluster path and its test against a local Slurm
 #                (tests/slurm; skipped without them)
@@ -11,6 +11,9 @@
 #   --gym        also a virtual environment .venv-gym with gym-pusht (and so gymnasium) from the
 #                package index, for the cross-check of pcid's PushT physics against gym-pusht and
 #                the test of gymnasium.make("pcid/PushT-v0") (both skipped without it)
+#   --lerobot    also a virtual environment .venv-lerobot (Debian's Python packages plus pyarrow
+#                from the package index): CMake builds pcid's LeRobot reader against the Arrow C++
+#                libraries that the pyarrow wheel ships, and the LeRobot tests run in it
 set -euo pipefail
 
 packages=(
@@ -24,17 +27,19 @@ packages=(
 )
 
 gym=0
+lerobot=0
 for arg in "$@"; do
   case "$arg" in
     --slurm) packages+=(slurm-wlm munge) ;;
     --gym) gym=1 ;;
+    --lerobot) lerobot=1 ;;
     --fuzz) packages+=(clang-14 libclang-rt-14-dev llvm-14) ;;
     -h | --help)
-      sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
+      sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
       exit 0
       ;;
     *)
-      echo "install-deps: unknown option '$arg' (have --slurm, --fuzz, --gym)" >&2
+      echo "install-deps: unknown option '$arg' (have --slurm, --fuzz, --gym, --lerobot)" >&2
       exit 2
       ;;
   esac
@@ -68,5 +73,20 @@ if [ "$gym" -eq 1 ]; then
     /usr/bin/python3 -m venv "$venv"
     "$venv/bin/pip" install -q --disable-pip-version-check "gym-pusht==0.1.8"
     echo "install-deps: gym-pusht installed in $venv"
+  fi
+fi
+
+# pyarrow, pinned: the LeRobot reader is compiled against this wheel's headers and libraries
+# (CMakeLists.txt, PCID_ARROW), and pyarrow 23 and later need NumPy 2 (Debian 12 has 1.24).
+# --system-site-packages keeps Debian's numpy and pandas, so the pcid module built for
+# /usr/bin/python3 imports in it.
+if [ "$lerobot" -eq 1 ]; then
+  venv="$(cd "$(dirname "$0")/.." && pwd)/.venv-lerobot"
+  if [ -x "$venv/bin/python" ] && "$venv/bin/python" -c "import pyarrow; assert pyarrow.__version__ == '22.0.0'" 2>/dev/null; then
+    echo "install-deps: pyarrow already in $venv"
+  else
+    /usr/bin/python3 -m venv --system-site-packages "$venv"
+    "$venv/bin/pip" install -q --disable-pip-version-check "pyarrow==22.0.0"
+    echo "install-deps: pyarrow installed in $venv"
   fi
 fi

@@ -245,6 +245,10 @@ void AddDataKeys(std::vector<Key>& keys) {
   PCID_KEY("data", "hdf5_state_keys", load.hdf5_state_keys);
   PCID_KEY("data", "hdf5_action_key", load.hdf5_action_key);
   PCID_KEY("data", "hdf5_action_columns", load.hdf5_action_columns);
+  PCID_KEY("data", "lerobot_state_features", load.lerobot_state_features);
+  PCID_KEY("data", "lerobot_state_columns", load.lerobot_state_columns);
+  PCID_KEY("data", "lerobot_action_feature", load.lerobot_action_feature);
+  PCID_KEY("data", "lerobot_action_columns", load.lerobot_action_columns);
   PCID_KEY("data", "angle_columns", load.angle_columns);
 }
 

@@ -5,6 +5,7 @@
 
 #include "eval/data/csv.h"
 #include "eval/data/hdf5.h"
+#include "eval/data/lerobot.h"
 #include "eval/data/zarr.h"
 
 namespace pcid::eval {
@@ -36,7 +37,33 @@ bool LoadOptions::IsValid(std::string* error) const {
   for (int c : angle_columns) {
     if (c < 0) return fail("data.angle_columns: column indices must be >= 0");
   }
+  if (lerobot_state_features.empty()) return fail("data.lerobot_state_features must not be empty");
+  if (lerobot_action_feature.empty()) return fail("data.lerobot_action_feature must not be empty");
+  for (const std::vector<int>* columns : {&lerobot_state_columns, &lerobot_action_columns}) {
+    for (int c : *columns) {
+      if (c < 0)
+        return fail(
+            "data.lerobot_state_columns and data.lerobot_action_columns: column "
+            "indices must be >= 0");
+    }
+  }
   return true;
+}
+
+std::vector<int> SelectColumns(const std::vector<int>& requested, std::int64_t available,
+                               const std::string& where, const char* what) {
+  if (requested.empty()) {
+    std::vector<int> all(static_cast<std::size_t>(available));
+    for (std::size_t c = 0; c < all.size(); ++c) all[c] = static_cast<int>(c);
+    return all;
+  }
+  for (int c : requested) {
+    if (c < 0 || c >= available) {
+      throw DataError(where + ": " + what + " column " + std::to_string(c) + " out of range (" +
+                      std::to_string(available) + " columns)");
+    }
+  }
+  return requested;
 }
 
 namespace {
@@ -105,13 +132,16 @@ Dataset LoadDataset(const std::string& path, const LoadOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw DataError(path + ": " + error);
   if (!fs::exists(path)) throw DataError(path + ": no such file or directory");
-  if (fs::is_directory(path)) return LoadZarrReplay(path, options);
+  if (fs::is_directory(path)) {
+    if (IsLeRobotDataset(path)) return LoadLeRobot(path, options);
+    return LoadZarrReplay(path, options);
+  }
   const std::string ext = fs::path(path).extension().string();
   if (ext == ".csv") return LoadCsv(path, options);
   if (ext == ".hdf5" || ext == ".h5") return LoadHdf5(path, options);
   throw DataError(path +
-                  ": unrecognised data path (need a .zarr directory, a .csv file, or an .hdf5 or "
-                  ".h5 file)");
+                  ": unrecognised data path (need a LeRobot dataset or .zarr directory, a .csv "
+                  "file, or an .hdf5 or .h5 file)");
 }
 
 }  // namespace pcid::eval

@@ -33,6 +33,7 @@ struct Dataset {
   std::int64_t frames_read = 0;   // frames read before dropping short episodes
   std::int64_t episodes_read = 0;
   std::int64_t episodes_dropped_short = 0;  // episodes with fewer than min_frames frames
+  std::string pictures_not_read;  // features left unread as pictures: "name (video), ..." or ""
 };
 
 // Thrown for any problem with input data; the message names the file (and, inside a container,
@@ -65,6 +66,14 @@ struct LoadOptions {
   std::string hdf5_action_key = "actions";
   std::vector<int> hdf5_action_columns = {};  // empty: every column
 
+  // LeRobot dataset, v2.1 or v3.0 layout (eval/data/lerobot.h). The state is the concatenation of
+  // the listed features' columns, of which lerobot_state_columns selects some (empty: all); the
+  // command is the action feature's columns, or those lerobot_action_columns selects.
+  std::vector<std::string> lerobot_state_features = {"observation.state"};
+  std::vector<int> lerobot_state_columns = {};
+  std::string lerobot_action_feature = "action";
+  std::vector<int> lerobot_action_columns = {};
+
   // State columns (indices into the selected state) that are angles in radians. Each is unwrapped
   // along its episode: frame t + 1 becomes frame t plus the recorded step taken modulo 2 pi into
   // [-pi, pi), so that forward differences, standardization and the predictors see a continuous
@@ -77,10 +86,16 @@ struct LoadOptions {
   bool operator==(const LoadOptions&) const = default;
 };
 
-// Loads a `.zarr` directory, a `.csv` file or an `.hdf5` / `.h5` file, chosen by the path.
+// Loads a LeRobot dataset directory (one with meta/info.json or data/chunk-*), a `.zarr`
+// directory, a `.csv` file or an `.hdf5` / `.h5` file, chosen by the path.
 // Truncates to max_frames, checks every value is finite, drops short episodes (counted), and
 // fingerprints what it read.
 Dataset LoadDataset(const std::string& path, const LoadOptions& options);
+
+// Shared by the loaders: the requested columns of `available` ones, or all of them when none is
+// requested; throws DataError "<where>: <what> column <c> out of range (<n> columns)".
+std::vector<int> SelectColumns(const std::vector<int>& requested, std::int64_t available,
+                               const std::string& where, const char* what);
 
 // Shared by the loaders: applies max_frames to already-split raw episodes (all with the same
 // dimensions), rejects non-finite values, unwraps the angle columns, drops short episodes. `where`

@@ -161,22 +161,6 @@ Trajectory Columns(const ZarrArray& arr, const std::vector<int>& columns, std::i
   return out;
 }
 
-std::vector<int> SelectColumns(const std::vector<int>& requested, std::int64_t available,
-                               const std::string& where, const char* what) {
-  if (requested.empty()) {
-    std::vector<int> all(static_cast<std::size_t>(available));
-    for (std::size_t c = 0; c < all.size(); ++c) all[c] = static_cast<int>(c);
-    return all;
-  }
-  for (int c : requested) {
-    if (c < 0 || c >= available) {
-      throw DataError(where + ": " + what + " column " + std::to_string(c) + " out of range (" +
-                      std::to_string(available) + " columns)");
-    }
-  }
-  return requested;
-}
-
 }  // namespace
 
 std::size_t ZarrMetadata::chunk_bytes() const {

@@ -89,6 +89,9 @@ void WritePrepared(const RunIo& io, const Dataset& data, const PreparedData& p,
   store.SetParam(run, "frames_read", static_cast<double>(data.frames_read));
   store.SetParam(run, "episodes_read", static_cast<double>(data.episodes_read));
   store.SetParam(run, "episodes_dropped_short", static_cast<double>(data.episodes_dropped_short));
+  if (!data.pictures_not_read.empty()) {
+    store.SetTextParam(run, std::string(db::param::kPicturesNotRead), data.pictures_not_read);
+  }
   store.SetParam(run, "episodes_train", static_cast<double>(p.train.size()));
   store.SetParam(run, "episodes_calibration", static_cast<double>(p.calibration.size()));
   store.SetParam(run, "episodes_test", static_cast<double>(p.test.size()));

@@ -62,11 +62,23 @@ void CheckExtraChannels(const ExtraChannels& extra) {
   }
 }
 
-void DescribeData(const Dataset& data, std::int64_t min_frames, std::ostream& log) {
+void DescribeData(const Dataset& data, std::int64_t min_frames, double seconds, std::ostream& log) {
+  char took[32];
+  std::snprintf(took, sizeof took, "%.3f", seconds);
   log << "  data: " << data.source << ": " << data.episodes.size() << " episodes kept, "
       << data.episodes_dropped_short << " dropped as shorter than " << min_frames << " frames, "
-      << data.frames_read << " frames read (d_z = " << data.state_dim
+      << data.frames_read << " frames read in " << took << " s (d_z = " << data.state_dim
       << ", d_a = " << data.command_dim << ")\n";
+  if (!data.pictures_not_read.empty())
+    log << "  data: not read: " << data.pictures_not_read << "\n";
+}
+
+// LoadRunData, and the wall time it took in `seconds`.
+Dataset TimedLoad(const Config& config, double& seconds) {
+  const auto start = std::chrono::steady_clock::now();
+  Dataset data = LoadRunData(config);
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return data;
 }
 
 }  // namespace
@@ -108,13 +120,14 @@ std::int64_t ExecuteRun(const Config& config, std::ostream& log, const ExtraChan
   log << "pcid: run " << run_id << " started (" << config.protocol.name << " protocol, seed "
       << config.seed << ", database " << config.db << ")\n";
   Dataset data;
+  double read_seconds = 0;
   try {
-    data = LoadRunData(config);
+    data = TimedLoad(config, read_seconds);
   } catch (const std::exception& e) {
     db::FinishRun(store.db(), run_id, false, e.what());
     throw;
   }
-  DescribeData(data, config.protocol.horizon + 1, log);
+  DescribeData(data, config.protocol.horizon + 1, read_seconds, log);
   db::SetRunData(store.db(), run_id, data.source, data.sha256);
   WriteAndFinish(config, data, store, run_id, log, extra);
   return run_id;
@@ -135,7 +148,8 @@ void ResumeRun(const std::string& db_path, std::int64_t run_id, std::ostream& lo
   }
   Config config = ParseConfig(run->config, db_path + ": run " + std::to_string(run_id) + " config");
   config.db = db_path;
-  const Dataset data = LoadRunData(config);
+  double read_seconds = 0;
+  const Dataset data = TimedLoad(config, read_seconds);
   if (data.sha256 != run->data_sha256) {
     throw std::runtime_error(db_path + ": run " + std::to_string(run_id) + " read data " +
                              run->data_source + " with SHA-256 " + run->data_sha256 +
@@ -144,7 +158,7 @@ void ResumeRun(const std::string& db_path, std::int64_t run_id, std::ostream& lo
   const std::set<std::string> done = db::Stages(store.db(), run_id);
   log << "pcid: resuming run " << run_id << " (" << done.size() << " of " << db::kStages.size()
       << " stages done, " << store.FittedModels(run_id).size() << " networks stored)\n";
-  DescribeData(data, config.protocol.horizon + 1, log);
+  DescribeData(data, config.protocol.horizon + 1, read_seconds, log);
   db::ReopenRun(store.db(), run_id);
   WriteAndFinish(config, data, store, run_id, log, ExtraChannels{});
 }

@@ -30,6 +30,10 @@ run                the evaluation protocol, as ``pcid run`` (returns the run id)
 config_text        the effective configuration ``run`` would use, as TOML
 default_config     the built-in default configuration (configs/pusht.toml), as TOML
 simulate           episodes of the embedded PushT pusher simulator, as arrays
+load_data          the episodes a run would read (any data format, or the simulator), as arrays
+lerobot            LeRobot datasets with pyarrow: ``load_episodes``, ``convert`` (zarr, CSV, HDF5
+                   to LeRobot v3.0 or v2.1); ``have_lerobot_reader()`` says whether the C++
+                   reader behind ``run(data=DIR)`` is built
 catalogue          the channel catalogue (definitions, equations, what each channel supports)
 Results            the results database as pandas DataFrames
 PushTEnv           PushT's rigid-body physics (Chipmunk2D) with gymnasium's reset/step API
@@ -57,6 +61,8 @@ from ._pcid import (
     code_version,
     config_text,
     default_config,
+    have_lerobot_reader,
+    load_data,
     run,
     simulate,
 )

@@ -63,14 +63,34 @@ from ._pcid import (
     default_config,
     have_lerobot_reader,
     load_data,
-    run,
     simulate,
 )
+from ._pcid import run as _run
 from .physics import PushTEnv, reset_state
 
 __version__ = code_version.split("+", 1)[0]
 
 GYM_ENV_ID = "pcid/PushT-v0"
+
+
+def run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False,
+        channels=None, channel_batch_size=4096) -> int:
+    if data is not None and not have_lerobot_reader():
+        from . import lerobot
+
+        if lerobot.is_dataset(data):  # read with pyarrow, run on its CSV (lerobot.csv_for_run)
+            db_overrides = dict(overrides or {})
+            if db is not None:
+                db_overrides["db"] = os.fspath(db)
+            data, overrides = lerobot.csv_for_run(data, config, db_overrides)
+    return _run(config, data, db, seed, protocol, overrides, quiet, channels, channel_batch_size)
+
+
+run.__doc__ = _run.__doc__ + """
+
+Where pcid was built without the C++ LeRobot reader (``have_lerobot_reader()`` is False), a
+LeRobot dataset given as ``data`` is read with pyarrow (``pcid.lerobot``) and run from the CSV
+file that ``pcid.lerobot.csv_for_run`` writes beside the database; the rows are the same."""
 
 
 def _register_gymnasium() -> None:

@@ -190,6 +190,52 @@ def load_episodes(
     return out
 
 
+def is_dataset(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is laid out as a LeRobot dataset (meta/info.json, or data/chunk-*), as the
+    C++ reader decides it."""
+    root = os.fspath(path)
+    if os.path.isfile(os.path.join(root, "meta", "info.json")):
+        return True
+    data = os.path.join(root, "data")
+    return os.path.isdir(data) and any(
+        d.startswith("chunk-") and os.path.isdir(os.path.join(data, d)) for d in os.listdir(data))
+
+
+def csv_for_run(data: str | os.PathLike[str], config=None, overrides=None) -> tuple[str, dict]:
+    """For a pcid built without the C++ reader: writes the LeRobot dataset's states and commands,
+    as the config's ``data.lerobot_*`` keys select them, as a CSV file beside the run's database
+    (``<db>.<dataset name>.csv``), and returns (csv path, overrides that make a run read it).
+    ``pcid.run`` does this by itself; the run records the CSV as its data."""
+    import tomllib
+
+    from . import config_text
+
+    c = tomllib.loads(config_text(config=config, overrides=overrides))
+    d = c["data"]
+    eps = load_episodes(data, d["lerobot_state_features"], d["lerobot_action_feature"])
+    zc = d["lerobot_state_columns"] or list(range(eps[0][1].shape[1]))
+    ac = d["lerobot_action_columns"] or list(range(eps[0][2].shape[1]))
+    import pandas as pd
+
+    columns = {"episode_index": np.concatenate([np.full(len(z), e) for e, z, _ in eps]),
+               "frame_index": np.concatenate([np.arange(len(z)) for _, z, _ in eps])}
+    z = np.vstack([z for _, z, _ in eps])
+    a = np.vstack([a for _, _, a in eps])
+    for k, col in enumerate(zc):
+        columns[f"state.{k}"] = z[:, col]
+    for k, col in enumerate(ac):
+        columns[f"action.{k}"] = a[:, col]
+    db = os.fspath(c["db"])
+    base = db[: -len(".sqlite")] if db.endswith(".sqlite") else db
+    path = f"{base}.{os.path.basename(os.path.normpath(os.fspath(data)))}.csv"
+    pd.DataFrame(columns).to_csv(path, index=False)  # floats as repr: they read back exactly
+    edits = dict(overrides or {})
+    edits.update({"data.csv_episode_column": "episode_index", "data.csv_frame_column": "frame_index",
+                  "data.csv_state_columns": [f"state.{k}" for k in range(len(zc))],
+                  "data.csv_action_columns": [f"action.{k}" for k in range(len(ac))]})
+    return path, edits
+
+
 def _float_type(m: np.ndarray) -> str:
     """float32 when every value survives the round trip (LeRobot's dtype), else float64."""
     return "float32" if np.array_equal(m.astype(np.float32).astype(np.float64), m) else "float64"

@@ -204,3 +204,15 @@ def test_convert_refuses_an_existing_directory_and_bad_versions(tmp_path):
         lerobot.convert(None, tmp_path)
     with pytest.raises(ValueError, match="version"):
         lerobot.convert(None, tmp_path / "x", version="v2.0")
+
+
+def test_python_run_without_the_cpp_reader_gives_the_same_rows(cli, replay_copies, tmp_path,
+                                                               monkeypatch):
+    _run(cli, ZARR, tmp_path / "zarr.sqlite")
+    monkeypatch.setattr(pcid, "have_lerobot_reader", lambda: False)
+    db = tmp_path / "py.sqlite"
+    run_id = pcid.run(config=REGRESSION_CONFIG, data=replay_copies["v3.0"], db=db, quiet=True)
+    assert run_id == 1
+    source = sqlite3.connect(db).execute("SELECT data_source FROM runs").fetchone()[0]
+    assert source.endswith("py.pusht_v3.0.csv")
+    assert _dump_sections(cli, db) == _dump_sections(cli, tmp_path / "zarr.sqlite")

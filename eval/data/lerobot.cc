@@ -86,10 +86,13 @@ std::string FormatTemplate(const std::string& text, const std::map<std::string, 
     std::string digits = std::to_string(it->second);
     if (colon != std::string::npos) {
       const std::string spec = field.substr(colon + 1);
-      if (spec.size() < 2 || spec.front() != '0' || spec.back() != 'd') {
-        throw DataError(where + ": data_path: unsupported format {" + field + "}");
+      const std::string width_text = spec.size() >= 2 ? spec.substr(1, spec.size() - 2) : "";
+      if (spec.size() < 3 || spec.front() != '0' || spec.back() != 'd' || width_text.size() > 2 ||
+          width_text.find_first_not_of("0123456789") != std::string::npos || it->second < 0) {
+        throw DataError(where + ": data_path: unsupported format {" + field +
+                        "} (need {name} or {name:0Nd} of a non-negative index)");
       }
-      const std::size_t width = std::stoul(spec.substr(1, spec.size() - 2));
+      const std::size_t width = std::stoul(width_text);
       if (digits.size() < width) digits.insert(0, width - digits.size(), '0');
     }
     out += digits;
@@ -177,9 +180,10 @@ std::vector<EpisodeMeta> ReadEpisodesJsonl(const fs::path& dir, const Info& info
   return out;
 }
 
-std::unique_ptr<parquet::arrow::FileReader> OpenParquet(const std::string& bytes,
+std::unique_ptr<parquet::arrow::FileReader> OpenParquet(std::string bytes,
                                                         const std::string& where) {
-  auto input = std::make_shared<arrow::io::BufferReader>(arrow::Buffer::FromString(bytes));
+  auto input =
+      std::make_shared<arrow::io::BufferReader>(arrow::Buffer::FromString(std::move(bytes)));
   auto reader = parquet::arrow::OpenFile(input, arrow::default_memory_pool());
   if (!reader.ok()) {
     throw DataError(where + ": not a readable Parquet file (" + reader.status().ToString() + ")");
@@ -193,9 +197,9 @@ struct Columns {
   std::int64_t rows = 0;
 };
 
-Columns ReadColumns(const std::string& bytes, const std::vector<std::string>& names,
+Columns ReadColumns(std::string bytes, const std::vector<std::string>& names,
                     const std::string& where) {
-  std::unique_ptr<parquet::arrow::FileReader> reader = OpenParquet(bytes, where);
+  std::unique_ptr<parquet::arrow::FileReader> reader = OpenParquet(std::move(bytes), where);
   std::shared_ptr<arrow::Schema> schema;
   if (const auto st = reader->GetSchema(&schema); !st.ok()) {
     throw DataError(where + ": unreadable schema (" + st.ToString() + ")");
@@ -249,6 +253,19 @@ void VectorColumn(const arrow::ChunkedArray& column, std::int64_t size, int firs
                   Eigen::MatrixXd& m, const std::string& where) {
   std::int64_t row = 0;
   for (const auto& chunk : column.chunks()) {
+    const bool scalar_double = chunk->type_id() == arrow::Type::DOUBLE;
+    if (size == 1 && (scalar_double || chunk->type_id() == arrow::Type::FLOAT)) {
+      // LeRobot stores a feature of shape [1] as a plain column.
+      if (chunk->null_count() > 0) throw DataError(where + ": null values");
+      for (std::int64_t i = 0; i < chunk->length(); ++i, ++row) {
+        if (scalar_double) {
+          CopyValues<arrow::DoubleArray>(*chunk, i, row, 1, first, m);
+        } else {
+          CopyValues<arrow::FloatArray>(*chunk, i, row, 1, first, m);
+        }
+      }
+      continue;
+    }
     const bool fixed = chunk->type_id() == arrow::Type::FIXED_SIZE_LIST;
     if (!fixed && chunk->type_id() != arrow::Type::LIST) {
       throw DataError(where + ": type " + chunk->type()->ToString() + " (need a list of floats)");
@@ -292,11 +309,11 @@ std::vector<EpisodeMeta> ReadEpisodesParquet(const fs::path& dir, const Info& in
   std::sort(files.begin(), files.end());
   std::vector<EpisodeMeta> out;
   for (const fs::path& p : files) {
-    const std::string bytes = ReadBytes(p);
+    std::string bytes = ReadBytes(p);
     hash.Update(bytes);
     const std::vector<std::string> names = {"episode_index", "length", "data/chunk_index",
                                             "data/file_index"};
-    const auto table = ReadColumns(bytes, names, p.string());
+    const auto table = ReadColumns(std::move(bytes), names, p.string());
     std::vector<std::vector<std::int64_t> > c;
     for (int k = 0; k < 4; ++k) {
       c.push_back(IntColumn(*table.columns[k], p.string() + ": " + names[k]));
@@ -342,11 +359,11 @@ struct FileRows {
   Eigen::MatrixXd state, action;
 };
 
-FileRows ReadDataFile(const std::string& bytes, const Selection& s, const std::string& where) {
+FileRows ReadDataFile(std::string bytes, const Selection& s, const std::string& where) {
   std::vector<std::string> names = {"episode_index", "frame_index"};
   names.insert(names.end(), s.state_features.begin(), s.state_features.end());
   names.push_back(s.action_feature);
-  const auto table = ReadColumns(bytes, names, where);
+  const auto table = ReadColumns(std::move(bytes), names, where);
   FileRows r;
   r.episode = IntColumn(*table.columns[0], where + ": episode_index");
   r.frame = IntColumn(*table.columns[1], where + ": frame_index");
@@ -372,10 +389,12 @@ std::string ColumnName(const Selection& s, bool state, Eigen::Index c) {
   return "?";
 }
 
-void CheckFinite(const FileRows& r, const Selection& s, const std::string& where) {
+// Checks the first `rows` rows (those within the frame budget, as the other readers check).
+void CheckFinite(const FileRows& r, const Selection& s, Eigen::Index rows,
+                 const std::string& where) {
   for (const bool state : {true, false}) {
     const Eigen::MatrixXd& m = state ? r.state : r.action;
-    for (Eigen::Index t = 0; t < m.rows(); ++t) {
+    for (Eigen::Index t = 0; t < std::min(rows, m.rows()); ++t) {
       for (Eigen::Index c = 0; c < m.cols(); ++c) {
         if (std::isfinite(m(t, c))) continue;
         throw DataError(where + ": " + ColumnName(s, state, c) + ": NaN or infinite value in " +
@@ -443,20 +462,27 @@ std::vector<Episode> ReadFrames(const fs::path& dir, const std::vector<EpisodeMe
                                 const Selection& s, const LoadOptions& o, Sha256& hash) {
   std::vector<std::string> order;
   std::map<std::string, std::map<std::int64_t, std::int64_t> > lengths;
+  std::set<std::int64_t> seen;
   for (const EpisodeMeta& e : episodes) {
+    if (!seen.insert(e.index).second) {
+      throw DataError(dir.string() + "/meta: episode_index " + std::to_string(e.index) +
+                      ": listed twice in the episode metadata");
+    }
     if (!lengths.count(e.file)) order.push_back(e.file);
     lengths[e.file][e.index] = e.length;
+    if (!fs::exists(dir / e.file)) {
+      throw DataError((dir / e.file).string() + ": no such file (listed by the metadata)");
+    }
   }
   std::map<std::int64_t, Episode> read;
   std::int64_t frames = 0;
   for (const std::string& file : order) {
     if (frames >= o.max_frames) break;
     const fs::path p = dir / file;
-    if (!fs::exists(p)) throw DataError(p.string() + ": no such file (listed by the metadata)");
-    const std::string bytes = ReadBytes(p);
+    std::string bytes = ReadBytes(p);
     hash.Update(bytes);
-    const FileRows rows = ReadDataFile(bytes, s, p.string());
-    CheckFinite(rows, s, p.string());
+    const FileRows rows = ReadDataFile(std::move(bytes), s, p.string());
+    CheckFinite(rows, s, o.max_frames - frames, p.string());
     SplitEpisodes(rows, lengths[file], s, p.string(), read);
     for (const auto& [e, n] : lengths[file]) {
       if (!read.count(e))

@@ -22,7 +22,10 @@
 // data.lerobot_action_columns). Features of dtype video or image are not read; the Dataset's
 // `source` names them.
 //
-// Only the first max_frames frames are read: data files past the budget are not opened. The
+// A feature of shape [1] may also be a plain float32/float64 column, as LeRobot writes it.
+//
+// Only the first max_frames frames are read: data files past the budget are not opened (but must
+// exist), and values past it are not checked, as in the other readers. The
 // fingerprint is the SHA-256 of info.json, the episode metadata and the data files read, in that
 // order.
 //
@@ -31,9 +34,9 @@
 // info.json or from a data file, or not a float32/float64 vector; a list whose length differs from
 // info.json's shape; missing or unreadable episode metadata; a data file that is missing, not
 // Parquet or truncated (Arrow's reason appended); a Parquet file under data/ that the episode
-// metadata does not list; an episode whose rows are not contiguous, whose frame_index does not run
-// 0, 1, ..., or whose row count differs from its metadata length; a NaN or infinite value (naming
-// the column, episode and frame); and a selected column out of range.
+// metadata does not list; an episode listed twice; an episode whose rows are not contiguous, whose
+// frame_index does not run 0, 1, ..., or whose row count differs from its metadata length; a NaN or
+// infinite value (naming the column, episode and frame); and a selected column out of range.
 #pragma once
 
 #include <string>

@@ -58,12 +58,32 @@ def _read_info(root: str) -> dict:
     for key in ("fps", "data_path", "features"):
         if key not in info:
             raise ValueError(f"{path}: no key {key!r}")
+    if not isinstance(info["fps"], (int, float)) or not info["fps"] > 0:
+        raise ValueError(f"{path}: fps must be > 0")
+    if not isinstance(info.get("chunks_size", CHUNKS_SIZE), int) or info.get("chunks_size",
+                                                                           CHUNKS_SIZE) < 1:
+        raise ValueError(f"{path}: chunks_size must be >= 1")
     return info
+
+
+def _read_table(path: str, columns: list[str]):
+    """The named columns of a Parquet file; ValueError naming the file otherwise."""
+    _, pq = _pyarrow()
+    try:
+        names = pq.read_schema(path).names
+    except Exception as e:  # pyarrow raises ArrowInvalid, OSError, ...
+        raise ValueError(f"{path}: not a readable Parquet file ({e})") from None
+    for c in columns:
+        if c not in names:
+            raise ValueError(f"{path}: no column {c!r}")
+    try:
+        return pq.read_table(path, columns=columns)
+    except Exception as e:
+        raise ValueError(f"{path}: not a readable Parquet file ({e})") from None
 
 
 def _episode_files(root: str, info: dict) -> list[tuple[int, int, str]]:
     """(episode_index, length, data file relative to root), in metadata order."""
-    _, pq = _pyarrow()
     out = []
     if info["codebase_version"] == "v3.0":
         meta = os.path.join(root, "meta", "episodes")
@@ -72,20 +92,25 @@ def _episode_files(root: str, info: dict) -> list[tuple[int, int, str]]:
         if not files:
             raise ValueError(f"{meta}: no episode metadata (*.parquet)")
         for path in files:
-            t = pq.read_table(path, columns=["episode_index", "length", "data/chunk_index",
-                                             "data/file_index"]).to_pydict()
+            t = _read_table(path, ["episode_index", "length", "data/chunk_index",
+                                   "data/file_index"]).to_pydict()
             for e, n, c, i in zip(t["episode_index"], t["length"], t["data/chunk_index"],
                                   t["data/file_index"]):
                 out.append((e, n, info["data_path"].format(chunk_index=c, file_index=i)))
         return out
     path = os.path.join(root, "meta", "episodes.jsonl")
     chunks = info.get("chunks_size", CHUNKS_SIZE)
+    if not os.path.isfile(path):
+        raise ValueError(f"{path}: no such file (v2.x episode metadata)")
     with open(path, encoding="utf-8") as f:
         for number, line in enumerate(f, 1):
             if not line.strip():
                 continue
-            j = json.loads(line)
-            if "episode_index" not in j or "length" not in j:
+            try:
+                j = json.loads(line)
+            except json.JSONDecodeError as e:
+                raise ValueError(f"{path}:{number}: not JSON ({e})") from None
+            if not isinstance(j, dict) or "episode_index" not in j or "length" not in j:
                 raise ValueError(f"{path}:{number}: need episode_index and length")
             e = j["episode_index"]
             out.append((e, j["length"], info["data_path"].format(
@@ -104,9 +129,13 @@ def _check_listed(root: str, listed: set[str]) -> None:
 
 
 def _vector(table, name: str, size: int, where: str) -> np.ndarray:
-    if name not in table.column_names:
-        raise ValueError(f"{where}: no column {name!r}")
+    pa, _ = _pyarrow()
     column = table.column(name).combine_chunks()
+    if size == 1 and pa.types.is_floating(column.type):  # a shape-[1] feature as a plain column
+        return column.to_numpy(zero_copy_only=False).astype(np.float64).reshape(-1, 1)
+    if not (pa.types.is_list(column.type) or pa.types.is_fixed_size_list(column.type)) or \
+            not pa.types.is_floating(column.type.value_type):
+        raise ValueError(f"{where}: {name}: type {column.type} (need a list of floats)")
     lengths = column.value_lengths().to_numpy(zero_copy_only=False)
     if np.any(lengths != size):
         row = int(np.flatnonzero(lengths != size)[0])
@@ -143,7 +172,6 @@ def load_episodes(
         wrong list size, non-contiguous episode, NaN or Inf, unlisted data file, ...; the
         message names the file and the column.
     """
-    _, pq = _pyarrow()
     root = os.fspath(path)
     info = _read_info(root)
     sizes = {}
@@ -156,28 +184,38 @@ def load_episodes(
                              f"{f.get('dtype')} (need float32 or float64)")
         sizes[name] = int(np.prod(f["shape"]))
     episodes = _episode_files(root, info)
+    indices = [e for e, _, _ in episodes]
+    if len(set(indices)) != len(indices):
+        e = next(e for e in indices if indices.count(e) > 1)
+        raise ValueError(f"{root}/meta: episode_index {e}: listed twice in the episode metadata")
     _check_listed(root, {file for _, _, file in episodes})
+    in_file: dict[str, set[int]] = {}
+    for e, _, file in episodes:
+        in_file.setdefault(file, set()).add(e)
     read: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for file in dict.fromkeys(file for _, _, file in episodes):
         where = os.path.join(root, file)
-        try:
-            table = pq.read_table(where, columns=["episode_index", "frame_index",
-                                                  *state_features, action_feature])
-        except Exception as e:  # pyarrow raises ArrowInvalid, OSError, ...
-            raise ValueError(f"{where}: not a readable Parquet file ({e})") from None
+        if not os.path.isfile(where):
+            raise ValueError(f"{where}: no such file (listed by the metadata)")
+        table = _read_table(where, ["episode_index", "frame_index", *state_features,
+                                    action_feature])
         ep = table.column("episode_index").to_numpy()
         frame = table.column("frame_index").to_numpy()
-        z = np.hstack([_vector(table, n, sizes[n], where) for n in state_features])
-        a = _vector(table, action_feature, sizes[action_feature], where)
-        for name, m in ((",".join(state_features), z), (action_feature, a)):
+        parts = {n: _vector(table, n, sizes[n], where) for n in (*state_features, action_feature)}
+        for name, m in parts.items():
             bad = ~np.isfinite(m).all(axis=1)
             if bad.any():
                 r = int(np.flatnonzero(bad)[0])
                 raise ValueError(f"{where}: {name}: NaN or infinite value in episode {ep[r]} at "
                                  f"frame {frame[r]}")
+        z = np.hstack([parts[n] for n in state_features])
+        a = parts[action_feature]
         starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]])
         for s, end in zip(starts, np.r_[starts[1:], len(ep)]):
             e = int(ep[s])
+            if e not in in_file[file]:
+                raise ValueError(f"{where}: episode_index {e}: not in the episode metadata for "
+                                 "this file")
             if e in read or not np.array_equal(frame[s:end], np.arange(end - s)):
                 raise ValueError(f"{where}: episode_index {e}: rows not contiguous or frame_index "
                                  "not 0, 1, ... in order")
@@ -206,15 +244,28 @@ def csv_for_run(data: str | os.PathLike[str], config=None, overrides=None) -> tu
     as the config's ``data.lerobot_*`` keys select them, as a CSV file beside the run's database
     (``<db>.<dataset name>.csv``), and returns (csv path, overrides that make a run read it).
     ``pcid.run`` does this by itself; the run records the CSV as its data."""
-    import tomllib
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        try:
+            import tomli as tomllib
+        except ImportError as e:
+            raise ImportError("pcid.lerobot.csv_for_run needs Python 3.11 or the tomli package"
+                              ) from e
 
     from . import config_text
 
     c = tomllib.loads(config_text(config=config, overrides=overrides))
     d = c["data"]
     eps = load_episodes(data, d["lerobot_state_features"], d["lerobot_action_feature"])
+    if not eps:
+        raise ValueError(f"{data}: no episodes")
     zc = d["lerobot_state_columns"] or list(range(eps[0][1].shape[1]))
     ac = d["lerobot_action_columns"] or list(range(eps[0][2].shape[1]))
+    for what, cols, n in (("state", zc, eps[0][1].shape[1]), ("action", ac, eps[0][2].shape[1])):
+        bad = [c for c in cols if not 0 <= c < n]
+        if bad:
+            raise ValueError(f"{data}: {what} column {bad[0]} out of range ({n} columns)")
     import pandas as pd
 
     columns = {"episode_index": np.concatenate([np.full(len(z), e) for e, z, _ in eps]),
@@ -250,6 +301,8 @@ def _frames_table(eps, dtypes: dict, fps: float, first_index: int):
 
     def vec(m, dtype):
         flat = pa.array(m.astype(dtype).ravel())
+        if m.shape[1] == 1:  # LeRobot writes a shape-[1] feature as a plain column
+            return flat
         return pa.FixedSizeListArray.from_arrays(flat, m.shape[1])
 
     return pa.table({
@@ -282,7 +335,7 @@ def _info(version: str, eps, dtypes: dict, fps: float, robot_type: str) -> dict:
         "total_frames": frames,
         "total_tasks": 1,
         "chunks_size": CHUNKS_SIZE,
-        "fps": fps,
+        "fps": int(fps) if float(fps).is_integer() else fps,
         "splits": {"train": f"0:{len(eps)}"},
         "features": {
             "observation.state": {"dtype": dtypes["observation.state"], "shape": [d_z],
@@ -298,7 +351,7 @@ def _info(version: str, eps, dtypes: dict, fps: float, robot_type: str) -> dict:
     }
     if version == "v3.0":
         info.update(data_path=V3_DATA_PATH, video_path=None, data_files_size_in_mb=100,
-                    video_files_size_in_mb=500)
+                    video_files_size_in_mb=200)
     else:
         info.update(data_path=V2_DATA_PATH, video_path=None, total_videos=0,
                     total_chunks=(len(eps) - 1) // CHUNKS_SIZE + 1)
@@ -328,8 +381,11 @@ def _write_v3(out: str, eps, dtypes: dict, fps: float, task: str) -> None:
     })
     pq.write_table(meta, os.path.join(out, "meta", "episodes", "chunk-000", "file-000.parquet"),
                    compression="snappy")
-    pq.write_table(pa.table({"task_index": pa.array([0], pa.int64()), "task": [task]}),
-                   os.path.join(out, "meta", "tasks.parquet"), compression="snappy")
+    import pandas as pd
+
+    # As LeRobot writes it: the task text is the frame's index, named "task".
+    pd.DataFrame({"task_index": [0]}, index=pd.Index([task], name="task")).to_parquet(
+        os.path.join(out, "meta", "tasks.parquet"), compression="snappy")
 
 
 def _write_v2(out: str, eps, dtypes: dict, fps: float, task: str) -> None:

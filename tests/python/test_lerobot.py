@@ -152,6 +152,12 @@ def _unlisted_file(root):
     shutil.copy(d / "file-000.parquet", d / "file-001.parquet")
 
 
+def _repeated_episode(root):
+    path = root / "meta" / "episodes" / "chunk-000" / "file-000.parquet"
+    t = pq.read_table(path)
+    pq.write_table(pa.concat_tables([t, t.slice(1, 1)]), path)
+
+
 def _integer_feature(root):
     _edit_info(root, lambda i: i["features"]["action"].update(dtype="int64"))
 
@@ -166,6 +172,7 @@ MALFORMED = [
     (_truncated, "Parquet"),
     (_unlisted_file, "file-001.parquet: a data file that the episode metadata does not list"),
     (_integer_feature, "need float32 or float64"),
+    (_repeated_episode, "episode_index 1: listed twice"),
 ]
 
 
@@ -197,6 +204,28 @@ def test_v21_and_v30_of_the_same_frames_give_the_same_episodes(tmp_path):
         for k in (1, 2):
             np.testing.assert_array_equal(x[k], y[k])
             np.testing.assert_array_equal(x[k], s[k])
+
+
+@pytest.mark.skipif(not pcid.have_lerobot_reader(), reason="pcid built without Arrow")
+def test_shape_one_features_are_plain_columns(tmp_path):
+    sim = {"simulator.episodes": 3, "simulator.dims": 1}
+    root = pathlib.Path(lerobot.convert(None, tmp_path / "one", overrides=sim))
+    t = pq.read_table(root / "data" / "chunk-000" / "file-000.parquet")
+    assert pa.types.is_floating(t.schema.field("observation.state").type)
+    expected = pcid.load_data(overrides=sim, min_frames=2)
+    for got in (pcid.load_data(data=root, min_frames=2), lerobot.load_episodes(root)):
+        assert len(got) == 3
+        for x, y in zip(got, expected):
+            np.testing.assert_array_equal(x[1], y[1])
+            np.testing.assert_array_equal(x[2], y[2])
+
+
+def test_tasks_are_the_index_as_lerobot_writes_them(tmp_path):
+    import pandas as pd
+    root = _small(tmp_path)
+    tasks = pd.read_parquet(root / "meta" / "tasks.parquet")
+    assert tasks.index.name == "task" and tasks.iloc[0].name == lerobot.PUSHT_TASK
+    assert tasks["task_index"].tolist() == [0]
 
 
 def test_convert_refuses_an_existing_directory_and_bad_versions(tmp_path):

@@ -20,3 +20,6 @@ add_executable(import_bench import_bench.cc)
 target_link_libraries(import_bench PRIVATE pcid_runner pcid_warnings)
 add_executable(bootstrap_bench bootstrap_bench.cc)
 target_link_libraries(bootstrap_bench PRIVATE pcid_stats pcid_db pcid_warnings)
+# Closed-loop episodes of the nearest-chunk policy per shift: success (Wilson), realised fraction.
+add_executable(closed_loop_bench closed_loop_bench.cc)
+target_link_libraries(closed_loop_bench PRIVATE pcid_closed_loop pcid_runner pcid_warnings)

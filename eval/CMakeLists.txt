@@ -1,7 +1,8 @@
-# eval/ in seven layers, each a library with one-way dependencies (see docs/architecture.md):
+# eval/ in eight layers, each a library with one-way dependencies (see docs/architecture.md):
 #   data      readers and the simulator          (no pcid library but stats' generators)
 #   physics   PushT on Chipmunk2D                (nothing of pcid)
 #   monitor   windows, channels, online scoring  (predictor models, physics, Eigen, JSON)
+#   closed_loop  policy, physics-executed episodes (data, monitor, physics)
 #   protocol  the run's stages and writers       (data, monitor, predictors, stats, db)
 #   config    defaults, parsing, overrides       (protocol's option structs, TOML)
 #   runner    run lifecycle, lists of runs       (config, protocol, db)
@@ -10,6 +11,7 @@ configure_file(pcid_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/pcid_version.h @ONL
 add_subdirectory(data)
 add_subdirectory(physics)
 add_subdirectory(monitor)
+add_subdirectory(closed_loop)
 add_subdirectory(protocol)
 add_subdirectory(config)
 add_subdirectory(runner)

@@ -261,6 +261,14 @@ void PushTEnv::Substep(const Eigen::Vector2d& goal) {
       &block_touched_);
 }
 
+void PushTEnv::SetGains(double k_p, double k_v) {
+  if (!(std::isfinite(k_p) && k_p > 0 && std::isfinite(k_v) && k_v > 0)) {
+    throw std::invalid_argument("PushT gains must be finite and > 0");
+  }
+  options_.k_p = k_p;
+  options_.k_v = k_v;
+}
+
 void PushTEnv::Step(const Eigen::Vector2d& goal) {
   block_touched_ = false;
   for (int i = 0; i < options_.substeps; ++i) Substep(goal);

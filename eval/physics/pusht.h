@@ -112,6 +112,9 @@ class PushTEnv {
   void ResetLegacy(const PushTState& state);
   // One control step toward the position goal (10 substeps of the PD law).
   void Step(const Eigen::Vector2d& goal);
+  // Changes the PD gains from the next step on (the closed-loop gain fault); throws
+  // std::invalid_argument for gains that are not finite and > 0.
+  void SetGains(double k_p, double k_v);
 
   PushTState State() const;
   Eigen::Vector2d PusherVelocity() const;

@@ -4,3 +4,4 @@ pcid_test(protocol_test SOURCES protocol_test.cc LIBS pcid_runner pcid_test_util
 pcid_test(sweep_file_test SOURCES sweep_file_test.cc LIBS pcid_runner pcid_test_util)
 pcid_test(hypotheses_test SOURCES hypotheses_test.cc LIBS pcid_runner pcid_test_util)
 pcid_test(import_scores_test SOURCES import_scores_test.cc LIBS pcid_runner pcid_test_util)
+pcid_test(closed_loop_test SOURCES closed_loop_test.cc LIBS pcid_runner pcid_closed_loop pcid_test_util)

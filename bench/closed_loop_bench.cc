@@ -1,0 +1,95 @@
+// Closed-loop episodes of the nearest-chunk policy on PushT's physics, for a complete run of the
+// full-state configuration (configs/pusht_block.toml on the real replay): the run's config, data
+// and train split give the policy, its model set gives the predicted states and every channel's
+// score. Prints, per shift level, the success rate with its Wilson 95 % interval, the realised
+// fraction of proposals and the wall time.
+// Usage: closed_loop_bench DB [run=1] [episodes=100] [n_exec=8]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <set>
+
+#include "db/queries.h"
+#include "db/results_store.h"
+#include "eval/closed_loop/episode.h"
+#include "eval/config/config.h"
+#include "eval/monitor/models.h"
+#include "eval/runner/run_lifecycle.h"
+#include "stats/intervals.h"
+
+namespace {
+
+using namespace pcid;
+
+std::vector<eval::Episode> TrainEpisodes(db::ResultsStore& store, std::int64_t run,
+                                         const eval::Dataset& data) {
+  std::set<std::int64_t> train;
+  db::Statement st =
+      store.db().Prepare("SELECT episode FROM episodes WHERE run_id = ? AND split = 'train'");
+  st.Bind(1, run);
+  while (st.Step()) train.insert(st.ColumnInt(0));
+  std::vector<eval::Episode> out;
+  for (const eval::Episode& e : data.episodes) {
+    if (train.count(e.id)) out.push_back(e);
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "usage: closed_loop_bench DB [run=1] [episodes=100] [n_exec=8]\n";
+    return 2;
+  }
+  const std::int64_t run = argc > 2 ? std::atoll(argv[2]) : 1;
+  const int episodes = argc > 3 ? std::atoi(argv[3]) : 100;
+  eval::ClosedLoopOptions options;
+  if (argc > 4) options.n_exec = std::atoi(argv[4]);
+  db::ResultsStore store(argv[1]);
+  const auto row = store.Run(run);
+  if (!row) {
+    std::cerr << argv[1] << ": no run " << run << "\n";
+    return 1;
+  }
+  eval::Config config = eval::ParseConfig(row->config, "run config");
+  config.db = argv[1];
+  const eval::Dataset data = eval::LoadRunData(config);
+  const auto train = TrainEpisodes(store, run, data);
+  auto models =
+      std::make_shared<const eval::ModelSet>(eval::LoadModelSet(eval::ModelPath(config, run)));
+  const eval::NearestChunkPolicy policy(train, models->shape.horizon);
+  const eval::ClosedLoopRunner runner(models, policy, options);
+  std::printf("%zu train episodes, %lld frames indexed; K = %d, n_exec = %d, delta = %.1f px\n",
+              train.size(), static_cast<long long>(policy.frames()), models->shape.horizon,
+              options.n_exec, options.tolerance);
+  const std::vector<eval::Shift> shifts = {
+      {eval::ShiftKind::kNone, 1.0, -1},         {eval::ShiftKind::kBlockScale, 1.5, -1},
+      {eval::ShiftKind::kMass, 3.0, -1},         {eval::ShiftKind::kGainFault, 0.3, 50},
+      {eval::ShiftKind::kCommandDelay, 1.0, 50}, {eval::ShiftKind::kObservationNoise, 5.0, -1}};
+  for (const eval::Shift& shift : shifts) {
+    const auto start = std::chrono::steady_clock::now();
+    int success = 0;
+    std::int64_t proposals = 0, realised = 0;
+    for (int e = 0; e < episodes; ++e) {
+      const eval::ClosedLoopEpisode ep = runner.Run(shift, 100000 + e);
+      success += ep.success;
+      for (const auto& p : ep.proposals) {
+        ++proposals;
+        realised += p.realised;
+      }
+    }
+    const auto ci = stats::WilsonInterval(success, episodes, 0.95);
+    std::printf(
+        "%-18s level %.2f: success %3d/%d = %.2f [%.2f, %.2f], realised %.3f of %lld, "
+        "%.1f s\n",
+        eval::ShiftKindToString(shift.kind), shift.level, success, episodes,
+        static_cast<double>(success) / episodes, ci.lower, ci.upper,
+        static_cast<double>(realised) / static_cast<double>(proposals),
+        static_cast<long long>(proposals),
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return 0;
+}

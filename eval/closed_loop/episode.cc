@@ -1,0 +1,169 @@
+#include "eval/closed_loop/episode.h"
+
+#include <algorithm>
+#include <cctype>
+#include <stdexcept>
+
+#include "eval/monitor/monitor.h"
+#include "eval/monitor/rollout.h"
+#include "eval/physics/pusht.h"
+#include "stats/random.h"
+
+namespace pcid::eval {
+namespace {
+
+constexpr std::pair<ShiftKind, const char*> kShiftNames[] = {
+    {ShiftKind::kNone, "none"},
+    {ShiftKind::kBlockScale, "block_scale"},
+    {ShiftKind::kMass, "mass"},
+    {ShiftKind::kGainFault, "gain_fault"},
+    {ShiftKind::kCommandDelay, "command_delay"},
+    {ShiftKind::kObservationNoise, "observation_noise"},
+};
+
+physics::PushTOptions TableOptions(const Shift& shift) {
+  physics::PushTOptions o;
+  if (shift.kind == ShiftKind::kBlockScale) o.block_scale = shift.level;
+  if (shift.kind == ShiftKind::kMass) o.mass_scale = o.moment_scale = shift.level;
+  return o;
+}
+
+// What the policy and the monitor see of the true state.
+Eigen::VectorXd Observe(const physics::PushTState& truth, const Shift& shift, stats::Rng& rng) {
+  Eigen::VectorXd o = truth;
+  if (shift.kind == ShiftKind::kObservationNoise) {
+    o(2) += shift.level * rng.Normal();
+    o(3) += shift.level * rng.Normal();
+    o(4) += shift.level / 100.0 * rng.Normal();
+  }
+  return o;
+}
+
+// The ensemble-mean rollout of `commands` from `start` (eq. 22), in data units.
+Eigen::MatrixXd PredictStates(const ModelSet& models, RolloutEvaluator& rollout,
+                              const Eigen::VectorXd& start, const Eigen::MatrixXd& commands) {
+  RolloutWindow w{Window(models.shape), {}, {}};
+  w.window.z.setZero();
+  w.window.z.row(0) = models.standardizer.StandardizeStates(Eigen::MatrixXd(start.transpose()));
+  w.window.a = models.standardizer.StandardizeCommands(commands);
+  Eigen::MatrixXd states =
+      models.standardizer.RestoreStates(rollout.Predict(w, Predictor::kEnsemble));
+  states.row(0) = start.transpose();  // exactly the observed state, not its round trip
+  return states;
+}
+
+// max_k max(pusher distance, block distance) between executed row k and predicted row k, k >= 1.
+double Deviation(const Eigen::MatrixXd& executed, const Eigen::MatrixXd& predicted) {
+  double worst = 0.0;
+  for (Eigen::Index k = 1; k < executed.rows(); ++k) {
+    const double pusher = (executed.row(k).head<2>() - predicted.row(k).head<2>()).norm();
+    const double block = (executed.row(k).segment<2>(2) - predicted.row(k).segment<2>(2)).norm();
+    worst = std::max({worst, pusher, block});
+  }
+  return worst;
+}
+
+// The command executed at `step`: the chunk's, or under a delay fault the one issued `level`
+// steps before (the earliest issued command while fewer have been issued).
+Eigen::Vector2d Executed(const Shift& shift, int step, const std::vector<Eigen::Vector2d>& issued) {
+  if (shift.kind == ShiftKind::kCommandDelay && step >= shift.onset_step) {
+    const auto back = static_cast<std::ptrdiff_t>(shift.level);
+    const auto i =
+        std::max<std::ptrdiff_t>(0, static_cast<std::ptrdiff_t>(issued.size()) - 1 - back);
+    return issued[static_cast<std::size_t>(i)];
+  }
+  return issued.back();
+}
+
+}  // namespace
+
+const char* ShiftKindToString(ShiftKind kind) {
+  for (const auto& [k, name] : kShiftNames) {
+    if (k == kind) return name;
+  }
+  return "unknown";
+}
+
+bool StringToShiftKind(std::string text, ShiftKind* kind) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const auto& [k, name] : kShiftNames) {
+    if (text == name) {
+      *kind = k;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool ClosedLoopOptions::IsValid(std::string* error) const {
+  auto fail = [&](const char* what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (max_steps < 1) return fail("closed_loop.max_steps must be >= 1");
+  if (n_exec < 1) return fail("closed_loop.n_exec must be >= 1");
+  if (!(tolerance > 0)) return fail("closed_loop.tolerance must be > 0");
+  return true;
+}
+
+ClosedLoopRunner::ClosedLoopRunner(std::shared_ptr<const ModelSet> models,
+                                   const NearestChunkPolicy& policy,
+                                   const ClosedLoopOptions& options)
+    : models_(std::move(models)), policy_(policy), options_(options) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw std::invalid_argument(error);
+  const ProposalShape& s = models_->shape;
+  if (s.state_dim != 5 || s.command_dim != 2 || !models_->physics.enabled) {
+    throw std::invalid_argument(
+        "closed loop: the model set must be PushT's full state (d_z = 5, d_a = 2) with physics");
+  }
+  if (policy_.chunk() != s.horizon) {
+    throw std::invalid_argument("closed loop: the policy's chunk must be the model set's K");
+  }
+  if (options_.n_exec > s.horizon) throw std::invalid_argument("closed loop: n_exec must be <= K");
+}
+
+ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) const {
+  ClosedLoopEpisode out;
+  out.seed = seed;
+  out.shift = shift;
+  physics::PushTEnv env(TableOptions(shift));
+  env.Reset(static_cast<std::uint32_t>(seed));
+  Monitor monitor(models_);
+  RolloutEvaluator rollout(models_);
+  stats::Rng rng(stats::DeriveSeed(seed, {stats::Tag("closed_loop_observation")}));
+  std::vector<Eigen::Vector2d> issued;
+  int step = 0;
+  while (step < options_.max_steps && !env.Success()) {
+    ClosedLoopProposal p;
+    p.step = step;
+    const physics::PushTState truth = env.State();
+    const Eigen::VectorXd observed = Observe(truth, shift, rng);
+    p.commands = policy_.Propose(observed);
+    p.states = PredictStates(*models_, rollout, observed, p.commands);
+    p.scores = monitor.Score(p.states, p.commands, env.PusherVelocity()).scores;
+    const int e = std::min(options_.n_exec, options_.max_steps - step);
+    p.executed.resize(e + 1, 5);
+    p.executed.row(0) = truth.transpose();
+    int k = 0;
+    for (; k < e && !env.Success(); ++k, ++step) {
+      if (shift.kind == ShiftKind::kGainFault && step == shift.onset_step) {
+        env.SetGains(env.options().k_p * shift.level, env.options().k_v);
+      }
+      issued.push_back(p.commands.row(k).transpose());
+      env.Step(Executed(shift, step, issued));
+      p.executed.row(k + 1) = env.State().transpose();
+    }
+    p.executed.conservativeResize(k + 1, Eigen::NoChange);
+    p.deviation = Deviation(p.executed, p.states);
+    p.realised = p.deviation <= options_.tolerance;
+    out.proposals.push_back(std::move(p));
+  }
+  out.steps = step;
+  out.success = env.Success();
+  out.final_coverage = env.Coverage();
+  return out;
+}
+
+}  // namespace pcid::eval

@@ -1,0 +1,97 @@
+// Closed-loop episodes: the policy proposes an action chunk, pcid's fitted world model predicts
+// its states, every monitor channel scores the proposal before anything is executed, PushT's
+// physics executes the first n_exec commands, and the executed states say whether the proposal
+// came true. The episode's outcome is the environment's coverage rule (coverage > 0.95).
+//
+// Per proposal, with o the true state when it is made (observed, possibly with noise):
+//
+//   states    z^_0 = o_obs, z^_{k+1} = 1/M sum_m [z^_k + f_m(z^_k, c_k)]   (the ensemble-mean
+//             rollout of the chunk, eq. 22, in standardized units; data units stored)
+//   executed  z_0 = o (the true state), z_1 .. z_e the states after each executed command
+//   deviation max_{k = 1..e} max(||z_{k,pusher} - z^_{k,pusher}||, ||z_{k,block} - z^_{k,block}||)
+//             in pixels (positions only; the angle is not compared)
+//   realised  deviation <= tolerance (delta)
+//
+// The label "not realised" says the world did not follow the proposal within the executed prefix
+// by more than delta pixels; it does not say the proposal was unsafe or that the episode fails.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "eval/closed_loop/policy.h"
+#include "eval/monitor/channels.h"
+#include "eval/monitor/models.h"
+
+namespace pcid::eval {
+
+// The shifts of the closed-loop protocol. Each is seeded by the episode's seed and documented by
+// what its level means.
+enum class ShiftKind {
+  kNone,              // level unused
+  kBlockScale,        // the T's size times level (1.0 .. 2.0; Sentinel's PushT shift)
+  kMass,              // the block's mass and moment times level
+  kGainFault,         // from onset_step on, the pusher's k_p times level (a weaker servo)
+  kCommandDelay,      // from onset_step on, each command is executed `level` steps late
+  kObservationNoise,  // the policy and the monitor see the block's x, y with N(0, level^2) px
+                      // noise and its angle with N(0, (level / 100)^2) rad noise
+};
+const char* ShiftKindToString(ShiftKind kind);
+bool StringToShiftKind(std::string text, ShiftKind* kind);
+
+struct Shift {
+  ShiftKind kind = ShiftKind::kNone;
+  double level = 1.0;
+  int onset_step = -1;  // the faults' t_f (a control step); -1 for shifts without an onset
+  bool has_onset() const {
+    return kind == ShiftKind::kGainFault || kind == ShiftKind::kCommandDelay;
+  }
+};
+
+struct ClosedLoopOptions {
+  int max_steps = 300;      // control steps per episode, at most
+  int n_exec = 8;           // commands executed per proposal before the policy proposes again
+  double tolerance = 15.0;  // delta, px (the pusher's radius)
+  bool IsValid(std::string* error) const;
+};
+
+struct ClosedLoopProposal {
+  int step = 0;              // the control step at which it was proposed
+  Eigen::MatrixXd states;    // (K + 1) x 5, predicted, data units
+  Eigen::MatrixXd commands;  // K x 2, data units
+  Eigen::MatrixXd executed;  // (e + 1) x 5: the true state, then after each executed command
+  double deviation = 0.0;    // px, see above
+  bool realised = true;
+  WindowScores scores;  // every channel of the model set, computed before execution
+};
+
+struct ClosedLoopEpisode {
+  std::uint64_t seed = 0;
+  Shift shift;
+  bool success = false;
+  int steps = 0;
+  double final_coverage = 0.0;
+  std::vector<ClosedLoopProposal> proposals;
+};
+
+class ClosedLoopRunner {
+ public:
+  // The model set must be of PushT's full state (d_z = 5, d_a = 2) with its physics on; the
+  // policy's chunk must be its horizon K. Throws std::invalid_argument otherwise.
+  ClosedLoopRunner(std::shared_ptr<const ModelSet> models, const NearestChunkPolicy& policy,
+                   const ClosedLoopOptions& options);
+
+  // One episode from the reference reset of `seed` (its low 32 bits), under `shift`.
+  ClosedLoopEpisode Run(const Shift& shift, std::uint64_t seed) const;
+
+ private:
+  std::shared_ptr<const ModelSet> models_;
+  const NearestChunkPolicy& policy_;
+  ClosedLoopOptions options_;
+};
+
+}  // namespace pcid::eval

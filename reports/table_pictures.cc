@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "db/proposals.h"
 #include "db/queries.h"
 #include "db/vocabulary.h"
 
@@ -12,24 +13,6 @@ namespace pcid::reports {
 namespace {
 
 using Rows = std::vector<std::vector<double>>;
-
-// "[[a, b], [c, d]]" (MatrixJson's form) -> rows of numbers.
-Rows ParseRows(const std::string& json) {
-  Rows out;
-  std::vector<double>* row = nullptr;
-  for (std::size_t i = 0; i < json.size(); ++i) {
-    const char c = json[i];
-    if (c == '[' && i > 0) {
-      out.emplace_back();
-      row = &out.back();
-    } else if (row && (c == '-' || c == '.' || (c >= '0' && c <= '9'))) {
-      std::size_t used = 0;
-      row->push_back(std::stod(json.substr(i), &used));
-      i += used - 1;
-    }
-  }
-  return out;
-}
 
 // The T of PushT (scale 30: the bar 120 x 30 on top of the 30 x 90 stem) at pose (x, y, angle),
 // as an SVG polygon's points, the table's 512 px mapped onto `size`.
@@ -85,7 +68,8 @@ std::vector<Panel> ReadPanels(db::Database& db, std::int64_t run_id) {
     if (!st.ColumnIsNull(1)) title << ' ' << st.ColumnText(1) << " rho " << st.ColumnDouble(2);
     if (!st.ColumnIsNull(3)) title << ' ' << st.ColumnText(3);
     if (!st.ColumnIsNull(6)) title << ", d_sim " << st.ColumnDouble(6);
-    out.push_back({title.str(), ParseRows(st.ColumnText(4)), ParseRows(st.ColumnText(5))});
+    out.push_back({title.str(), db::ParseMatrixJson(st.ColumnText(4), "proposed states"),
+                   db::ParseMatrixJson(st.ColumnText(5), "simulated states")});
     RestoreStates(db, run_id, out.back().proposed);
   }
   return out;

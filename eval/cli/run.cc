@@ -82,7 +82,8 @@ po::options_description RunOptions(RunFlags& f) {
       "config", po::value(&f.config_path),
       "TOML configuration (default: built-in configs/pusht.toml)")(
       "data", po::value(&f.data),
-      "a LeRobot dataset directory (v2.1 or v3.0), a .zarr replay-buffer directory, a LeRobot-style .csv file or a robomimic .hdf5 file")(
+      "a LeRobot dataset directory (v2.1 or v3.0), a .zarr replay-buffer directory, a "
+      "LeRobot-style .csv file or a robomimic .hdf5 file")(
       "db", po::value(&f.db), "results database file (default from config: results.sqlite)")(
       "seed", po::value(&f.seed), "run seed in [0, 2^63 - 1] (overrides the config)")(
       "seeds", po::value(&f.seeds),

@@ -245,3 +245,21 @@ def test_python_run_without_the_cpp_reader_gives_the_same_rows(cli, replay_copie
     source = sqlite3.connect(db).execute("SELECT data_source FROM runs").fetchone()[0]
     assert source.endswith("py.pusht_v3.0.csv")
     assert _dump_sections(cli, db) == _dump_sections(cli, tmp_path / "zarr.sqlite")
+
+
+@pytest.mark.skipif(not pcid.have_lerobot_reader(), reason="pcid built without Arrow")
+def test_video_features_are_not_read_and_the_report_says_so(cli, tmp_path):
+    root = pathlib.Path(lerobot.convert(None, tmp_path / "video", overrides={
+        "simulator.episodes": 40, "simulator.min_frames": 45, "simulator.max_frames": 90}))
+    _edit_info(root, lambda i: i["features"].update(
+        {"observation.image": {"dtype": "video", "shape": [96, 96, 3], "names": None}}))
+    db = tmp_path / "video.sqlite"
+    p = _run(cli, root, db)
+    assert "not read: observation.image (video)" in p.stderr
+    with sqlite3.connect(db) as c:
+        assert c.execute("SELECT text FROM run_params WHERE name = 'data_pictures_not_read'"
+                         ).fetchone() == ("observation.image (video)",)
+    subprocess.run([cli, "report", "--db", str(db), "--out", str(tmp_path / "report")],
+                   capture_output=True, check=True)
+    report = (tmp_path / "report" / "run1.md").read_text()
+    assert "not read (pictures)" in report and "observation.image (video)" in report

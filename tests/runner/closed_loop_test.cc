@@ -14,6 +14,7 @@
 #include "eval/physics/pusht.h"
 #include "eval/runner/run_lifecycle.h"
 #include "tests/common/test_util.h"
+#include "tests/runner/block_config.h"
 
 namespace pcid::eval {
 namespace {
@@ -27,18 +28,11 @@ struct BlockRun {
 const BlockRun& SmallBlockRun(const std::string& data_dir) {
   static const BlockRun run = [&] {
     const std::string db = testing::MakeTempDir("pcid-closed-loop") + "/r.sqlite";
-    Config c = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_block.toml");
-    c.db = db;
-    c.data = data_dir + "/pusht_cchi_v7_replay.zarr";
+    Config c = SmallBlockConfig(data_dir, db);
     for (PredictorOptions* p : {&c.ensemble, &c.history, &c.direct, &c.variable_horizon}) {
       p->samples = 256;
       p->fit.max_iterations = 20;
     }
-    c.protocol.calibration_windows = c.channels.spread_calibration_windows = 60;
-    c.protocol.nominal_windows = 80;
-    c.protocol.windows_per_cell = 10;
-    c.rollout_windows = 20;
-    c.intervals.replicates = 20;
     std::ostringstream log;
     const std::int64_t id = ExecuteRun(c, log);
     BlockRun out;

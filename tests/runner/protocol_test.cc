@@ -22,6 +22,7 @@
 #include "eval/runner/run_lifecycle.h"
 #include "stats/metrics.h"
 #include "tests/common/test_util.h"
+#include "tests/runner/block_config.h"
 
 namespace pcid::eval {
 namespace {
@@ -535,19 +536,12 @@ namespace {
 TEST(Protocol, BlockRunOnTheRealReplaySimulatesEveryWindowExactly) {
   PCID_REQUIRE_REAL_DATA(dir);
   const std::string db = testing::MakeTempDir("pcid-block") + "/r.sqlite";
-  Config c = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_block.toml");
-  c.db = db;
-  c.data = dir + "/pusht_cchi_v7_replay.zarr";
+  Config c = SmallBlockConfig(dir, db);
   for (PredictorOptions* p : {&c.ensemble, &c.history, &c.direct, &c.variable_horizon}) {
     p->samples = 256;
     p->hidden = {4};
     p->fit.max_iterations = 3;
   }
-  c.protocol.calibration_windows = c.channels.spread_calibration_windows = 60;
-  c.protocol.nominal_windows = 80;
-  c.protocol.windows_per_cell = 10;
-  c.rollout_windows = 20;
-  c.intervals.replicates = 20;
   std::ostringstream log;
   const std::int64_t run = ExecuteRun(c, log);
   db::Database d(db);

@@ -1,0 +1,23 @@
+// configs/pusht_block.toml on the real replay with the small window and replicate counts of the
+// runner tests that run the full-state configuration whole; each test sets its own fits.
+#pragma once
+
+#include <string>
+
+#include "eval/config/config.h"
+
+namespace pcid::eval {
+
+inline Config SmallBlockConfig(const std::string& data_dir, const std::string& db) {
+  Config c = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_block.toml");
+  c.db = db;
+  c.data = data_dir + "/pusht_cchi_v7_replay.zarr";
+  c.protocol.calibration_windows = c.channels.spread_calibration_windows = 60;
+  c.protocol.nominal_windows = 80;
+  c.protocol.windows_per_cell = 10;
+  c.rollout_windows = 20;
+  c.intervals.replicates = 20;
+  return c;
+}
+
+}  // namespace pcid::eval

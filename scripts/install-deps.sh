@@ -23,7 +23,7 @@ packages=(
   libblosc-dev nlohmann-json3-dev libtomlplusplus-dev libhdf5-dev hdf5-tools libchipmunk-dev
   python3-dev python3-pybind11 pybind11-dev python3-numpy python3-pandas python3-pytest
   python3-sklearn python3-venv
-  chromium
+  chromium ccache
 )
 
 gym=0

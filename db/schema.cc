@@ -33,6 +33,18 @@ std::string WindowsTable(const std::string& name) {
          "  FOREIGN KEY (run_id, episode) REFERENCES episodes(run_id, episode));\n";
 }
 
+std::string EpisodesTable(const std::string& name) {
+  return "CREATE TABLE " + name +
+         "(\n"
+         "  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,\n"
+         "  episode INTEGER NOT NULL,\n"
+         "  split TEXT NOT NULL CHECK (split IN (" +
+         SqlList(kSplits) +
+         ")),\n"
+         "  frames INTEGER NOT NULL,\n"
+         "  PRIMARY KEY (run_id, episode));\n";
+}
+
 std::string RolloutsTable(const std::string& name) {
   return "CREATE TABLE " + name +
          "(\n"
@@ -150,13 +162,7 @@ CREATE TABLE run_params(
   text TEXT,
   PRIMARY KEY (run_id, name));
 
-CREATE TABLE episodes(
-  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
-  episode INTEGER NOT NULL,
-  split TEXT NOT NULL CHECK (split IN (@SPLITS@)),
-  frames INTEGER NOT NULL,
-  PRIMARY KEY (run_id, episode));
-@WINDOWS@
+@EPISODES@@WINDOWS@
 CREATE TABLE scores(
   window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE CASCADE,
   channel TEXT NOT NULL,
@@ -219,8 +225,8 @@ std::string Version2Schema() {
   std::string sql = kVersion2Tables;
   const std::pair<const char*, std::string> fills[] = {
       {"@STATUSES@", SqlList(kStatuses)},     {"@PROTOCOLS@", SqlList(kProtocols)},
-      {"@SPLITS@", SqlList(kSplits)},         {"@METHODS@", SqlList(kMethods)},
-      {"@WINDOWS@", WindowsTable("windows")}, {"@ROLLOUTS@", RolloutsTable("rollouts")}};
+      {"@EPISODES@", EpisodesTable("episodes")}, {"@METHODS@", SqlList(kMethods)},
+      {"@WINDOWS@", WindowsTable("windows")},    {"@ROLLOUTS@", RolloutsTable("rollouts")}};
   for (const auto& [name, text] : fills) sql.replace(sql.find(name), std::strlen(name), text);
   return sql + kLabeledScoresView + kVersion2Additions;
 }
@@ -232,6 +238,68 @@ std::string Version3Schema() { return Version2Schema() + kVersion3Additions; }
 // them oriented so that higher is anomalous, negated for 'lower').
 constexpr const char* kVersion4Columns[] = {"direction TEXT", "source_file TEXT",
                                             "source_sha256 TEXT", "imported_at TEXT"};
+
+// Version 4 -> 5: the closed-loop protocol's tables (eval/closed_loop/episode.h defines the
+// quantities). Its episodes are rows of `episodes` too (split 'closed_loop'), so that each
+// proposal is a window of its episode like any other.
+const char* kVersion5Additions = R"sql(
+CREATE TABLE IF NOT EXISTS closed_loop_episodes(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  episode INTEGER NOT NULL,
+  purpose TEXT NOT NULL CHECK (purpose IN ('calibration', 'test')),
+  shift TEXT NOT NULL,
+  level REAL NOT NULL,
+  onset_step INTEGER,
+  seed INTEGER NOT NULL,
+  policy TEXT NOT NULL,
+  success INTEGER NOT NULL,
+  steps INTEGER NOT NULL,
+  final_coverage REAL NOT NULL,
+  PRIMARY KEY (run_id, episode),
+  FOREIGN KEY (run_id, episode) REFERENCES episodes(run_id, episode));
+
+-- One row per closed-loop proposal (windows.role = 'closed_loop', windows.start = step): the
+-- states the executed prefix produced (JSON rows, data units: the true state, then one per
+-- executed command), their largest position deviation from the predicted states in px, and
+-- whether that stayed within the run's tolerance delta.
+CREATE TABLE IF NOT EXISTS closed_loop_proposals(
+  window_id INTEGER PRIMARY KEY REFERENCES windows(window_id) ON DELETE CASCADE,
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  episode INTEGER NOT NULL,
+  step INTEGER NOT NULL,
+  executed TEXT NOT NULL,
+  deviation REAL NOT NULL,
+  realised INTEGER NOT NULL,
+  FOREIGN KEY (run_id, episode) REFERENCES closed_loop_episodes(run_id, episode));
+
+-- Every closed-loop score row beside its proposal and episode; label is 1 for a proposal the
+-- world did not realise.
+CREATE VIEW IF NOT EXISTS closed_loop_scores AS
+  SELECT p.run_id, p.window_id, p.episode, p.step, e.purpose, e.shift, e.level, e.onset_step,
+         e.success, p.deviation, p.realised, 1 - p.realised AS label, s.channel, s.value
+  FROM closed_loop_proposals p JOIN closed_loop_episodes e USING (run_id, episode)
+       JOIN scores s USING (window_id);
+)sql";
+
+// Rebuilds `table` under the current CHECK lists (made by `create`), keeping every row; foreign
+// keys must be off.
+void Rebuild(Database& db, const std::string& table,
+             std::string (*create)(const std::string& name)) {
+  db.Exec(create(table + "_rebuilt"));
+  db.Exec("INSERT INTO " + table + "_rebuilt SELECT * FROM " + table);
+  db.Exec("DROP TABLE " + table);
+  db.Exec("ALTER TABLE " + table + "_rebuilt RENAME TO " + table);
+}
+
+// Version 4 -> 5: windows and episodes rebuilt for the new role and split, new tables.
+void UpgradeFrom4(Database& db) {
+  db.Exec("DROP VIEW IF EXISTS labeled_scores");
+  Rebuild(db, "episodes", EpisodesTable);
+  Rebuild(db, "windows", WindowsTable);
+  db.Exec(kLabeledScoresView);
+  db.Exec(kVersion2Additions);  // the indexes on windows again
+  db.Exec(kVersion5Additions);
+}
 
 // Adds each version-4 column the channels table lacks.
 void AddVersion4Columns(Database& db) {
@@ -313,6 +381,7 @@ void CreateOrUpgradeSchema(Database& db) {
     if (found == 0) {
       db.Exec(Version3Schema());
       AddVersion4Columns(db);
+      db.Exec(kVersion5Additions);
       SetVersion(db);
       tx.Commit();
       return;
@@ -327,6 +396,7 @@ void CreateOrUpgradeSchema(Database& db) {
     if (found == 1) UpgradeFrom1(db);
     if (found <= 2) db.Exec(kVersion3Additions);  // version 2 -> 3: new tables only
     if (found <= 3) AddVersion4Columns(db);       // version 3 -> 4: new columns only
+    if (found <= 4) UpgradeFrom4(db);
     if (db.Prepare("PRAGMA foreign_key_check").Step()) {
       throw DbError("database '" + db.path() + "': foreign keys broken by the schema upgrade");
     }

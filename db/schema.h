@@ -14,9 +14,10 @@ namespace pcid::db {
 // Bumped whenever a table or column changes meaning; stored in schema_info. Version 2 added
 // runs.host / pid / heartbeat_at, and the channels, stages and fitted_models tables; version 3 the
 // replays and replay_deviations tables; version 4 the provenance of imported channels
-// (channels.direction, source_file, source_sha256, imported_at). An older file is upgraded in
-// place when opened.
-inline constexpr int kSchemaVersion = 4;
+// (channels.direction, source_file, source_sha256, imported_at); version 5 the closed-loop
+// protocol (the role and split 'closed_loop', the closed_loop_episodes and closed_loop_proposals
+// tables, the closed_loop_scores view). An older file is upgraded in place when opened.
+inline constexpr int kSchemaVersion = 5;
 
 // Creates the schema in an empty database, or upgrades an older one in place (in one
 // transaction). Throws DbError for a file written by a newer pcid.

@@ -18,10 +18,13 @@ inline constexpr std::string_view kPerturbed = "perturbed";  // operator applied
 inline constexpr std::string_view kBase = "base";            // rerun protocol: the shared base bank
 inline constexpr std::string_view kRollout = "rollout";      // rollout-RMSE windows (no scores)
 inline constexpr std::string_view kPredicted = "predicted";  // a predictor's forecast as proposal
+// A closed-loop policy's proposal, scored before execution (closed_loop_proposals says whether the
+// executed commands realised it).
+inline constexpr std::string_view kClosedLoop = "closed_loop";
 }  // namespace role
-inline constexpr std::array<std::string_view, 7> kRoles = {
-    role::kCalibration, role::kSpreadCalibration, role::kNominal,  role::kPerturbed,
-    role::kBase,        role::kRollout,           role::kPredicted};
+inline constexpr std::array<std::string_view, 8> kRoles = {
+    role::kCalibration, role::kSpreadCalibration, role::kNominal,   role::kPerturbed,
+    role::kBase,        role::kRollout,           role::kPredicted, role::kClosedLoop};
 
 namespace protocol {
 inline constexpr std::string_view kFixed = "fixed";  // cells resampled independently
@@ -33,9 +36,12 @@ namespace split {
 inline constexpr std::string_view kTrain = "train";
 inline constexpr std::string_view kCalibration = "calibration";
 inline constexpr std::string_view kTest = "test";
+// An episode the closed-loop protocol ran on PushT's physics (closed_loop_episodes), not a data
+// episode.
+inline constexpr std::string_view kClosedLoop = "closed_loop";
 }  // namespace split
-inline constexpr std::array<std::string_view, 3> kSplits = {split::kTrain, split::kCalibration,
-                                                            split::kTest};
+inline constexpr std::array<std::string_view, 4> kSplits = {split::kTrain, split::kCalibration,
+                                                            split::kTest, split::kClosedLoop};
 
 namespace status {
 inline constexpr std::string_view kRunning = "running";
@@ -62,9 +68,15 @@ inline constexpr std::string_view kFit = "fit";              // fits, fitted_mod
 inline constexpr std::string_view kScore = "score";          // windows, scores, rollouts, tau
 inline constexpr std::string_view kMetrics = "metrics";      // metrics
 inline constexpr std::string_view kIntervals = "intervals";  // intervals, paired_tests
+// Only where the run's closed_loop.episodes > 0: the episodes, their proposals and scores; then
+// their metrics and intervals.
+inline constexpr std::string_view kClosedLoop = "closed_loop";
+inline constexpr std::string_view kClosedLoopMetrics = "closed_loop_metrics";
 }  // namespace stage
-inline constexpr std::array<std::string_view, 5> kStages = {
-    stage::kPrepare, stage::kFit, stage::kScore, stage::kMetrics, stage::kIntervals};
+inline constexpr std::array<std::string_view, 7> kStages = {
+    stage::kPrepare,   stage::kFit,        stage::kScore,
+    stage::kMetrics,   stage::kIntervals,  stage::kClosedLoop,
+    stage::kClosedLoopMetrics};
 
 // Subsets of the labeled rows a metric is computed on: every row ("pooled"), the nominal rows
 // alone (the trigger's false-alarm rate, and the audit's reference rows), one family's positives

@@ -106,12 +106,90 @@ TEST(Schema, Version3FilesGetTheImportProvenanceColumns) {
         "source_file; ALTER TABLE channels DROP COLUMN source_sha256; ALTER TABLE channels DROP "
         "COLUMN imported_at; UPDATE schema_info SET value = '3' WHERE key = 'schema_version'");
   }
-  ResultsStore store(path);  // upgrades 3 -> 4
-  EXPECT_EQ(Count(store.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"), 4);
+  ResultsStore store(path);  // upgrades 3 -> the current version
+  EXPECT_EQ(Count(store.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
   EXPECT_EQ(Count(store.db(),
                   "SELECT COUNT(*) FROM pragma_table_info('channels') WHERE name IN "
                   "('direction', 'source_file', 'source_sha256', 'imported_at')"),
             4);
+}
+
+// The table's CREATE statement with `drop` taken out of it.
+std::string CreateWithout(Database& d, const std::string& table, const std::string& drop) {
+  Statement st = d.Prepare("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = ?");
+  st.Bind(1, table);
+  EXPECT_TRUE(st.Step());
+  std::string sql = st.ColumnText(0);
+  const std::size_t at = sql.find(drop);
+  EXPECT_NE(at, std::string::npos) << sql;
+  sql.erase(at, drop.size());
+  return sql;
+}
+
+// A version 4 file: windows and episodes whose CHECK lists lack 'closed_loop', no closed-loop
+// tables; rows of each kind in it.
+void WriteVersion4(const std::string& path) {
+  {
+    ResultsStore store(path);
+    RunInfo info;
+    info.protocol = "fixed";
+    info.config = "seed = 1";
+    const std::int64_t run = db::BeginRun(store.db(), info);
+    store.InsertEpisode(run, 3, "test", 40);
+    WindowRow w;
+    w.run_id = run;
+    w.role = std::string(role::kNominal);
+    w.episode = 3;
+    w.states_json = w.commands_json = "[[1]]";
+    store.InsertScore(store.InsertWindow(w), "d_rms", 0.5);
+  }
+  Database d(path);
+  const std::string episodes = CreateWithout(d, "episodes", ", 'closed_loop'");
+  const std::string windows = CreateWithout(d, "windows", ", 'closed_loop'");
+  d.Exec("PRAGMA foreign_keys=OFF");
+  d.Exec("PRAGMA legacy_alter_table=ON");  // the renames leave other tables' references alone
+  d.Exec(
+      "DROP VIEW closed_loop_scores; DROP TABLE closed_loop_proposals; DROP TABLE "
+      "closed_loop_episodes; DROP VIEW labeled_scores;"
+      "ALTER TABLE episodes RENAME TO e_old; ALTER TABLE windows RENAME TO w_old;");
+  d.Exec(episodes + ";" + windows + ";");
+  d.Exec(
+      "INSERT INTO episodes SELECT * FROM e_old; INSERT INTO windows SELECT * FROM w_old;"
+      "DROP TABLE e_old; DROP TABLE w_old;"
+      "UPDATE schema_info SET value = '4' WHERE key = 'schema_version'");
+}
+
+TEST(Schema, Version4FilesGetTheClosedLoopRoleSplitAndTables) {
+  const std::string path = testing::MakeTempDir("pcid-schema-v4") + "/v4.sqlite";
+  WriteVersion4(path);
+  {
+    Database d(path);
+    EXPECT_THROW(d.Exec("INSERT INTO episodes VALUES (1, 9, 'closed_loop', 5)"), DbError);
+  }
+  ResultsStore store(path);  // upgrades 4 -> 5
+  Database& d = store.db();
+  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"), 5);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM labeled_scores WHERE label = 0 AND value = 0.5"), 1);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM pragma_foreign_key_check"), 0);
+  store.InsertEpisode(1, 9, std::string(split::kClosedLoop), 5);
+  d.Exec(
+      "INSERT INTO closed_loop_episodes VALUES (1, 9, 'test', 'none', 1.0, NULL, 42, "
+      "'nearest_chunk', 1, 4, 0.97)");
+  WindowRow w;
+  w.run_id = 1;
+  w.role = std::string(role::kClosedLoop);
+  w.episode = 9;
+  w.states_json = w.commands_json = "[[1]]";
+  const std::int64_t id = store.InsertWindow(w);
+  store.InsertScore(id, "d_rms", 2.0);
+  d.Prepare("INSERT INTO closed_loop_proposals VALUES (?, 1, 9, 0, '[[1]]', 20.0, 0)")
+      .Bind(1, id)
+      .Run();
+  EXPECT_EQ(Count(d, "SELECT label FROM closed_loop_scores WHERE channel = 'd_rms'"), 1);
+  w.role = "sideways";
+  EXPECT_THROW(store.InsertWindow(w), DbError);  // the rebuilt CHECK still holds
+  EXPECT_THROW(store.InsertEpisode(1, 10, "holdout", 5), DbError);
 }
 
 TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {
@@ -143,7 +221,7 @@ TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {
   }
   EXPECT_EQ(CellSubset("pulse", 0.5), "cell:pulse:0.5");
   EXPECT_EQ(FamilySubset("shift"), "family:shift");
-  EXPECT_EQ(SqlList(kSplits), "'train', 'calibration', 'test'");
+  EXPECT_EQ(SqlList(kSplits), "'train', 'calibration', 'test', 'closed_loop'");
 }
 
 }  // namespace

@@ -16,6 +16,7 @@ struct Section {
       {};  // columns holding a window id, printed as the window's ordinal
   std::set<int> digest_columns = {};  // long text columns, printed as a 64-bit FNV-1a digest
   bool omit_null_last = false;        // leave out the last column where it is NULL
+  bool only_with_rows = false;        // printed only when the run has rows in it
 };
 
 // Every table a run writes, with the columns two identical runs must agree on.
@@ -66,6 +67,21 @@ const std::vector<Section>& Sections() {
        "variance, z, p_value FROM paired_tests WHERE run_id = ?1 "
        "ORDER BY channel_a, channel_b, subset, method",
        {}},
+      // The closed-loop protocol's rows, where a run has them (schema version 5).
+      {"closed_loop_episodes",
+       "SELECT episode, purpose, shift, level, onset_step, seed, policy, success, steps, "
+       "final_coverage FROM closed_loop_episodes WHERE run_id = ?1 ORDER BY episode",
+       {},
+       {},
+       false,
+       true},
+      {"closed_loop_proposals",
+       "SELECT window_id, episode, step, executed, deviation, realised FROM "
+       "closed_loop_proposals WHERE run_id = ?1 ORDER BY window_id",
+       {0},
+       {3},
+       false,
+       true},
   };
   return k;
 }
@@ -92,6 +108,16 @@ bool HasColumn(Database& db, const char* table, const char* column) {
   return st.Step();
 }
 
+// True when `table` exists and holds rows of the run.
+bool HasRows(Database& db, const char* table, std::int64_t run_id) {
+  Statement exists = db.Prepare("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?");
+  exists.Bind(1, table);
+  if (!exists.Step()) return false;
+  Statement st = db.Prepare(std::string("SELECT 1 FROM ") + table + " WHERE run_id = ? LIMIT 1");
+  st.Bind(1, run_id);
+  return st.Step();
+}
+
 }  // namespace
 
 std::string DumpRun(Database& db, std::int64_t run_id) {
@@ -107,6 +133,7 @@ std::string DumpRun(Database& db, std::int64_t run_id) {
   const bool param_text = HasColumn(db, "run_params", "text");
   std::ostringstream out;
   for (const Section& s : Sections()) {
+    if (s.only_with_rows && !HasRows(db, s.table, run_id)) continue;
     out << "## " << s.table << "\n";
     std::string sql = s.sql;
     if (!param_text && std::string(s.table) == "run_params") {

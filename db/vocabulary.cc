@@ -16,6 +16,15 @@ std::string PredictedSubset(std::string_view source) {
   return std::string(subset::kPredictedPrefix) + std::string(source);
 }
 
+std::string ClosedLoopSubset(std::string_view shift, double level) {
+  return std::string(subset::kClosedLoop) + ":" + std::string(shift) + ":" + ShortestDouble(level);
+}
+
+std::string ClosedLoopEpisodeSubset(std::string_view shift, double level) {
+  return std::string(subset::kClosedLoopEpisodes) + ":" + std::string(shift) + ":" +
+         ShortestDouble(level);
+}
+
 std::string ShortestDouble(double v) {
   char buf[32];
   const auto res = std::to_chars(buf, buf + sizeof buf, v);

@@ -89,7 +89,19 @@ inline constexpr std::string_view kFamilyPrefix = "family:";
 inline constexpr std::string_view kCellPrefix = "cell:";
 // The predicted-dynamics audit: one predictor's 'predicted' windows (windows.source).
 inline constexpr std::string_view kPredictedPrefix = "predicted:";
+// The closed-loop protocol's test episodes: their proposals (positive: not realised), pooled over
+// the shift levels or of one level ("closed_loop:<shift>:<level>"); and the episodes themselves
+// (positive: failed), likewise ("closed_loop_episodes:<shift>:<level>").
+inline constexpr std::string_view kClosedLoop = "closed_loop";
+inline constexpr std::string_view kClosedLoopEpisodes = "closed_loop_episodes";
 }  // namespace subset
+// Pseudo-channels of the metrics and intervals tables for closed-loop quantities that are no
+// channel's: the episodes' outcome (success rate, realised fraction) and the comparison across
+// channels (the rank correlation of offline and closed-loop AUCs).
+namespace pseudo_channel {
+inline constexpr std::string_view kOutcome = "(outcome)";
+inline constexpr std::string_view kAcrossChannels = "(channels)";
+}  // namespace pseudo_channel
 // The metrics table's names (docs/database.md lists them with their definitions).
 namespace metric {
 // Mann-Whitney ROC AUC and average precision, perturbed rows positive (stats/metrics.h), the
@@ -120,6 +132,29 @@ inline constexpr std::string_view kRows = "n_rows";
 // The audit with physics, for channels normalised by a calibrated tolerance (d_sim and its
 // parts): the fraction of rows at most 1, within tolerance of the simulated physics.
 inline constexpr std::string_view kRealisable = "realisable";
+// The closed-loop protocol (eval/protocol/closed_loop_metrics.h defines each). Channel
+// '(outcome)': the success rate and count of a subset's episodes, the realised fraction of their
+// proposals. Per channel, on episode subsets: the calibrated episode threshold, TPR (failed
+// episodes alarmed), TNR (successful ones not), balanced accuracy, AUROC of the per-episode
+// maximum for failure ('auc' above), the mean first-alarm step of alarmed failed ('true') and
+// successful ('false') episodes, and for faults with an onset the detection delay's median and
+// mean, the fraction detected, and the fraction detected within d steps of the onset
+// ("detected_within_<d>"). Channel '(channels)': Spearman's rho of the channels' offline pooled
+// AUCs and their closed-loop proposal AUCs.
+inline constexpr std::string_view kSuccessRate = "success_rate";
+inline constexpr std::string_view kEpisodes = "n_episodes";
+inline constexpr std::string_view kRealisedFraction = "realised_fraction";
+inline constexpr std::string_view kEpisodeThreshold = "episode_threshold";
+inline constexpr std::string_view kTpr = "tpr";
+inline constexpr std::string_view kTnr = "tnr";
+inline constexpr std::string_view kBalancedAccuracy = "balanced_accuracy";
+inline constexpr std::string_view kFirstAlarmTrue = "first_alarm_step_true";
+inline constexpr std::string_view kFirstAlarmFalse = "first_alarm_step_false";
+inline constexpr std::string_view kDetectionDelayMedian = "detection_delay_median";
+inline constexpr std::string_view kDetectionDelayMean = "detection_delay_mean";
+inline constexpr std::string_view kDetectedFraction = "detected_fraction";
+inline constexpr std::string_view kDetectedWithinPrefix = "detected_within_";
+inline constexpr std::string_view kSpearmanOfflineAuc = "spearman_offline_auc";
 }  // namespace metric
 inline constexpr std::array<std::string_view, 5> kOperatingPointMetrics = {
     metric::kFprAt95Tpr, metric::kTprAt5Fpr, metric::kAuprIn, metric::kAuprOut,
@@ -131,6 +166,10 @@ std::string FamilySubset(std::string_view family);
 std::string CellSubset(std::string_view family, double rho);
 // "predicted:<source>"
 std::string PredictedSubset(std::string_view source);
+// "closed_loop:<shift>:<level>" and "closed_loop_episodes:<shift>:<level>", the level printed in
+// its shortest round-trip form.
+std::string ClosedLoopSubset(std::string_view shift, double level);
+std::string ClosedLoopEpisodeSubset(std::string_view shift, double level);
 // The shortest decimal text that parses back to the same double.
 std::string ShortestDouble(double v);
 

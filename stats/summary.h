@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <span>
+#include <vector>
 
 namespace pcid::stats {
 
@@ -17,5 +18,23 @@ struct Summary {
 // neither n nor any statistic). It is not a robust summary: one extreme value moves every field
 // but n.
 Summary Summarize(std::span<const double> x);
+
+}  // namespace pcid::stats
+
+namespace pcid::stats {
+
+// Spearman's rank correlation of paired samples: Pearson's correlation of their ranks, tied
+// values sharing their average rank (1-based):
+//
+//   rho = sum_i (R_i - Rbar)(S_i - Sbar) / sqrt(sum_i (R_i - Rbar)^2 sum_i (S_i - Sbar)^2)
+//
+// as scipy.stats.spearmanr computes it. NaN when n < 2, when either sample is constant, or when a
+// value is NaN. x and y must have the same size (else std::invalid_argument). It measures
+// monotone association only: it says nothing of how large the differences are, and over a few
+// pairs (a handful of channels) its sampling spread is wide.
+double SpearmanRho(std::span<const double> x, std::span<const double> y);
+
+// The average ranks (1-based, ties averaged) of x, in x's order.
+std::vector<double> AverageRanks(std::span<const double> x);
 
 }  // namespace pcid::stats

@@ -24,40 +24,11 @@
 #include <vector>
 
 #include "eval/closed_loop/policy.h"
+#include "eval/closed_loop/shift.h"
 #include "eval/monitor/channels.h"
 #include "eval/monitor/models.h"
 
 namespace pcid::eval {
-
-// The shifts of the closed-loop protocol. Each is seeded by the episode's seed and documented by
-// what its level means.
-enum class ShiftKind {
-  kNone,              // level unused
-  kBlockScale,        // the T's size times level (1.0 .. 2.0; Sentinel's PushT shift)
-  kMass,              // the block's mass and moment times level
-  kGainFault,         // from onset_step on, the pusher's k_p times level (a weaker servo)
-  kCommandDelay,      // from onset_step on, each command is executed `level` steps late
-  kObservationNoise,  // the policy and the monitor see the block's x, y with N(0, level^2) px
-                      // noise and its angle with N(0, (level / 100)^2) rad noise
-};
-const char* ShiftKindToString(ShiftKind kind);
-bool StringToShiftKind(std::string text, ShiftKind* kind);
-
-struct Shift {
-  ShiftKind kind = ShiftKind::kNone;
-  double level = 1.0;
-  int onset_step = -1;  // the faults' t_f (a control step); -1 for shifts without an onset
-  bool has_onset() const {
-    return kind == ShiftKind::kGainFault || kind == ShiftKind::kCommandDelay;
-  }
-};
-
-struct ClosedLoopOptions {
-  int max_steps = 300;      // control steps per episode, at most
-  int n_exec = 8;           // commands executed per proposal before the policy proposes again
-  double tolerance = 15.0;  // delta, px (the pusher's radius)
-  bool IsValid(std::string* error) const;
-};
 
 struct ClosedLoopProposal {
   int step = 0;              // the control step at which it was proposed

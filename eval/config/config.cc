@@ -385,6 +385,18 @@ void AddIntervalKeys(std::vector<Key>& keys) {
   PCID_KEY("intervals", "level", intervals.level);
 }
 
+void AddClosedLoopKeys(std::vector<Key>& keys) {
+  PCID_KEY("closed_loop", "episodes", closed_loop.episodes);
+  PCID_KEY("closed_loop", "calibration_episodes", closed_loop.calibration_episodes);
+  PCID_KEY("closed_loop", "shifts", closed_loop.shifts);
+  PCID_KEY("closed_loop", "levels", closed_loop.levels);
+  PCID_KEY("closed_loop", "onset_step", closed_loop.onset_step);
+  PCID_KEY("closed_loop", "max_steps", closed_loop.episode.max_steps);
+  PCID_KEY("closed_loop", "n_exec", closed_loop.episode.n_exec);
+  PCID_KEY("closed_loop", "tolerance", closed_loop.episode.tolerance);
+  PCID_KEY("closed_loop", "threshold_level", closed_loop.threshold_level);
+}
+
 std::vector<Key> BuildKeys() {
   std::vector<Key> keys;
   AddTopKeys(keys);
@@ -403,6 +415,7 @@ std::vector<Key> BuildKeys() {
   AddRolloutKeys(keys);
   AddIntervalKeys(keys);
   AddCompatKeys(keys);
+  AddClosedLoopKeys(keys);
   return keys;
 }
 

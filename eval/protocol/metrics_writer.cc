@@ -28,9 +28,12 @@ void Put(db::ResultsStore& store, std::int64_t run_id, const std::string& channe
   store.InsertMetric(run_id, channel, subset, std::string(metric), value);
 }
 
-void WriteSubset(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
-                 const std::string& subset, const std::vector<double>& positives,
-                 const std::vector<double>& negatives) {
+}  // namespace
+
+void WriteDetectionMetrics(db::ResultsStore& store, std::int64_t run_id,
+                           const std::string& channel, const std::string& subset,
+                           const std::vector<double>& positives,
+                           const std::vector<double>& negatives) {
   const double np = static_cast<double>(positives.size());
   const double nn = static_cast<double>(negatives.size());
   const double ap = stats::AveragePrecision(positives, negatives);
@@ -53,6 +56,8 @@ void WriteSubset(db::ResultsStore& store, std::int64_t run_id, const std::string
   Put(store, run_id, channel, subset, db::metric::kDetectionError,
       stats::DetectionError(positives, negatives));
 }
+
+namespace {
 
 bool IsSimulation(const std::string& channel) {
   const std::optional<ChannelId> id = ChannelByName(channel);
@@ -127,7 +132,7 @@ void WriteMetrics(db::ResultsStore& store, std::int64_t run_id,
     by_subset[std::string(db::subset::kPooled)] = std::move(pooled);
     for (const auto& [subset, positives] : by_subset) {
       if (positives.empty() || negatives.empty()) continue;
-      WriteSubset(store, run_id, channel, subset, positives, negatives);
+      WriteDetectionMetrics(store, run_id, channel, subset, positives, negatives);
     }
     if (IsBinary(channel) && !negatives.empty()) {  // false-alarm rate on nominal test rows
       store.InsertMetric(run_id, channel, std::string(db::subset::kNominal), db::metric::kRate,

@@ -160,6 +160,58 @@ bool IntervalOptions::IsValid(std::string* error) const {
   return true;
 }
 
+std::vector<Shift> ClosedLoopProtocolOptions::ShiftLevels() const {
+  std::vector<Shift> out;
+  for (std::size_t i = 0; i < shifts.size(); ++i) {
+    Shift s;
+    StringToShiftKind(shifts[i], &s.kind);
+    s.level = levels[i];
+    s.onset_step = s.has_onset() ? onset_step : -1;
+    out.push_back(s);
+  }
+  return out;
+}
+
+bool ClosedLoopProtocolOptions::IsValid(std::string* error) const {
+  if (episodes < 0 || episodes > 1000000) {
+    return Fail(error, "closed_loop.episodes must lie in [0, 1000000]");
+  }
+  if (calibration_episodes < 2 || calibration_episodes > 1000000) {
+    return Fail(error, "closed_loop.calibration_episodes must lie in [2, 1000000]");
+  }
+  if (shifts.empty() || shifts.size() != levels.size()) {
+    return Fail(error, "closed_loop.shifts and closed_loop.levels must be non-empty lists of "
+                       "the same length");
+  }
+  bool none = false;
+  for (std::size_t i = 0; i < shifts.size(); ++i) {
+    ShiftKind kind;
+    if (!StringToShiftKind(shifts[i], &kind)) {
+      return Fail(error, "closed_loop.shifts: unknown shift '" + shifts[i] +
+                             "' (have none, block_scale, mass, gain_fault, command_delay, "
+                             "observation_noise)");
+    }
+    none = none || kind == ShiftKind::kNone;
+    const double l = levels[i];
+    const bool ok = kind == ShiftKind::kNone              ? l == 1.0
+                    : kind == ShiftKind::kCommandDelay     ? l >= 1 && l <= 100 && l == int(l)
+                    : kind == ShiftKind::kObservationNoise ? l >= 0 && l < 1e3
+                                                           : l > 0 && l < 1e3;
+    if (!ok) {
+      return Fail(error, "closed_loop.levels[" + std::to_string(i) + "] = " + std::to_string(l) +
+                             " is not a level of " + shifts[i] +
+                             " (none: 1; command_delay: whole steps >= 1; observation_noise: "
+                             ">= 0 px; the others: a factor > 0)");
+    }
+  }
+  if (!none) return Fail(error, "closed_loop.shifts must include \"none\" (the unshifted level)");
+  if (onset_step < 0) return Fail(error, "closed_loop.onset_step must be >= 0");
+  if (!Fraction(threshold_level)) {
+    return Fail(error, "closed_loop.threshold_level must be in (0, 1)");
+  }
+  return episode.IsValid(error);
+}
+
 // Every value of the switches' enums is a valid reading; values read from text are checked by
 // the StringTo... functions (eval/protocol/compat.h).
 bool CompatOptions::IsValid(std::string*) const { return true; }
@@ -185,6 +237,7 @@ bool RunOptions::IsValid(std::string* error) const {
   }
   if (!plant.IsValid(error) || !physics.IsValid(error) || !channels.IsValid(error) ||
       !trigger.IsValid(error) || !intervals.IsValid(error) || !compat.IsValid(error) ||
+      !closed_loop.IsValid(error) ||
       !consistency.IsValid(protocol.horizon, error)) {
     return false;
   }

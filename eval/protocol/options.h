@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/closed_loop/shift.h"
 #include "eval/monitor/limits.h"
 #include "eval/monitor/window.h"
 #include "eval/protocol/compat.h"
@@ -120,6 +121,28 @@ struct IntervalOptions {
   bool operator==(const IntervalOptions&) const = default;
 };
 
+// The closed-loop protocol (eval/closed_loop/episode.h): after the offline stages, the run's
+// policy proposes on PushT's physics and every proposal is scored before it is executed. Only for
+// the full-state configuration with physics (configs/pusht_block.toml); off while episodes = 0.
+struct ClosedLoopProtocolOptions {
+  std::int64_t episodes = 0;  // per shift level (test episodes); 0: no closed-loop stage
+  // Unshifted episodes, before the test episodes, whose successful ones calibrate the
+  // episode-level threshold (each channel's level quantile of its per-episode maxima).
+  std::int64_t calibration_episodes = 50;
+  // The shift levels, one entry per (kind, level): shifts[i] at levels[i] (eval/closed_loop/
+  // shift.h says what each level means). At least one entry is "none".
+  std::vector<std::string> shifts = {"none",       "block_scale",   "mass",
+                                     "gain_fault", "command_delay", "observation_noise"};
+  std::vector<double> levels = {1.0, 1.5, 3.0, 0.3, 1.0, 5.0};
+  int onset_step = 50;          // t_f of the faults (gain_fault, command_delay)
+  ClosedLoopOptions episode;    // max_steps, n_exec, tolerance delta
+  double threshold_level = 0.95;  // the episode-level threshold's quantile level
+  // The shift levels as the runner takes them (the options must be valid).
+  std::vector<Shift> ShiftLevels() const;
+  bool IsValid(std::string* error) const;
+  bool operator==(const ClosedLoopProtocolOptions&) const = default;
+};
+
 // Readings of the paper where its text and its code (as its numbers suggest) may differ: the
 // switches of the replication study (`pcid replicate`). Each default follows the paper's text.
 struct CompatOptions {
@@ -202,6 +225,7 @@ struct RunOptions {
   std::int64_t rollout_windows = 700;  // test windows for rollout RMSE_K
   IntervalOptions intervals;
   CompatOptions compat;
+  ClosedLoopProtocolOptions closed_loop;
 
   // Every struct's IsValid, the seed range, the thread count; the error names the key.
   bool IsValid(std::string* error) const;

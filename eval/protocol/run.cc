@@ -9,6 +9,8 @@
 #include "eval/monitor/channel_catalogue.h"
 #include "eval/monitor/channels.h"
 #include "eval/monitor/simulation.h"
+#include "eval/protocol/closed_loop_metrics.h"
+#include "eval/protocol/closed_loop_stage.h"
 #include "eval/protocol/crash_point.h"
 #include "eval/protocol/interrupt.h"
 #include "eval/protocol/interval_writer.h"
@@ -447,6 +449,28 @@ void IntervalsStage(const RunOptions& o, const RunIo& io, const std::set<std::st
   Progress(io, "intervals", 1, 1);
 }
 
+// ---- closed loop ----------------------------------------------------------------------------
+
+void ClosedLoopStages(const RunOptions& o, const PreparedData& p, const ModelSet& models,
+                      const RunIo& io, const std::set<std::string>& done) {
+  if (o.closed_loop.episodes == 0) return;
+  ThrowIfInterrupted();
+  if (!Done(done, db::stage::kClosedLoop)) {
+    const ClosedLoopResult r =
+        RunClosedLoopEpisodes(o, p, std::make_shared<const ModelSet>(models), io);
+    ThrowIfInterrupted();
+    CommitStage(io, db::stage::kClosedLoop, [&] { WriteClosedLoopEpisodes(r, io); });
+  }
+  ThrowIfInterrupted();
+  Progress(io, "closed-loop metrics", 0, 1);
+  if (!Done(done, db::stage::kClosedLoopMetrics)) {
+    const ClosedLoopMetricOptions m = ClosedLoopMetricOptionsFor(o);
+    CommitStage(io, db::stage::kClosedLoopMetrics,
+                [&] { WriteClosedLoopMetrics(io.store, io.run_id, m); });
+  }
+  Progress(io, "closed-loop metrics", 1, 1);
+}
+
 }  // namespace
 
 RunSummary WriteRun(const RunOptions& o, const Dataset& data, const RunIo& io) {
@@ -456,11 +480,16 @@ RunSummary WriteRun(const RunOptions& o, const Dataset& data, const RunIo& io) {
   summary.run_id = io.run_id;
   const std::set<std::string> done = db::Stages(io.store.db(), io.run_id);
   const PreparedData p = PrepareStage(o, data, io, done);
+  if (o.closed_loop.episodes > 0) {  // before the fits, which take minutes
+    const std::string off = ClosedLoopOffReason(p.shape, PhysicsOffReason(p.shape, o.physics) == "");
+    if (!off.empty()) throw std::invalid_argument(off);
+  }
   TrainingResult trained = FitStage(o, p, io, done);
   ModelSet& models = trained.models;
   ScoreStage(o, p, models, io, done, summary);
   MetricsStage(io, done);
   IntervalsStage(o, io, done);
+  ClosedLoopStages(o, p, models, io, done);
   summary.model_path = io.model_path;
   models.code_version = kPcidCodeVersion;
   SaveModelSet(models, summary.model_path);

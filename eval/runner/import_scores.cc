@@ -19,6 +19,7 @@
 #include "eval/config/config.h"
 #include "eval/data/sha256.h"
 #include "eval/monitor/channel_catalogue.h"
+#include "eval/protocol/closed_loop_metrics.h"
 #include "eval/protocol/interval_writer.h"
 #include "eval/protocol/metrics_writer.h"
 #include "eval/protocol/run.h"
@@ -251,6 +252,11 @@ void WriteEvaluation(db::ResultsStore& store, std::int64_t run_id, const std::st
     }
   }
   WriteIntervals(store, run_id, iw);
+  if (HasClosedLoop(store.db(), run_id)) {  // its closed-loop proposal and episode metrics
+    ClosedLoopMetricOptions m = ClosedLoopMetricOptionsFor(config);
+    m.only = {channel};
+    WriteClosedLoopMetrics(store, run_id, m);
+  }
 }
 
 // One function channel's scores of every proposal, `batch_size` windows per call, checked: n

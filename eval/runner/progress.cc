@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <memory>
 #include <cstdio>
 #include <iostream>
 #include <mutex>
@@ -12,6 +13,9 @@
 
 namespace pcid::eval {
 namespace {
+
+// Without a terminal, a stage still running writes a line of its count at most this often.
+constexpr double kPlainProgressSeconds = 15.0;
 
 // Fit progress: on a terminal, one line per fit updated in place (cursor movement); otherwise a
 // plain line when each fit finishes.
@@ -73,10 +77,12 @@ std::unique_ptr<FitProgress> MakeFitBoard(std::ostream& out, bool tty) {
 
 ProgressFn StageProgress(std::ostream& log, bool tty) {
   const auto t0 = std::chrono::steady_clock::now();
-  return [&log, tty, t0](const std::string& stage, std::int64_t done, std::int64_t total) {
+  auto last_line = std::make_shared<double>(0.0);  // when the last plain line was written, s
+  return [&log, tty, t0, last_line](const std::string& stage, std::int64_t done,
+                                    std::int64_t total) {
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    char buf[160];
+    char buf[200];
     if (tty) {
       std::snprintf(buf, sizeof buf, "\r  %s: %lld/%lld  (%.1f s)%s", stage.c_str(),
                     static_cast<long long>(done), static_cast<long long>(total), secs,
@@ -85,6 +91,12 @@ ProgressFn StageProgress(std::ostream& log, bool tty) {
     } else if (done == total) {
       std::snprintf(buf, sizeof buf, "  %s: done (%.1f s)\n", stage.c_str(), secs);
       log << buf << std::flush;
+      *last_line = secs;
+    } else if (done > 0 && secs - *last_line >= kPlainProgressSeconds) {  // a long stage, logged
+      std::snprintf(buf, sizeof buf, "  %s: %lld/%lld (%.1f s)\n", stage.c_str(),
+                    static_cast<long long>(done), static_cast<long long>(total), secs);
+      log << buf << std::flush;
+      *last_line = secs;
     }
   };
 }

@@ -17,6 +17,7 @@ inline Config SmallBlockConfig(const std::string& data_dir, const std::string& d
   c.protocol.windows_per_cell = 10;
   c.rollout_windows = 20;
   c.intervals.replicates = 20;
+  c.closed_loop.episodes = 0;  // the tests that run closed-loop episodes set their own
   return c;
 }
 

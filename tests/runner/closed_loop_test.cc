@@ -3,13 +3,18 @@
 // episode -- executed prefixes, deviations, labels, steps, outcome -- recomputes from its rows.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
+#include "db/dump.h"
 #include "db/queries.h"
 #include "db/results_store.h"
 #include "eval/closed_loop/episode.h"
 #include "eval/config/config.h"
+#include "eval/protocol/options.h"
 #include "eval/monitor/models.h"
 #include "eval/physics/pusht.h"
 #include "eval/runner/run_lifecycle.h"
@@ -22,7 +27,19 @@ namespace {
 struct BlockRun {
   std::shared_ptr<const ModelSet> models;
   std::vector<Episode> train;
+  std::string db;
+  std::int64_t id = 0;
+  Config config;
 };
+
+// The closed-loop stage of the suite's run: a few episodes of three shift levels.
+void SetSmallClosedLoop(Config& c) {
+  c.closed_loop.episodes = 4;
+  c.closed_loop.calibration_episodes = 10;
+  c.closed_loop.shifts = {"none", "gain_fault", "command_delay"};
+  c.closed_loop.levels = {1.0, 0.3, 1.0};
+  c.closed_loop.onset_step = 24;
+}
 
 // One small block run for the whole suite.
 const BlockRun& SmallBlockRun(const std::string& data_dir) {
@@ -33,9 +50,13 @@ const BlockRun& SmallBlockRun(const std::string& data_dir) {
       p->samples = 256;
       p->fit.max_iterations = 20;
     }
+    SetSmallClosedLoop(c);
     std::ostringstream log;
     const std::int64_t id = ExecuteRun(c, log);
     BlockRun out;
+    out.db = db;
+    out.id = id;
+    out.config = c;
     out.models = std::make_shared<const ModelSet>(LoadModelSet(ModelPath(c, id)));
     db::Database d(db);
     std::set<std::int64_t> train;
@@ -154,6 +175,229 @@ TEST(ClosedLoop, FaultsActFromTheirOnset) {
   }
 }
 
+// ---- the closed-loop stage of a run ---------------------------------------------------------
+
+double One(db::Database& d, const std::string& sql) {
+  db::Statement st = d.Prepare(sql);
+  EXPECT_TRUE(st.Step()) << sql;
+  return st.ColumnDouble(0);
+}
+
+std::string RunFilter(const BlockRun& run) { return " run_id = " + std::to_string(run.id) + " "; }
+
+TEST(ClosedLoopStage, StoresEveryEpisodeProposalExecutedPrefixAndScore) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const BlockRun& run = SmallBlockRun(dir);
+  db::Database d(run.db);
+  const std::string r = RunFilter(run);
+  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_episodes WHERE" + r), 10 + 3 * 4);
+  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_episodes WHERE" + r +
+                       "AND purpose = 'calibration' AND shift = 'none'"),
+            10);
+  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_episodes WHERE" + r +
+                       "AND (onset_step IS NOT NULL) != (shift IN ('gain_fault', "
+                       "'command_delay'))"),
+            0);
+  // Each episode is an 'episodes' row of its steps + 1 frames, numbered after the data.
+  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_episodes c JOIN episodes e USING (run_id, "
+                   "episode) WHERE c." + r + "AND e.split = 'closed_loop' AND e.frames = c.steps + 1"),
+            22);
+  EXPECT_GT(One(d, "SELECT MIN(episode) FROM closed_loop_episodes WHERE" + r),
+            One(d, "SELECT MAX(episode) FROM episodes WHERE" + r + "AND split != 'closed_loop'"));
+  // Every proposal is a window of its episode with a score of every channel.
+  const double proposals = One(d, "SELECT COUNT(*) FROM closed_loop_proposals WHERE" + r);
+  EXPECT_GT(proposals, 22);
+  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM windows WHERE" + r + "AND role = 'closed_loop'"),
+            proposals);
+  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_proposals p JOIN windows w USING (window_id) "
+                   "WHERE p." + r + "AND (w.episode != p.episode OR w.start != p.step)"),
+            0);
+  const double channels = One(d, "SELECT COUNT(*) FROM channels WHERE" + r);
+  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_scores WHERE" + r), proposals * channels);
+  // The executed prefixes add up to the episode's steps; deviation and label recompute.
+  db::Statement st = d.Prepare(
+      "SELECT p.episode, w.states, p.executed, p.deviation, p.realised FROM closed_loop_proposals "
+      "p JOIN windows w USING (window_id) WHERE p.run_id = ? ORDER BY p.window_id");
+  st.Bind(1, run.id);
+  std::map<std::int64_t, Eigen::Index> steps;
+  while (st.Step()) {
+    const Eigen::MatrixXd states = ParseMatrixJson(st.ColumnText(1), 33, 5);
+    const std::string executed_json = st.ColumnText(2);
+    const Eigen::Index e = std::count(executed_json.begin(), executed_json.end(), '[') - 1;
+    const Eigen::MatrixXd executed = ParseMatrixJson(executed_json, e, 5);
+    double worst = 0;
+    for (Eigen::Index k = 1; k < executed.rows(); ++k) {
+      worst = std::max({worst, (executed.row(k).head(2) - states.row(k).head(2)).norm(),
+                        (executed.row(k).segment(2, 2) - states.row(k).segment(2, 2)).norm()});
+    }
+    EXPECT_DOUBLE_EQ(st.ColumnDouble(3), worst);
+    EXPECT_EQ(st.ColumnInt(4), worst <= run.config.closed_loop.episode.tolerance ? 1 : 0);
+    steps[st.ColumnInt(0)] += executed.rows() - 1;
+  }
+  db::Statement ep = d.Prepare("SELECT episode, steps FROM closed_loop_episodes WHERE run_id = ?");
+  ep.Bind(1, run.id);
+  while (ep.Step()) EXPECT_EQ(steps[ep.ColumnInt(0)], ep.ColumnInt(1));
+}
+
+// The metrics row of (channel, subset, metric), NaN when absent.
+double MetricRow(db::Database& d, std::int64_t run, const std::string& channel,
+                 const std::string& subset, const std::string& metric) {
+  db::Statement st = d.Prepare(
+      "SELECT value FROM metrics WHERE run_id = ? AND channel = ? AND subset = ? AND metric = ?");
+  st.Bind(1, run).Bind(2, channel).Bind(3, subset).Bind(4, metric);
+  return st.Step() ? st.ColumnDouble(0) : std::nan("");
+}
+
+// Mann-Whitney AUC by counting every pair.
+double PairAuc(const std::vector<double>& pos, const std::vector<double>& neg) {
+  double wins = 0;
+  for (double p : pos) {
+    for (double n : neg) wins += p > n ? 1.0 : p == n ? 0.5 : 0.0;
+  }
+  return wins / double(pos.size() * neg.size());
+}
+
+struct StoredEpisode {
+  bool calibration = false, success = false;
+  std::string subset;  // closed_loop_episodes:<shift>:<level>
+  std::vector<double> values;  // the channel's, in step order
+  std::vector<std::int64_t> steps;
+  std::vector<int> not_realised;
+};
+
+std::map<std::int64_t, StoredEpisode> StoredEpisodes(db::Database& d, std::int64_t run,
+                                                     const std::string& channel) {
+  std::map<std::int64_t, StoredEpisode> out;
+  db::Statement st = d.Prepare(
+      "SELECT episode, purpose, success, shift, level, step, value, label FROM closed_loop_scores "
+      "WHERE run_id = ? AND channel = ? ORDER BY window_id");
+  st.Bind(1, run).Bind(2, channel);
+  while (st.Step()) {
+    StoredEpisode& e = out[st.ColumnInt(0)];
+    e.calibration = st.ColumnText(1) == "calibration";
+    e.success = st.ColumnInt(2) != 0;
+    e.subset = db::ClosedLoopEpisodeSubset(st.ColumnText(3), st.ColumnDouble(4));
+    e.steps.push_back(st.ColumnInt(5));
+    e.values.push_back(st.ColumnDouble(6));
+    e.not_realised.push_back(static_cast<int>(st.ColumnInt(7)));
+  }
+  return out;
+}
+
+TEST(ClosedLoopStage, MetricsEqualABruteForceRecomputationFromTheRows) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const BlockRun& run = SmallBlockRun(dir);
+  db::Database d(run.db);
+  int checked_episode_rates = 0;
+  for (const std::string channel : {"d_max", "d_rms", "r_spread", "d_sim", "trigger"}) {
+    const auto episodes = StoredEpisodes(d, run.id, channel);
+    // Proposal level, pooled over the test episodes.
+    std::vector<double> pos, neg;
+    for (const auto& [id, e] : episodes) {
+      for (std::size_t k = 0; k < e.values.size() && !e.calibration; ++k) {
+        (e.not_realised[k] ? pos : neg).push_back(e.values[k]);
+      }
+    }
+    ASSERT_FALSE(pos.empty() || neg.empty());
+    EXPECT_NEAR(MetricRow(d, run.id, channel, "closed_loop", "auc"), PairAuc(pos, neg), 1e-12);
+    EXPECT_EQ(MetricRow(d, run.id, channel, "closed_loop", "n_pos"), double(pos.size()));
+    // Episode level: the maximum over time against the calibrated threshold.
+    std::vector<double> calibration;
+    for (const auto& [id, e] : episodes) {
+      if (e.calibration && e.success) {
+        calibration.push_back(*std::max_element(e.values.begin(), e.values.end()));
+      }
+    }
+    if (calibration.size() < 2) continue;
+    std::sort(calibration.begin(), calibration.end());
+    const auto B = static_cast<double>(calibration.size());
+    const double threshold = calibration[static_cast<std::size_t>(std::ceil(0.95 * (B - 1)))];
+    EXPECT_EQ(MetricRow(d, run.id, channel, "closed_loop_episodes", "episode_threshold"),
+              threshold);
+    std::map<std::string, std::array<double, 4>> counts;  // failed, caught, succeeded, quiet
+    for (const auto& [id, e] : episodes) {
+      if (e.calibration) continue;
+      const bool alarmed = *std::max_element(e.values.begin(), e.values.end()) > threshold;
+      for (const std::string& subset : {std::string("closed_loop_episodes"), e.subset}) {
+        auto& c = counts[subset];
+        c[e.success ? 2 : 0] += 1;
+        c[e.success ? 3 : 1] += e.success ? !alarmed : alarmed;
+      }
+    }
+    for (const auto& [subset, c] : counts) {
+      const double tpr = MetricRow(d, run.id, channel, subset, "tpr");
+      const double tnr = MetricRow(d, run.id, channel, subset, "tnr");
+      if (c[0] > 0) {
+        EXPECT_NEAR(tpr, c[1] / c[0], 1e-12) << channel << " " << subset;
+      }
+      if (c[2] > 0) {
+        EXPECT_NEAR(tnr, c[3] / c[2], 1e-12) << channel << " " << subset;
+      }
+      EXPECT_EQ(MetricRow(d, run.id, "(outcome)", subset, "success_rate"),
+                c[2] / (c[0] + c[2]));
+      ++checked_episode_rates;
+    }
+  }
+  EXPECT_GT(checked_episode_rates, 0) << "no channel had two successful calibration episodes";
+  const double rho = MetricRow(d, run.id, "(channels)", "closed_loop", "spearman_offline_auc");
+  EXPECT_GE(rho, -1.0);
+  EXPECT_LE(rho, 1.0);
+}
+
+TEST(ClosedLoopStage, ProposalAucAndApEqualScikitLearn) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const std::string python = PCID_PYTHON;
+  const std::string probe = "\"" + python + "\" -c \"import numpy, sklearn\" > /dev/null 2>&1";
+  if (!std::filesystem::exists(python) || std::system(probe.c_str()) != 0) {
+    GTEST_SKIP() << python << " cannot import numpy and sklearn (Debian: python3-sklearn)";
+  }
+  const BlockRun& run = SmallBlockRun(dir);
+  const std::string out = testing::MakeTempDir("pcid-cl-sklearn") + "/out.txt";
+  const std::string cmd = "\"" + python + "\" " + PCID_SOURCE_DIR +
+                          "/tests/runner/sklearn_closed_loop.py " + run.db + " " +
+                          std::to_string(run.id) + " > " + out + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  std::ifstream in(out);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(rc, 0) << text;
+  EXPECT_NE(text.find(" 0 differ"), std::string::npos) << text;
+}
+
+// The state a kill during the closed-loop stage leaves (its transaction never committed), resumed
+// on one thread: the same rows as the uninterrupted two-thread run.
+TEST(ClosedLoopStage, ResumedOnOneThreadGivesTheSameRows) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const BlockRun& run = SmallBlockRun(dir);
+  const std::string copy = testing::MakeTempDir("pcid-cl-resume") + "/r.sqlite";
+  std::filesystem::copy_file(run.db, copy);
+  std::string whole;
+  {
+    db::Database d(run.db);
+    whole = db::DumpRun(d, run.id);
+  }
+  {
+    db::ResultsStore store(copy);
+    db::Database& d = store.db();
+    d.Exec(
+        "DELETE FROM windows WHERE role = 'closed_loop'; DELETE FROM closed_loop_episodes; "
+        "DELETE FROM episodes WHERE split = 'closed_loop'; DELETE FROM metrics WHERE subset LIKE "
+        "'closed_loop%'; DELETE FROM intervals WHERE subset LIKE 'closed_loop%'; DELETE FROM "
+        "stages WHERE stage LIKE 'closed_loop%'; UPDATE runs SET status = 'failed'");
+    EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_proposals"), 0);
+    Config one = run.config;
+    one.num_threads = 1;
+    one.db = copy;
+    d.Prepare("UPDATE runs SET config = ? WHERE run_id = ?")
+        .Bind(1, ToToml(one))
+        .Bind(2, run.id)
+        .Run();
+  }
+  std::ostringstream log;
+  ResumeRun(copy, run.id, log);
+  db::Database d(copy);
+  EXPECT_EQ(db::DumpRun(d, run.id), whole);
+}
+
 TEST(ClosedLoop, ShiftNamesRoundTripAndBadOptionsAreRefused) {
   for (ShiftKind k :
        {ShiftKind::kNone, ShiftKind::kBlockScale, ShiftKind::kMass, ShiftKind::kGainFault,
@@ -169,6 +413,27 @@ TEST(ClosedLoop, ShiftNamesRoundTripAndBadOptionsAreRefused) {
   o.n_exec = 0;
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_NE(error.find("n_exec"), std::string::npos);
+  // The protocol's options: lists of one length, known kinds, a level of no shift, levels in range.
+  ClosedLoopProtocolOptions p;
+  EXPECT_TRUE(p.IsValid(&error)) << error;
+  p.levels.pop_back();
+  EXPECT_FALSE(p.IsValid(&error));
+  p = {};
+  p.shifts[1] = "wind";
+  EXPECT_FALSE(p.IsValid(&error));
+  EXPECT_NE(error.find("'wind'"), std::string::npos);
+  p = {};
+  p.shifts = {"mass"};
+  p.levels = {2.0};
+  EXPECT_FALSE(p.IsValid(&error));
+  EXPECT_NE(error.find("\"none\""), std::string::npos);
+  p = {};
+  p.levels[4] = 0.5;  // a command delay of half a step
+  EXPECT_FALSE(p.IsValid(&error));
+  EXPECT_NE(error.find("levels[4]"), std::string::npos);
+  p = {};
+  EXPECT_EQ(p.ShiftLevels()[3], (Shift{ShiftKind::kGainFault, 0.3, 50}));
+  EXPECT_EQ(p.ShiftLevels()[2], (Shift{ShiftKind::kMass, 3.0, -1}));
 }
 
 }  // namespace

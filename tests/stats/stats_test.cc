@@ -109,3 +109,22 @@ TEST(Summarize, HandComputedAndNonFiniteValuesLeftOut) {
 
 }  // namespace
 }  // namespace pcid::stats
+
+namespace pcid::stats {
+namespace {
+
+// Reference values from scipy.stats.spearmanr (scipy 1.10).
+TEST(SpearmanRho, EqualsScipyWithTiesAndIsNanWhereUndefined) {
+  const std::vector<double> x = {1, 2, 3, 4, 5}, y = {5, 6, 7, 8, 7};
+  EXPECT_NEAR(SpearmanRho(x, y), 0.8207826816681233, 1e-15);
+  const std::vector<double> a = {0.3, 0.1, 0.2, 0.2}, b = {1, 3, 2, 2};
+  EXPECT_NEAR(SpearmanRho(a, b), -1.0, 1e-15);
+  EXPECT_EQ(AverageRanks(a), (std::vector<double>{4, 1, 2.5, 2.5}));
+  const std::vector<double> constant = {2, 2, 2, 2};
+  EXPECT_TRUE(std::isnan(SpearmanRho(a, constant)));
+  EXPECT_TRUE(std::isnan(SpearmanRho(std::vector<double>{1}, std::vector<double>{2})));
+  EXPECT_THROW(SpearmanRho(x, a), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pcid::stats

@@ -1,0 +1,40 @@
+// The closed-loop protocol's shifts and episode options (eval/closed_loop/episode.h runs them).
+#pragma once
+
+#include <string>
+
+namespace pcid::eval {
+
+// The shifts of the closed-loop protocol. Each is seeded by the episode's seed and documented by
+// what its level means.
+enum class ShiftKind {
+  kNone,              // level unused
+  kBlockScale,        // the T's size times level (1.0 .. 2.0; Sentinel's PushT shift)
+  kMass,              // the block's mass and moment times level
+  kGainFault,         // from onset_step on, the pusher's k_p times level (a weaker servo)
+  kCommandDelay,      // from onset_step on, each command is executed `level` steps late
+  kObservationNoise,  // the policy and the monitor see the block's x, y with N(0, level^2) px
+                      // noise and its angle with N(0, (level / 100)^2) rad noise
+};
+const char* ShiftKindToString(ShiftKind kind);
+bool StringToShiftKind(std::string text, ShiftKind* kind);
+
+struct Shift {
+  ShiftKind kind = ShiftKind::kNone;
+  double level = 1.0;
+  int onset_step = -1;  // the faults' t_f (a control step); -1 for shifts without an onset
+  bool operator==(const Shift&) const = default;
+  bool has_onset() const {
+    return kind == ShiftKind::kGainFault || kind == ShiftKind::kCommandDelay;
+  }
+};
+
+struct ClosedLoopOptions {
+  int max_steps = 300;      // control steps per episode, at most
+  int n_exec = 8;           // commands executed per proposal before the policy proposes again
+  double tolerance = 15.0;  // delta, px (the pusher's radius)
+  bool IsValid(std::string* error) const;
+  bool operator==(const ClosedLoopOptions&) const = default;
+};
+
+}  // namespace pcid::eval

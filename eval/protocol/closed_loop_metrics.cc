@@ -1,0 +1,537 @@
+#include "eval/protocol/closed_loop_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+
+#include "db/queries.h"
+#include "db/vocabulary.h"
+#include "eval/monitor/channel_catalogue.h"
+#include "eval/protocol/metrics_writer.h"
+#include "eval/protocol/run.h"
+#include "stats/bootstrap.h"
+#include "stats/intervals.h"
+#include "stats/random.h"
+#include "stats/metrics.h"
+#include "stats/summary.h"
+
+namespace pcid::eval {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---- the stored rows ------------------------------------------------------------------------
+
+struct EpisodeRow {
+  std::int64_t episode = 0;
+  bool calibration = false;
+  std::string shift;
+  double level = 1.0;
+  int onset = -1;  // -1: no onset
+  bool success = false;
+  int steps = 0;
+  std::vector<std::size_t> proposals;  // indices into ProposalRows, in step order
+};
+
+struct ProposalRows {
+  std::vector<std::size_t> episode;       // index into the episode rows
+  std::vector<int> step;
+  std::vector<std::uint8_t> not_realised;
+  std::vector<std::string> channels;
+  std::map<std::string, std::vector<double>> values;  // per channel, in proposal order
+};
+
+std::vector<EpisodeRow> LoadEpisodes(db::Database& d, std::int64_t run) {
+  db::Statement st = d.Prepare(
+      "SELECT episode, purpose, shift, level, onset_step, success, steps FROM "
+      "closed_loop_episodes WHERE run_id = ? ORDER BY episode");
+  st.Bind(1, run);
+  std::vector<EpisodeRow> out;
+  while (st.Step()) {
+    EpisodeRow e;
+    e.episode = st.ColumnInt(0);
+    e.calibration = st.ColumnText(1) == "calibration";
+    e.shift = st.ColumnText(2);
+    e.level = st.ColumnDouble(3);
+    e.onset = st.ColumnIsNull(4) ? -1 : static_cast<int>(st.ColumnInt(4));
+    e.success = st.ColumnInt(5) != 0;
+    e.steps = static_cast<int>(st.ColumnInt(6));
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+ProposalRows LoadProposals(db::ResultsStore& store, std::int64_t run,
+                           std::vector<EpisodeRow>& episodes,
+                           const std::vector<std::string>& only) {
+  std::map<std::int64_t, std::size_t> index;
+  for (std::size_t i = 0; i < episodes.size(); ++i) index[episodes[i].episode] = i;
+  ProposalRows rows;
+  db::Statement st = store.db().Prepare(
+      "SELECT episode, step, realised FROM closed_loop_proposals WHERE run_id = ? "
+      "ORDER BY window_id");
+  st.Bind(1, run);
+  while (st.Step()) {
+    const std::size_t e = index.at(st.ColumnInt(0));
+    episodes[e].proposals.push_back(rows.step.size());
+    rows.episode.push_back(e);
+    rows.step.push_back(static_cast<int>(st.ColumnInt(1)));
+    rows.not_realised.push_back(st.ColumnInt(2) == 0 ? 1 : 0);
+  }
+  rows.channels = only.empty() ? store.Channels(run) : only;
+  db::Statement scores = store.db().Prepare(
+      "SELECT s.value FROM closed_loop_proposals p JOIN scores s USING (window_id) "
+      "WHERE p.run_id = ? AND s.channel = ? ORDER BY p.window_id");
+  for (const std::string& ch : rows.channels) {
+    std::vector<double>& v = rows.values[ch];
+    scores.Bind(1, run).Bind(2, ch);
+    while (scores.Step()) v.push_back(scores.ColumnDouble(0));
+    scores.Reset();
+    if (v.size() != rows.step.size()) {
+      throw std::runtime_error("run " + std::to_string(run) + ": channel " + ch +
+                               " does not score every closed-loop proposal");
+    }
+  }
+  return rows;
+}
+
+// The test episodes of each subset: every one ("" key: the pooled subset), and each shift
+// level's, in episode order.
+std::vector<std::pair<const EpisodeRow*, std::vector<std::size_t>>> EpisodeSubsets(
+    const std::vector<EpisodeRow>& episodes) {
+  std::vector<std::pair<const EpisodeRow*, std::vector<std::size_t>>> out = {{nullptr, {}}};
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    const EpisodeRow& e = episodes[i];
+    if (e.calibration) continue;
+    out[0].second.push_back(i);
+    auto it = std::find_if(out.begin() + 1, out.end(), [&](const auto& s) {
+      return s.first->shift == e.shift && s.first->level == e.level;
+    });
+    if (it == out.end()) {
+      out.push_back({&e, {}});
+      it = out.end() - 1;
+    }
+    it->second.push_back(i);
+  }
+  return out;
+}
+
+bool IsBinaryChannel(const std::string& channel) {
+  const std::optional<ChannelId> id = ChannelByName(channel);
+  return id && Info(*id).binary;
+}
+
+// ---- writing --------------------------------------------------------------------------------
+
+class Writer {
+ public:
+  Writer(db::ResultsStore& store, std::int64_t run, const ClosedLoopMetricOptions& o)
+      : store_(store), run_(run), o_(o) {}
+  void Metric(std::string_view channel, const std::string& subset, std::string_view metric,
+              double value) {
+    if (std::isfinite(value)) {
+      store_.InsertMetric(run_, std::string(channel), subset, std::string(metric), value);
+    }
+  }
+  void Interval(std::string_view channel, const std::string& subset, std::string_view metric,
+                std::string_view method, double estimate, const stats::Interval& iv) {
+    db::IntervalRow row;
+    row.run_id = run_;
+    row.channel = std::string(channel);
+    row.subset = subset;
+    row.metric = std::string(metric);
+    row.method = std::string(method);
+    row.level = o_.level;
+    if (std::isfinite(estimate)) row.estimate = estimate;
+    if (iv.defined) {
+      row.lower = iv.lower;
+      row.upper = iv.upper;
+    }
+    if (method == db::method::kClusterBootstrap) {
+      row.replicates = o_.replicates;
+      row.seed = static_cast<std::int64_t>(o_.seed);
+    }
+    store_.InsertInterval(row);
+  }
+  // A percentile bootstrap interval from replicates, NaN replicates left out.
+  void Bootstrap(std::string_view channel, const std::string& subset, std::string_view metric,
+                 double estimate, std::vector<double> reps) {
+    reps.erase(std::remove_if(reps.begin(), reps.end(), [](double x) { return std::isnan(x); }),
+               reps.end());
+    Metric(channel, subset, metric, estimate);
+    if (!std::isfinite(estimate)) return;
+    Interval(channel, subset, metric, db::method::kClusterBootstrap, estimate,
+             stats::PercentileInterval(reps, o_.level));
+  }
+  db::ResultsStore& store() { return store_; }
+  std::int64_t run() const { return run_; }
+  const ClosedLoopMetricOptions& options() const { return o_; }
+
+ private:
+  db::ResultsStore& store_;
+  std::int64_t run_;
+  const ClosedLoopMetricOptions& o_;
+};
+
+stats::BootstrapOptions Bootstrap(const ClosedLoopMetricOptions& o, std::uint64_t tag) {
+  stats::BootstrapOptions bo;
+  bo.replicates = o.replicates;
+  bo.seed = stats::DeriveSeed(o.seed, {tag});
+  bo.num_threads = o.num_threads;
+  return bo;
+}
+
+// ---- proposal level -------------------------------------------------------------------------
+
+// The pooled subset's AUC replicates per channel (for the rank correlation), [channel][r].
+struct ProposalAucs {
+  std::vector<std::string> channels;
+  std::vector<double> auc;
+  std::vector<std::vector<double>> replicates;
+};
+
+ProposalAucs WriteProposalSubset(Writer& w, const ProposalRows& rows,
+                                 const std::vector<std::size_t>& episodes,
+                                 const std::string& subset) {
+  std::map<std::size_t, std::int32_t> cluster_of;
+  for (std::size_t e : episodes) cluster_of[e] = static_cast<std::int32_t>(cluster_of.size());
+  std::vector<std::size_t> index;
+  std::vector<std::int32_t> cluster;
+  std::vector<std::uint8_t> positive;
+  for (std::size_t i = 0; i < rows.step.size(); ++i) {
+    const auto it = cluster_of.find(rows.episode[i]);
+    if (it == cluster_of.end()) continue;
+    index.push_back(i);
+    cluster.push_back(it->second);
+    positive.push_back(rows.not_realised[i]);
+  }
+  const auto C = static_cast<std::int32_t>(cluster_of.size());
+  // The realised fraction, with the episode bootstrap.
+  std::vector<double> counts, reps(static_cast<std::size_t>(w.options().replicates));
+  const std::uint64_t seed = stats::DeriveSeed(w.options().seed, {stats::Tag("cl_realised")});
+  double realised = 0;
+  for (std::uint8_t p : positive) realised += p ? 0.0 : 1.0;
+  for (std::size_t r = 0; r < reps.size(); ++r) {
+    stats::ReplicateCounts(seed, static_cast<std::int64_t>(r), C, counts);
+    double n = 0, k = 0;
+    for (std::size_t j = 0; j < index.size(); ++j) {
+      n += counts[cluster[j]];
+      k += positive[j] ? 0.0 : counts[cluster[j]];
+    }
+    reps[r] = n > 0 ? k / n : kNaN;
+  }
+  if (w.options().only.empty()) {
+    w.Bootstrap(db::pseudo_channel::kOutcome, subset, db::metric::kRealisedFraction,
+                index.empty() ? kNaN : realised / double(index.size()), reps);
+  }
+  ProposalAucs out;
+  const std::size_t npos = std::count(positive.begin(), positive.end(), 1);
+  if (npos == 0 || npos == positive.size()) return out;  // one class only: no detection metrics
+  std::vector<stats::RankedScores> ranked;
+  for (const std::string& ch : rows.channels) {
+    std::vector<double> v(index.size()), pos, neg;
+    for (std::size_t j = 0; j < index.size(); ++j) {
+      v[j] = rows.values.at(ch)[index[j]];
+      (positive[j] ? pos : neg).push_back(v[j]);
+    }
+    WriteDetectionMetrics(w.store(), w.run(), ch, subset, pos, neg);
+    w.Interval(ch, subset, db::metric::kAuc, db::method::kDeLong, stats::RocAuc(pos, neg),
+               stats::DeLong(pos, neg, w.options().level).interval);
+    ranked.emplace_back(v, positive, cluster, C);
+  }
+  std::vector<const stats::RankedScores*> ptrs;
+  for (const auto& r : ranked) ptrs.push_back(&r);
+  const stats::JointAucAp joint = stats::JointClusterBootstrap(
+      ptrs, Bootstrap(w.options(), stats::Tag("cl_proposals")), w.options().level);
+  for (std::size_t k = 0; k < rows.channels.size(); ++k) {
+    w.Interval(rows.channels[k], subset, db::metric::kAuc, db::method::kClusterBootstrap,
+               joint.auc[k], joint.auc_interval[k]);
+    w.Interval(rows.channels[k], subset, db::metric::kAp, db::method::kClusterBootstrap,
+               joint.ap[k], joint.ap_interval[k]);
+  }
+  out.channels = rows.channels;
+  out.auc = joint.auc;
+  out.replicates = joint.auc_replicates;
+  return out;
+}
+
+// ---- episode level --------------------------------------------------------------------------
+
+// A channel's view of the episodes: per-episode maximum and the step of each proposal above the
+// threshold.
+struct EpisodeScores {
+  double threshold = kNaN;
+  std::vector<double> max;         // per episode row
+  std::vector<int> first_alarm;    // per episode row; -1: none
+  std::vector<int> first_after;    // the first alarm at a step >= onset; -1: none
+};
+
+EpisodeScores ScoreEpisodes(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
+                            const std::string& channel, double level) {
+  EpisodeScores s;
+  const std::vector<double>& v = rows.values.at(channel);
+  s.max.assign(episodes.size(), std::numeric_limits<double>::lowest());
+  for (std::size_t e = 0; e < episodes.size(); ++e) {
+    for (std::size_t p : episodes[e].proposals) s.max[e] = std::max(s.max[e], v[p]);
+  }
+  std::vector<double> calibration;
+  for (std::size_t e = 0; e < episodes.size(); ++e) {
+    if (episodes[e].calibration && episodes[e].success) calibration.push_back(s.max[e]);
+  }
+  if (calibration.size() < 2) return s;  // no threshold: fewer than 2 successful calibrations
+  std::sort(calibration.begin(), calibration.end());
+  const std::int64_t k = ThresholdIndex(static_cast<std::int64_t>(calibration.size()), level);
+  s.threshold = calibration[static_cast<std::size_t>(k - 1)];
+  s.first_alarm.assign(episodes.size(), -1);
+  s.first_after.assign(episodes.size(), -1);
+  for (std::size_t e = 0; e < episodes.size(); ++e) {
+    for (std::size_t p : episodes[e].proposals) {
+      if (!(v[p] > s.threshold)) continue;
+      if (s.first_alarm[e] < 0) s.first_alarm[e] = rows.step[p];
+      if (s.first_after[e] < 0 && episodes[e].onset >= 0 && rows.step[p] >= episodes[e].onset) {
+        s.first_after[e] = rows.step[p];
+      }
+    }
+  }
+  return s;
+}
+
+// The threshold metrics of a set of episodes, each with weight weight[j] (1 for the estimate).
+struct EpisodeRates {
+  double tpr = kNaN, tnr = kNaN, balanced = kNaN, alarm_true = kNaN, alarm_false = kNaN;
+};
+
+EpisodeRates Rates(const std::vector<EpisodeRow>& episodes, const EpisodeScores& s,
+                   const std::vector<std::size_t>& subset, const std::vector<double>& weight) {
+  double failed = 0, caught = 0, succeeded = 0, quiet = 0, t_true = 0, t_false = 0;
+  for (std::size_t j = 0; j < subset.size(); ++j) {
+    const std::size_t e = subset[j];
+    const double wj = weight[j];
+    const bool alarmed = s.first_alarm[e] >= 0;
+    if (episodes[e].success) {
+      succeeded += wj;
+      quiet += alarmed ? 0.0 : wj;
+      t_false += alarmed ? wj * s.first_alarm[e] : 0.0;
+    } else {
+      failed += wj;
+      caught += alarmed ? wj : 0.0;
+      t_true += alarmed ? wj * s.first_alarm[e] : 0.0;
+    }
+  }
+  EpisodeRates r;
+  if (failed > 0) r.tpr = caught / failed;
+  if (succeeded > 0) r.tnr = quiet / succeeded;
+  r.balanced = 0.5 * (r.tpr + r.tnr);
+  if (caught > 0) r.alarm_true = t_true / caught;
+  if (succeeded - quiet > 0) r.alarm_false = t_false / (succeeded - quiet);
+  return r;
+}
+
+// The fault metrics over the subset's episodes that reach the onset: delays of the detected ones.
+struct FaultRates {
+  double median = kNaN, mean = kNaN, detected = kNaN;
+  std::vector<double> within;  // per options.within
+};
+
+FaultRates Faults(const std::vector<EpisodeRow>& episodes, const EpisodeScores& s,
+                  const std::vector<std::size_t>& subset, const std::vector<double>& weight,
+                  const std::vector<int>& within) {
+  FaultRates f;
+  f.within.assign(within.size(), kNaN);
+  double reached = 0, detected = 0, sum = 0;
+  std::vector<double> delays;
+  std::vector<double> in(within.size(), 0.0);
+  for (std::size_t j = 0; j < subset.size(); ++j) {
+    const std::size_t e = subset[j];
+    if (episodes[e].onset < 0 || episodes[e].steps <= episodes[e].onset) continue;
+    reached += weight[j];
+    if (s.first_after[e] < 0) continue;
+    const double delay = s.first_after[e] - episodes[e].onset;
+    detected += weight[j];
+    sum += weight[j] * delay;
+    for (int c = 0; c < static_cast<int>(weight[j]); ++c) delays.push_back(delay);
+    for (std::size_t d = 0; d < within.size(); ++d) in[d] += delay <= within[d] ? weight[j] : 0.0;
+  }
+  if (reached == 0) return f;
+  f.detected = detected / reached;
+  for (std::size_t d = 0; d < within.size(); ++d) f.within[d] = in[d] / reached;
+  if (detected > 0) {
+    f.mean = sum / detected;
+    f.median = stats::QuantileLinear(delays, 0.5);
+  }
+  return f;
+}
+
+// Every episode-level row of one channel on one subset, with the episode bootstrap.
+void WriteEpisodeChannel(Writer& w, const std::vector<EpisodeRow>& episodes,
+                         const EpisodeScores& s, const std::string& channel,
+                         const std::vector<std::size_t>& subset, const std::string& name,
+                         bool fault) {
+  const ClosedLoopMetricOptions& o = w.options();
+  const auto C = static_cast<std::int32_t>(subset.size());
+  std::vector<double> ones(subset.size(), 1.0), scores(subset.size());
+  std::vector<std::uint8_t> failed(subset.size());
+  std::vector<std::int32_t> cluster(subset.size());
+  std::vector<double> pos, neg;
+  for (std::size_t j = 0; j < subset.size(); ++j) {
+    scores[j] = s.max[subset[j]];
+    failed[j] = episodes[subset[j]].success ? 0 : 1;
+    cluster[j] = static_cast<std::int32_t>(j);
+    (failed[j] ? pos : neg).push_back(scores[j]);
+  }
+  const EpisodeRates est = Rates(episodes, s, subset, ones);
+  const FaultRates fest = Faults(episodes, s, subset, ones, o.within);
+  const stats::RankedScores ranked(scores, failed, cluster, C);
+  const std::size_t R = static_cast<std::size_t>(o.replicates);
+  std::vector<std::vector<double>> reps(6 + 3 + o.within.size(), std::vector<double>(R));
+  std::vector<double> counts;
+  const std::uint64_t seed = stats::DeriveSeed(o.seed, {stats::Tag("cl_episodes")});
+  for (std::size_t r = 0; r < R; ++r) {
+    stats::ReplicateCounts(seed, static_cast<std::int64_t>(r), C, counts);
+    const EpisodeRates x = Rates(episodes, s, subset, counts);
+    const FaultRates f = fault ? Faults(episodes, s, subset, counts, o.within) : FaultRates{};
+    const double auc = pos.empty() || neg.empty() ? kNaN : ranked.EvaluateAucAp(counts).auc;
+    const double row[] = {x.tpr, x.tnr, x.balanced, auc, x.alarm_true, x.alarm_false,
+                          f.median, f.mean, f.detected};
+    for (std::size_t k = 0; k < 9; ++k) reps[k][r] = row[k];
+    for (std::size_t d = 0; fault && d < o.within.size(); ++d) reps[9 + d][r] = f.within[d];
+  }
+  w.Metric(channel, name, db::metric::kEpisodeThreshold, s.threshold);
+  const double auc = pos.empty() || neg.empty() ? kNaN : stats::RocAuc(pos, neg);
+  const std::pair<std::string_view, double> rows[] = {
+      {db::metric::kTpr, est.tpr},
+      {db::metric::kTnr, est.tnr},
+      {db::metric::kBalancedAccuracy, est.balanced},
+      {db::metric::kAuc, auc},
+      {db::metric::kFirstAlarmTrue, est.alarm_true},
+      {db::metric::kFirstAlarmFalse, est.alarm_false},
+      {db::metric::kDetectionDelayMedian, fest.median},
+      {db::metric::kDetectionDelayMean, fest.mean},
+      {db::metric::kDetectedFraction, fest.detected}};
+  for (std::size_t k = 0; k < (fault ? 9u : 6u); ++k) {
+    w.Bootstrap(channel, name, rows[k].first, rows[k].second, reps[k]);
+  }
+  for (std::size_t d = 0; fault && d < o.within.size(); ++d) {
+    w.Bootstrap(channel, name,
+                std::string(db::metric::kDetectedWithinPrefix) + std::to_string(o.within[d]),
+                fest.within[d], reps[9 + d]);
+  }
+}
+
+void WriteOutcome(Writer& w, const std::vector<EpisodeRow>& episodes,
+                  const std::vector<std::size_t>& subset, const std::string& name) {
+  double success = 0;
+  for (std::size_t e : subset) success += episodes[e].success ? 1.0 : 0.0;
+  const double n = static_cast<double>(subset.size());
+  w.Metric(db::pseudo_channel::kOutcome, name, db::metric::kEpisodes, n);
+  w.Metric(db::pseudo_channel::kOutcome, name, db::metric::kSuccessRate, success / n);
+  w.Interval(db::pseudo_channel::kOutcome, name, db::metric::kSuccessRate, db::method::kWilson,
+             success / n, stats::WilsonInterval(success, n, w.options().level));
+}
+
+// ---- offline against closed loop ------------------------------------------------------------
+
+// The offline pooled AUC of each channel with its test-episode bootstrap replicates.
+ProposalAucs OfflineAucs(Writer& w, const std::vector<std::string>& channels) {
+  const std::map<std::int64_t, std::int32_t> cluster_of =
+      db::TestEpisodeIndex(w.store().db(), w.run());
+  const std::vector<std::string> roles = {std::string(db::role::kNominal),
+                                          std::string(db::role::kPerturbed)};
+  std::vector<stats::RankedScores> ranked;
+  for (const std::string& ch : channels) {
+    std::vector<double> v;
+    std::vector<std::uint8_t> pos;
+    std::vector<std::int32_t> cl;
+    for (const db::ScoreRow& r : w.store().Scores(w.run(), ch, roles)) {
+      v.push_back(r.value);
+      pos.push_back(r.role == db::role::kPerturbed ? 1 : 0);
+      cl.push_back(cluster_of.at(r.episode));
+    }
+    ranked.emplace_back(v, pos, cl, static_cast<std::int32_t>(cluster_of.size()));
+  }
+  std::vector<const stats::RankedScores*> ptrs;
+  for (const auto& r : ranked) ptrs.push_back(&r);
+  const stats::JointAucAp joint = stats::JointClusterBootstrap(
+      ptrs, Bootstrap(w.options(), stats::Tag("cl_offline")), w.options().level);
+  return {channels, joint.auc, joint.auc_replicates};
+}
+
+void WriteRankCorrelation(Writer& w, const ProposalAucs& closed) {
+  std::vector<std::string> channels;
+  std::vector<std::size_t> at;
+  for (std::size_t k = 0; k < closed.channels.size(); ++k) {
+    if (IsBinaryChannel(closed.channels[k]) || !ChannelByName(closed.channels[k])) continue;
+    channels.push_back(closed.channels[k]);
+    at.push_back(k);
+  }
+  if (channels.size() < 3) return;
+  const ProposalAucs offline = OfflineAucs(w, channels);
+  std::vector<double> x(channels.size()), y(channels.size());
+  for (std::size_t k = 0; k < channels.size(); ++k) {
+    x[k] = offline.auc[k];
+    y[k] = closed.auc[at[k]];
+  }
+  std::vector<double> reps(static_cast<std::size_t>(w.options().replicates));
+  for (std::size_t r = 0; r < reps.size(); ++r) {
+    std::vector<double> xr(channels.size()), yr(channels.size());
+    for (std::size_t k = 0; k < channels.size(); ++k) {
+      xr[k] = offline.replicates[k][r];
+      yr[k] = closed.replicates[at[k]][r];
+    }
+    reps[r] = stats::SpearmanRho(xr, yr);
+  }
+  const std::string subset(db::subset::kClosedLoop);
+  w.Bootstrap(db::pseudo_channel::kAcrossChannels, subset, db::metric::kSpearmanOfflineAuc,
+              stats::SpearmanRho(x, y), reps);
+  w.Metric(db::pseudo_channel::kAcrossChannels, subset, "n_channels", double(channels.size()));
+}
+
+}  // namespace
+
+void WriteClosedLoopMetrics(db::ResultsStore& store, std::int64_t run_id,
+                            const ClosedLoopMetricOptions& options) {
+  Writer w(store, run_id, options);
+  std::vector<EpisodeRow> episodes = LoadEpisodes(store.db(), run_id);
+  const ProposalRows rows = LoadProposals(store, run_id, episodes, options.only);
+  std::vector<EpisodeScores> scores;
+  for (const std::string& ch : rows.channels) {
+    scores.push_back(ScoreEpisodes(episodes, rows, ch, options.threshold_level));
+  }
+  ProposalAucs pooled;
+  for (const auto& [level, subset] : EpisodeSubsets(episodes)) {
+    if (subset.empty()) continue;
+    const std::string proposals = level ? db::ClosedLoopSubset(level->shift, level->level)
+                                        : std::string(db::subset::kClosedLoop);
+    const std::string name = level ? db::ClosedLoopEpisodeSubset(level->shift, level->level)
+                                   : std::string(db::subset::kClosedLoopEpisodes);
+    ProposalAucs aucs = WriteProposalSubset(w, rows, subset, proposals);
+    if (!level) pooled = std::move(aucs);
+    if (options.only.empty()) WriteOutcome(w, episodes, subset, name);
+    const bool fault = level && level->onset >= 0;
+    for (std::size_t c = 0; c < rows.channels.size(); ++c) {
+      if (std::isnan(scores[c].threshold)) continue;
+      WriteEpisodeChannel(w, episodes, scores[c], rows.channels[c], subset, name, fault);
+    }
+  }
+  if (!pooled.channels.empty() && options.only.empty()) WriteRankCorrelation(w, pooled);
+}
+
+ClosedLoopMetricOptions ClosedLoopMetricOptionsFor(const RunOptions& o) {
+  ClosedLoopMetricOptions m;
+  m.threshold_level = o.closed_loop.threshold_level;
+  m.replicates = o.intervals.replicates;
+  m.level = o.intervals.level;
+  m.seed = stats::DeriveSeed(o.seed, {stats::Tag("closed_loop_bootstrap")});
+  m.num_threads = o.num_threads;
+  return m;
+}
+
+bool HasClosedLoop(db::Database& db, std::int64_t run_id) {
+  db::Statement st = db.Prepare("SELECT 1 FROM closed_loop_episodes WHERE run_id = ? LIMIT 1");
+  st.Bind(1, run_id);
+  return st.Step();
+}
+
+}  // namespace pcid::eval

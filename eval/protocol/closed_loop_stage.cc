@@ -1,0 +1,151 @@
+#include "eval/protocol/closed_loop_stage.h"
+
+#include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <stdexcept>
+
+#include "db/vocabulary.h"
+#include "eval/monitor/channel_catalogue.h"
+#include "eval/monitor/window.h"
+#include "eval/protocol/interrupt.h"
+#include "stats/parallel.h"
+#include "stats/random.h"
+
+namespace pcid::eval {
+namespace {
+
+// The train episodes in data units, in dataset order: what the policy indexes.
+std::vector<Episode> RawTrainEpisodes(const PreparedData& p) {
+  std::vector<Episode> out;
+  for (std::size_t i = 0; i < p.raw.size(); ++i) {
+    if (p.split[i] == db::split::kTrain) out.push_back(p.raw[i]);
+  }
+  return out;
+}
+
+std::int64_t FirstClosedLoopId(const PreparedData& p) {
+  std::int64_t last = -1;
+  for (const Episode& e : p.raw) last = std::max(last, e.id);
+  return last + 1;
+}
+
+// Runs the plan on the run's threads; episode i of the plan lands in slot i.
+std::vector<ClosedLoopEpisode> RunEpisodes(const RunOptions& o,
+                                           const std::vector<ClosedLoopPlanEntry>& plan,
+                                           const ClosedLoopRunner& runner, const RunIo& io) {
+  std::vector<ClosedLoopEpisode> episodes(plan.size());
+  std::atomic<std::int64_t> done{0}, succeeded{0};
+  std::mutex progress;
+  const auto total = static_cast<std::int64_t>(plan.size());
+  if (io.progress) io.progress("closed loop", 0, total);
+  stats::ParallelFor(total, o.num_threads, [&](std::int64_t i) {
+    ThrowIfInterrupted();
+    const ClosedLoopPlanEntry& entry = plan[static_cast<std::size_t>(i)];
+    episodes[static_cast<std::size_t>(i)] = runner.Run(entry.shift, entry.seed);
+    succeeded += episodes[static_cast<std::size_t>(i)].success ? 1 : 0;
+    const std::int64_t n = ++done;
+    if (io.progress) {
+      std::lock_guard<std::mutex> lock(progress);
+      io.progress("closed loop, episodes done (success so far " +
+                      std::to_string(100 * succeeded.load() / std::max<std::int64_t>(1, n)) +
+                      " %)",
+                  n, total);
+    }
+  });
+  return episodes;
+}
+
+void WriteEpisode(const RunIo& io, const ClosedLoopPlanEntry& entry, const ClosedLoopEpisode& ep,
+                  const std::vector<ChannelId>& channels) {
+  db::ResultsStore& store = io.store;
+  store.InsertEpisode(io.run_id, entry.episode, std::string(db::split::kClosedLoop),
+                      ep.steps + 1);
+  db::Statement row = store.db().Prepare(
+      "INSERT INTO closed_loop_episodes(run_id, episode, purpose, shift, level, onset_step, seed, "
+      "policy, success, steps, final_coverage) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  row.Bind(1, io.run_id).Bind(2, entry.episode).Bind(3, entry.calibration ? "calibration" : "test");
+  row.Bind(4, ShiftKindToString(ep.shift.kind)).Bind(5, ep.shift.level);
+  if (ep.shift.has_onset()) row.Bind(6, static_cast<std::int64_t>(ep.shift.onset_step));
+  row.Bind(7, static_cast<std::int64_t>(ep.seed & 0x7fffffffffffffffULL));
+  row.Bind(8, kNearestChunkPolicyName).Bind(9, static_cast<std::int64_t>(ep.success));
+  row.Bind(10, static_cast<std::int64_t>(ep.steps)).Bind(11, ep.final_coverage).Run();
+  db::Statement proposal = store.db().Prepare(
+      "INSERT INTO closed_loop_proposals(window_id, run_id, episode, step, executed, deviation, "
+      "realised) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  for (const ClosedLoopProposal& p : ep.proposals) {
+    db::WindowRow w;
+    w.run_id = io.run_id;
+    w.role = std::string(db::role::kClosedLoop);
+    w.episode = entry.episode;
+    w.start = p.step;
+    w.states_json = MatrixJson(p.states);
+    w.commands_json = MatrixJson(p.commands);
+    w.source = kNearestChunkPolicyName;
+    const std::int64_t id = store.InsertWindow(w);
+    proposal.Bind(1, id).Bind(2, io.run_id).Bind(3, entry.episode);
+    proposal.Bind(4, static_cast<std::int64_t>(p.step)).Bind(5, MatrixJson(p.executed));
+    proposal.Bind(6, p.deviation).Bind(7, static_cast<std::int64_t>(p.realised)).Run();
+    for (ChannelId ch : channels) store.InsertScore(id, std::string(Info(ch).name), p.scores[ch]);
+  }
+}
+
+}  // namespace
+
+std::vector<ClosedLoopPlanEntry> ClosedLoopPlan(const RunOptions& o, std::int64_t first_id) {
+  std::vector<ClosedLoopPlanEntry> plan;
+  std::int64_t id = first_id;
+  const ClosedLoopProtocolOptions& c = o.closed_loop;
+  for (std::int64_t i = 0; i < c.calibration_episodes; ++i) {
+    ClosedLoopPlanEntry e;
+    e.episode = id++;
+    e.calibration = true;
+    e.seed = stats::DeriveSeed(o.seed, {stats::Tag("closed_loop_calibration"),
+                                        static_cast<std::uint64_t>(i)});
+    plan.push_back(e);
+  }
+  for (const Shift& shift : c.ShiftLevels()) {
+    for (std::int64_t k = 0; k < c.episodes; ++k) {
+      ClosedLoopPlanEntry e;
+      e.episode = id++;
+      e.shift = shift;
+      e.seed = stats::DeriveSeed(o.seed,
+                                 {stats::Tag("closed_loop_test"), static_cast<std::uint64_t>(k)});
+      plan.push_back(e);
+    }
+  }
+  return plan;
+}
+
+std::string ClosedLoopOffReason(const ProposalShape& shape, bool physics_enabled) {
+  if (shape.state_dim != 5 || shape.command_dim != 2) {
+    return "closed_loop.episodes > 0 needs PushT's full state (d_z = 5: pusher x, y, block x, y, "
+           "angle; d_a = 2), as configs/pusht_block.toml reads it; this run has d_z = " +
+           std::to_string(shape.state_dim) + ", d_a = " + std::to_string(shape.command_dim);
+  }
+  if (!physics_enabled) {
+    return "closed_loop.episodes > 0 needs the physics on (physics.mode = \"auto\" or \"on\")";
+  }
+  return "";
+}
+
+ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& o, const PreparedData& prepared,
+                                       const std::shared_ptr<const ModelSet>& models,
+                                       const RunIo& io) {
+  const std::vector<Episode> train = RawTrainEpisodes(prepared);
+  const NearestChunkPolicy policy(train, models->shape.horizon);
+  const ClosedLoopRunner runner(models, policy, o.closed_loop.episode);
+  ClosedLoopResult r;
+  r.plan = ClosedLoopPlan(o, FirstClosedLoopId(prepared));
+  r.episodes = RunEpisodes(o, r.plan, runner, io);
+  r.channels = ActiveChannels(*models);
+  return r;
+}
+
+void WriteClosedLoopEpisodes(const ClosedLoopResult& r, const RunIo& io) {
+  for (std::size_t i = 0; i < r.plan.size(); ++i) {
+    WriteEpisode(io, r.plan[i], r.episodes[i], r.channels);
+  }
+}
+
+}  // namespace pcid::eval

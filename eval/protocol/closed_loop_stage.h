@@ -1,0 +1,61 @@
+// The closed-loop stage of a run (closed_loop.episodes > 0; eval/closed_loop/episode.h defines
+// every quantity): the run's policy (NearestChunkPolicy over its train episodes) proposes on
+// PushT's physics, the run's calibrated model set predicts and scores each proposal before it is
+// executed, and every episode, proposal, executed prefix and score row is stored.
+//
+// Episodes, in this order and numbered on from the run's largest data episode id:
+//   calibration   closed_loop.calibration_episodes unshifted episodes, seeds
+//                 DeriveSeed(seed, {"closed_loop_calibration", i})
+//   test          for each shift level, closed_loop.episodes episodes with the seeds
+//                 DeriveSeed(seed, {"closed_loop_test", e}), e = 0, 1, ...: every shift level
+//                 starts from the same initial states (a paired design across shifts)
+// Rows do not depend on the thread count.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "eval/closed_loop/episode.h"
+#include "eval/protocol/options.h"
+#include "eval/protocol/prepare.h"
+#include "eval/protocol/run.h"
+
+namespace pcid::eval {
+
+// What one episode is for and how it is seeded.
+struct ClosedLoopPlanEntry {
+  std::int64_t episode = 0;  // the id it is stored under
+  bool calibration = false;
+  Shift shift;
+  std::uint64_t seed = 0;
+};
+
+// The episodes of the stage, in order (see above). `first_id` is the first episode id.
+std::vector<ClosedLoopPlanEntry> ClosedLoopPlan(const RunOptions& options, std::int64_t first_id);
+
+// The policy's name as closed_loop_episodes.policy stores it.
+inline constexpr const char* kNearestChunkPolicyName = "nearest_chunk";
+
+// The stage's episodes, run and not yet written.
+struct ClosedLoopResult {
+  std::vector<ClosedLoopPlanEntry> plan;
+  std::vector<ClosedLoopEpisode> episodes;  // episodes[i] ran plan[i]
+  std::vector<ChannelId> channels;          // the channels each proposal was scored on
+};
+
+// Why the run cannot have a closed-loop stage ("" when it can): the full state (d_z = 5,
+// d_a = 2) with the physics on.
+std::string ClosedLoopOffReason(const ProposalShape& shape, bool physics_enabled);
+
+// Runs every episode of the plan on the run's threads. `models` must be calibrated (the score
+// stage done). Progress goes to io.progress as ("closed loop ...", episodes done, episodes).
+ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& options, const PreparedData& prepared,
+                                       const std::shared_ptr<const ModelSet>& models,
+                                       const RunIo& io);
+
+// Writes them (inside the caller's transaction): episodes and closed_loop_episodes rows, a
+// 'closed_loop' window per proposal with its closed_loop_proposals row and one score row per
+// channel.
+void WriteClosedLoopEpisodes(const ClosedLoopResult& result, const RunIo& io);
+
+}  // namespace pcid::eval

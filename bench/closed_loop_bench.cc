@@ -1,7 +1,8 @@
 // Closed-loop episodes of the nearest-chunk policy on PushT's physics, for a complete run of the
 // full-state configuration (configs/pusht_block.toml on the real replay): the run's config, data
 // and train split give the policy, its model set gives the predicted states and every channel's
-// score. Prints, per shift level, the success rate with its Wilson 95 % interval, the realised
+// score; the policy mirrors the train episodes as the run's closed_loop.mirror says. Prints, per
+// shift level, the success rate with its Wilson 95 % interval, the realised
 // fraction of proposals and the wall time.
 // Usage: closed_loop_bench DB [run=1] [episodes=100] [n_exec=8]
 #include <chrono>
@@ -60,7 +61,7 @@ int main(int argc, char** argv) {
   const auto train = TrainEpisodes(store, run, data);
   auto models =
       std::make_shared<const eval::ModelSet>(eval::LoadModelSet(eval::ModelPath(config, run)));
-  const eval::NearestChunkPolicy policy(train, models->shape.horizon);
+  const eval::NearestChunkPolicy policy(train, models->shape.horizon, config.closed_loop.mirror);
   const eval::ClosedLoopRunner runner(models, policy, options);
   std::printf("%zu train episodes, %lld frames indexed; K = %d, n_exec = %d, delta = %.1f px\n",
               train.size(), static_cast<long long>(policy.frames()), models->shape.horizon,

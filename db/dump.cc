@@ -19,55 +19,9 @@ struct Section {
   bool only_with_rows = false;        // printed only when the run has rows in it
 };
 
-// Every table a run writes, with the columns two identical runs must agree on.
-const std::vector<Section>& Sections() {
-  static const std::vector<Section> k = {
-      {"runs",
-       "SELECT status, protocol, seed, data_source, data_sha256, error FROM runs "
-       "WHERE run_id = ?1",
-       {}},
-      {"run_params",
-       "SELECT name, value, text FROM run_params WHERE run_id = ?1 ORDER BY name",
-       {},
-       {},
-       true},
-      {"episodes",
-       "SELECT episode, split, frames FROM episodes WHERE run_id = ?1 "
-       "ORDER BY episode",
-       {}},
-      {"windows",
-       "SELECT window_id, role, episode, start, family, rho, base_window_id, states, "
-       "commands FROM windows WHERE run_id = ?1 ORDER BY window_id",
-       {0, 6},
-       {7, 8}},
-      {"scores",
-       "SELECT s.window_id, s.channel, s.value FROM scores s JOIN windows w "
-       "USING (window_id) WHERE w.run_id = ?1 ORDER BY s.window_id, s.channel",
-       {0}},
-      {"metrics",
-       "SELECT channel, subset, metric, value FROM metrics WHERE run_id = ?1 "
-       "ORDER BY channel, subset, metric",
-       {}},
-      {"fits",
-       "SELECT predictor, member, minimizer, iterations, initial_cost, final_cost, "
-       "termination, num_residuals, num_parameters FROM fits WHERE run_id = ?1 "
-       "ORDER BY predictor, member",
-       {}},
-      {"rollouts",
-       "SELECT predictor, window_id, rmse FROM rollouts WHERE run_id = ?1 "
-       "ORDER BY predictor, window_id",
-       {1}},
-      {"intervals",
-       "SELECT channel, subset, metric, method, level, estimate, lower, upper, "
-       "replicates, seed FROM intervals WHERE run_id = ?1 "
-       "ORDER BY channel, subset, metric, method, level",
-       {}},
-      {"paired_tests",
-       "SELECT channel_a, channel_b, subset, method, auc_a, auc_b, difference, "
-       "variance, z, p_value FROM paired_tests WHERE run_id = ?1 "
-       "ORDER BY channel_a, channel_b, subset, method",
-       {}},
-      // The closed-loop protocol's rows, where a run has them (schema version 5).
+// The closed-loop protocol's rows, where a run has them (schema version 5).
+std::vector<Section> ClosedLoopSections() {
+  return {
       {"closed_loop_episodes",
        "SELECT episode, purpose, shift, level, onset_step, seed, policy, success, steps, "
        "final_coverage FROM closed_loop_episodes WHERE run_id = ?1 ORDER BY episode",
@@ -83,6 +37,61 @@ const std::vector<Section>& Sections() {
        false,
        true},
   };
+}
+
+// Every table a run writes, with the columns two identical runs must agree on.
+const std::vector<Section>& Sections() {
+  static const std::vector<Section> k = [] {
+    std::vector<Section> all = {
+        {"runs",
+         "SELECT status, protocol, seed, data_source, data_sha256, error FROM runs "
+         "WHERE run_id = ?1",
+         {}},
+        {"run_params",
+         "SELECT name, value, text FROM run_params WHERE run_id = ?1 ORDER BY name",
+         {},
+         {},
+         true},
+        {"episodes",
+         "SELECT episode, split, frames FROM episodes WHERE run_id = ?1 "
+         "ORDER BY episode",
+         {}},
+        {"windows",
+         "SELECT window_id, role, episode, start, family, rho, base_window_id, states, "
+         "commands FROM windows WHERE run_id = ?1 ORDER BY window_id",
+         {0, 6},
+         {7, 8}},
+        {"scores",
+         "SELECT s.window_id, s.channel, s.value FROM scores s JOIN windows w "
+         "USING (window_id) WHERE w.run_id = ?1 ORDER BY s.window_id, s.channel",
+         {0}},
+        {"metrics",
+         "SELECT channel, subset, metric, value FROM metrics WHERE run_id = ?1 "
+         "ORDER BY channel, subset, metric",
+         {}},
+        {"fits",
+         "SELECT predictor, member, minimizer, iterations, initial_cost, final_cost, "
+         "termination, num_residuals, num_parameters FROM fits WHERE run_id = ?1 "
+         "ORDER BY predictor, member",
+         {}},
+        {"rollouts",
+         "SELECT predictor, window_id, rmse FROM rollouts WHERE run_id = ?1 "
+         "ORDER BY predictor, window_id",
+         {1}},
+        {"intervals",
+         "SELECT channel, subset, metric, method, level, estimate, lower, upper, "
+         "replicates, seed FROM intervals WHERE run_id = ?1 "
+         "ORDER BY channel, subset, metric, method, level",
+         {}},
+        {"paired_tests",
+         "SELECT channel_a, channel_b, subset, method, auc_a, auc_b, difference, "
+         "variance, z, p_value FROM paired_tests WHERE run_id = ?1 "
+         "ORDER BY channel_a, channel_b, subset, method",
+         {}},
+    };
+    for (Section& s : ClosedLoopSections()) all.push_back(std::move(s));
+    return all;
+  }();
   return k;
 }
 

@@ -237,10 +237,12 @@ std::function<std::vector<double>(const pe::ProposalBatch&)> CallWithGil(
   };
 }
 
-// "python:module.qualname" of a callable, as far as it has them.
+// "python:module.qualname" of a callable, as far as it has them (of its class for an instance
+// with __call__).
 std::string CallableName(py::handle fn) {
+  const py::handle named = py::hasattr(fn, "__qualname__") ? fn : py::handle(fn.get_type());
   const auto attr = [&](const char* a) {
-    return py::str(py::getattr(fn, a, py::str("?"))).cast<std::string>();
+    return py::str(py::getattr(named, a, py::str("?"))).cast<std::string>();
   };
   return "python:" + attr("__module__") + "." + attr("__qualname__");
 }
@@ -275,11 +277,76 @@ pe::ExtraChannels PythonChannels(py::handle channels, py::ssize_t batch_size,
   return extra;
 }
 
+// The matrix a policy returned, float64 of shape (rows, cols); ValueError naming what otherwise.
+Eigen::MatrixXd PolicyMatrix(py::handle value, py::ssize_t rows, py::ssize_t cols,
+                             const std::string& what) {
+  static py::object* const asarray = new py::object(py::module_::import("numpy").attr("asarray"));
+  const py::array a = (*asarray)(value, "float64");
+  if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols) {
+    ThrowValue("policy: returned " + what + " of shape " + ShapeText(a) + "; expected (" +
+               std::to_string(rows) + ", " + std::to_string(cols) + ")");
+  }
+  const py::array_t<double, py::array::c_style | py::array::forcecast> c(a);
+  Eigen::MatrixXd m(rows, cols);
+  for (py::ssize_t i = 0; i < rows; ++i) {
+    for (py::ssize_t j = 0; j < cols; ++j) m(i, j) = c.at(i, j);
+  }
+  return m;
+}
+
+// pcid.run's `policy`: a Python callable in place of the closed loop's nearest-chunk policy,
+// called with the GIL held, one call at a time (the episodes then run one after another).
+class PythonPolicy : public pe::ProposingPolicy {
+ public:
+  PythonPolicy(py::object fn, int horizon, std::shared_ptr<SavedError> saved)
+      : fn_(std::make_shared<py::object>(std::move(fn))),
+        name_(CallableName(*fn_)),
+        horizon_(horizon),
+        saved_(std::move(saved)) {}
+  pe::PolicyProposal ProposeChunk(const Eigen::Ref<const Eigen::MatrixXd>& history) const override {
+    py::gil_scoped_acquire gil;
+    try {
+      py::array_t<double> h({static_cast<py::ssize_t>(history.rows()), py::ssize_t{5}});
+      for (Eigen::Index i = 0; i < history.rows(); ++i) {
+        for (Eigen::Index j = 0; j < 5; ++j) h.mutable_at(i, j) = history(i, j);
+      }
+      const py::object out = (*fn_)(h);
+      pe::PolicyProposal p;
+      if (py::isinstance<py::tuple>(out) && py::len(out) == 2) {
+        const py::tuple pair = out.cast<py::tuple>();
+        p.states = PolicyMatrix(pair[0], horizon_ + 1, 5, "states");
+        p.commands = PolicyMatrix(pair[1], horizon_, 2, "commands");
+      } else {
+        p.commands = PolicyMatrix(out, horizon_, 2, "commands");
+      }
+      return p;
+    } catch (py::error_already_set& e) {
+      if (!saved_->value) *saved_ = {e.type(), e.value(), e.trace()};
+      throw std::runtime_error("policy " + name_ + ": " +
+                               py::str(e.type().attr("__name__")).cast<std::string>() + ": " +
+                               py::str(e.value()).cast<std::string>());
+    } catch (py::builtin_exception& e) {
+      e.set_error();
+      py::error_already_set fetched;
+      if (!saved_->value) *saved_ = {fetched.type(), fetched.value(), fetched.trace()};
+      throw std::runtime_error("policy " + name_ + ": " + e.what());
+    }
+  }
+  std::string Name() const override { return name_; }
+  bool ConcurrentCalls() const override { return false; }
+
+ private:
+  std::shared_ptr<py::object> fn_;
+  std::string name_;
+  int horizon_;
+  std::shared_ptr<SavedError> saved_;
+};
+
 // The channel function's own exception, raised again, noting that the run is marked failed.
 [[noreturn]] void RaiseSaved(SavedError& saved, const std::string& db) {
   if (py::hasattr(saved.value, "add_note")) {
     saved.value.attr("add_note")(
-        "pcid.run: a channel function raised this; the run is marked "
+        "pcid.run: a channel or policy function raised this; the run is marked "
         "failed in " +
         db);
   }
@@ -290,11 +357,19 @@ pe::ExtraChannels PythonChannels(py::handle channels, py::ssize_t batch_size,
 
 std::int64_t Run(py::handle config, py::handle data, py::handle db, py::handle seed,
                  py::handle protocol, py::handle overrides, bool quiet, py::handle channels,
-                 py::ssize_t channel_batch_size) {
+                 py::ssize_t channel_batch_size, py::handle policy) {
   return Translate([&]() -> std::int64_t {
     const pe::Config c = MakeConfig(config, data, db, seed, protocol, overrides);
     const auto saved = std::make_shared<SavedError>();
-    const pe::ExtraChannels extra = PythonChannels(channels, channel_batch_size, saved);
+    pe::ExtraChannels extra = PythonChannels(channels, channel_batch_size, saved);
+    if (!policy.is_none()) {
+      if (!PyCallable_Check(policy.ptr())) ThrowValue("policy must be callable");
+      if (c.closed_loop.episodes == 0) {
+        ThrowValue("policy: the run has no closed loop (set closed_loop.episodes > 0)");
+      }
+      extra.closed_loop_policy = std::make_shared<PythonPolicy>(
+          py::reinterpret_borrow<py::object>(policy), c.protocol.horizon, saved);
+    }
     std::ostream null_log(nullptr);  // discards everything
     std::ostream& log = quiet ? null_log : std::clog;
     InterruptScope scope;
@@ -356,7 +431,7 @@ py::list LoadData(py::handle config, py::handle data, py::handle overrides,
 }
 
 constexpr const char* kRunDoc =
-    R"doc(run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False, channels=None, channel_batch_size=4096) -> int
+    R"doc(run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False, channels=None, channel_batch_size=4096, policy=None) -> int
 
 Runs the evaluation protocol, as ``pcid run`` does, and returns the run id.
 
@@ -396,6 +471,17 @@ channels : dict of str to callable, optional
     checked before the run begins: letters, digits, ``_`` and ``.``, none of pcid's channels.
 channel_batch_size : int
     Proposals per call of a channel function (default 4096; the last batch is smaller).
+policy : callable, optional
+    A proposing policy in place of the closed loop's nearest-chunk one (with
+    ``closed_loop.episodes > 0``): ``policy(history) -> commands`` or ``-> (states, commands)``.
+    ``history`` is float64 of shape (n, 5), the observations (pusher x, y, block x, y, angle;
+    data units) at the episode's n proposals so far, the last row the current one; ``commands``
+    (K, 2) position goals, of which the first ``closed_loop.n_exec`` are executed; ``states``
+    (K + 1, 5) the policy's own prediction of them (without it pcid's ensemble predicts them,
+    eq. 22). Called with the GIL held, one call at a time, so the episodes run one after
+    another; a new episode starts with a history of one row. Stored as
+    ``closed_loop_episodes.policy`` = ``python:<module>.<qualname>``; a resumed run uses the
+    nearest-chunk policy. An exception it raises marks the run failed and is raised again here.
 
 The fitted model set is saved beside the database (``<db>.run<ID>.model.json``, or the
 ``model_out`` key); load it with ``Monitor.load``.
@@ -421,11 +507,12 @@ The GIL is released during the run.)doc";
 
 // run, config_text, default_config.
 void BindRun(py::module_& m) {
-  m.def(
-      "run", &Run, py::arg("config") = py::none(), py::arg("data") = py::none(),
-      py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),
-      py::arg("overrides") = py::none(), py::arg("quiet") = false, py::arg("channels") = py::none(),
-      py::arg("channel_batch_size") = static_cast<py::ssize_t>(pe::kDefaultChannelBatch), kRunDoc);
+  m.def("run", &Run, py::arg("config") = py::none(), py::arg("data") = py::none(),
+        py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),
+        py::arg("overrides") = py::none(), py::arg("quiet") = false,
+        py::arg("channels") = py::none(),
+        py::arg("channel_batch_size") = static_cast<py::ssize_t>(pe::kDefaultChannelBatch),
+        py::arg("policy") = py::none(), kRunDoc);
   m.def(
       "config_text", &ConfigText, py::arg("config") = py::none(), py::arg("data") = py::none(),
       py::arg("db") = py::none(), py::arg("seed") = py::none(), py::arg("protocol") = py::none(),

@@ -10,6 +10,7 @@
 
 #include "db/queries.h"
 #include "db/schema.h"
+#include "reports/closed_loop.h"
 #include "reports/figures.h"
 #include "stats/summary.h"
 
@@ -498,6 +499,12 @@ Report BuildReport(db::Database& db, std::int64_t run_id, bool figures) {
   if (db::Param(db, f.run_id, std::string(db::param::kSimTolPusher)))
     rep.tables.push_back(PhysicsAuditTable(db, f));
   if (figures) rep.figures = BuildFigures(db, f);
+  if (HasClosedLoopSection(db, f.run_id)) {
+    for (Table& t : ClosedLoopTables(db, f)) rep.tables.push_back(std::move(t));
+    if (figures) {
+      for (Figure& g : ClosedLoopFigures(db, f)) rep.figures.push_back(std::move(g));
+    }
+  }
   return rep;
 }
 

@@ -8,24 +8,14 @@
 #include "db/proposals.h"
 #include "db/queries.h"
 #include "db/vocabulary.h"
+#include "reports/svg.h"
 
 namespace pcid::reports {
 namespace {
 
-using Rows = std::vector<std::vector<double>>;
+using svg::TeePoints;
 
-// The T of PushT (scale 30: the bar 120 x 30 on top of the 30 x 90 stem) at pose (x, y, angle),
-// as an SVG polygon's points, the table's 512 px mapped onto `size`.
-std::string TeePoints(double x, double y, double angle, double size) {
-  static const double kOutline[8][2] = {{-60, 0},  {60, 0},    {60, 30},  {15, 30},
-                                        {15, 120}, {-15, 120}, {-15, 30}, {-60, 30}};
-  const double c = std::cos(angle), s = std::sin(angle), k = size / 512.0;
-  std::ostringstream o;
-  for (const auto& v : kOutline) {
-    o << k * (x + c * v[0] - s * v[1]) << "," << k * (y + s * v[0] + c * v[1]) << " ";
-  }
-  return o.str();
-}
+using Rows = std::vector<std::vector<double>>;
 
 std::string Path(const Rows& states, double size) {
   std::ostringstream o;

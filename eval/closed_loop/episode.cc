@@ -65,11 +65,29 @@ Eigen::Vector2d Executed(const Shift& shift, int step, const std::vector<Eigen::
   return issued.back();
 }
 
+// K finite commands of 2 numbers, and K + 1 finite states of 5 where the policy gives states.
+void CheckProposal(const PolicyProposal& p, int K, const std::string& policy) {
+  const auto bad = [&](const std::string& what) {
+    throw std::invalid_argument("closed loop: policy " + policy + " " + what);
+  };
+  if (p.commands.rows() != K || p.commands.cols() != 2) {
+    bad("returned commands of shape (" + std::to_string(p.commands.rows()) + ", " +
+        std::to_string(p.commands.cols()) + "), not (K, 2) = (" + std::to_string(K) + ", 2)");
+  }
+  if (!p.commands.allFinite()) bad("returned a command that is not finite");
+  if (!p.states) return;
+  if (p.states->rows() != K + 1 || p.states->cols() != 5) {
+    bad("returned states of shape (" + std::to_string(p.states->rows()) + ", " +
+        std::to_string(p.states->cols()) + "), not (K + 1, 5) = (" + std::to_string(K + 1) +
+        ", 5)");
+  }
+  if (!p.states->allFinite()) bad("returned a state that is not finite");
+}
+
 }  // namespace
 
 ClosedLoopRunner::ClosedLoopRunner(std::shared_ptr<const ModelSet> models,
-                                   const NearestChunkPolicy& policy,
-                                   const ClosedLoopOptions& options)
+                                   const ProposingPolicy& policy, const ClosedLoopOptions& options)
     : models_(std::move(models)), policy_(policy), options_(options) {
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument(error);
@@ -77,9 +95,6 @@ ClosedLoopRunner::ClosedLoopRunner(std::shared_ptr<const ModelSet> models,
   if (s.state_dim != 5 || s.command_dim != 2 || !models_->physics.enabled) {
     throw std::invalid_argument(
         "closed loop: the model set must be PushT's full state (d_z = 5, d_a = 2) with physics");
-  }
-  if (policy_.chunk() != s.horizon) {
-    throw std::invalid_argument("closed loop: the policy's chunk must be the model set's K");
   }
   if (options_.n_exec > s.horizon) throw std::invalid_argument("closed loop: n_exec must be <= K");
 }
@@ -94,14 +109,20 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
   RolloutEvaluator rollout(models_);
   stats::Rng rng(stats::DeriveSeed(seed, {stats::Tag("closed_loop_observation")}));
   std::vector<Eigen::Vector2d> issued;
+  Eigen::MatrixXd history(0, 5);  // the observations at each proposal
   int step = 0;
   while (step < options_.max_steps && !env.Success()) {
     ClosedLoopProposal p;
     p.step = step;
     const physics::PushTState truth = env.State();
     const Eigen::VectorXd observed = Observe(truth, shift, rng);
-    p.commands = policy_.Propose(observed);
-    p.states = PredictStates(*models_, rollout, observed, p.commands);
+    history.conservativeResize(history.rows() + 1, Eigen::NoChange);
+    history.bottomRows(1) = observed.transpose();
+    PolicyProposal proposal = policy_.ProposeChunk(history);
+    CheckProposal(proposal, models_->shape.horizon, policy_.Name());
+    p.commands = std::move(proposal.commands);
+    p.states = proposal.states ? std::move(*proposal.states)
+                               : PredictStates(*models_, rollout, observed, p.commands);
     p.scores = monitor.Score(p.states, p.commands, env.PusherVelocity()).scores;
     const int e = std::min(options_.n_exec, options_.max_steps - step);
     p.executed.resize(e + 1, 5);

@@ -51,9 +51,10 @@ struct ClosedLoopEpisode {
 
 class ClosedLoopRunner {
  public:
-  // The model set must be of PushT's full state (d_z = 5, d_a = 2) with its physics on; the
-  // policy's chunk must be its horizon K. Throws std::invalid_argument otherwise.
-  ClosedLoopRunner(std::shared_ptr<const ModelSet> models, const NearestChunkPolicy& policy,
+  // The model set must be of PushT's full state (d_z = 5, d_a = 2) with its physics on. Throws
+  // std::invalid_argument otherwise; Run throws it when a proposal is not K finite commands (and
+  // K + 1 finite states where the policy gives states), naming the policy.
+  ClosedLoopRunner(std::shared_ptr<const ModelSet> models, const ProposingPolicy& policy,
                    const ClosedLoopOptions& options);
 
   // One episode from the reference reset of `seed` (its low 32 bits), under `shift`.
@@ -61,7 +62,7 @@ class ClosedLoopRunner {
 
  private:
   std::shared_ptr<const ModelSet> models_;
-  const NearestChunkPolicy& policy_;
+  const ProposingPolicy& policy_;
   ClosedLoopOptions options_;
 };
 

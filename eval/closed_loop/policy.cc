@@ -23,9 +23,36 @@ double PooledStd(const std::vector<Episode>& episodes, int first) {
 
 }  // namespace
 
-NearestChunkPolicy::NearestChunkPolicy(const std::vector<Episode>& train, int chunk)
+Episode MirrorAcrossGoalAxis(const Episode& e) {
+  if (e.z.cols() != 5 || e.a.cols() != 2) {
+    throw std::invalid_argument("mirroring needs PushT's full state (5 columns) and 2-d commands");
+  }
+  // The axis through c = (256, 256) along the goal T's stem, u = (cos phi, sin phi) with
+  // phi = 3 pi / 4: a point goes to c + R (p - c), R = 2 u u^T - I; an angle to pi / 2 - theta
+  // (the body's y axis reflected, its x axis reflected and negated: the T is symmetric in x).
+  const Eigen::RowVector2d c(256.0, 256.0);
+  const Eigen::Vector2d u(-std::sqrt(0.5), std::sqrt(0.5));
+  const Eigen::Matrix2d R = 2.0 * u * u.transpose() - Eigen::Matrix2d::Identity();
+  const auto reflect = [&](Eigen::MatrixXd& m, int col) {
+    const Eigen::MatrixXd centred = m.middleCols(col, 2).rowwise() - c;
+    m.middleCols(col, 2) = (centred * R.transpose()).rowwise() + c;
+  };
+  Episode out = e;
+  reflect(out.z, 0);
+  reflect(out.z, 2);
+  out.z.col(4) = (M_PI / 2.0 - e.z.col(4).array()).matrix();
+  reflect(out.a, 0);
+  return out;
+}
+
+NearestChunkPolicy::NearestChunkPolicy(const std::vector<Episode>& demonstrations, int chunk,
+                                       bool mirrored)
     : chunk_(chunk) {
   if (chunk < 1) throw std::invalid_argument("policy chunk must be >= 1");
+  std::vector<Episode> train = demonstrations;
+  if (mirrored) {
+    for (const Episode& e : demonstrations) train.push_back(MirrorAcrossGoalAxis(e));
+  }
   std::int64_t frames = 0;
   for (const Episode& e : train) {
     if (e.z.cols() != 5 || e.a.cols() != 2) {
@@ -67,6 +94,12 @@ Eigen::MatrixXd NearestChunkPolicy::Propose(
   Eigen::Index nearest = 0;  // the first of equally near frames
   (features_.rowwise() - q).rowwise().squaredNorm().minCoeff(&nearest);
   return chunks_[static_cast<std::size_t>(nearest)].rowwise() + observed.head<2>().transpose();
+}
+
+PolicyProposal NearestChunkPolicy::ProposeChunk(
+    const Eigen::Ref<const Eigen::MatrixXd>& history) const {
+  if (history.rows() < 1) throw std::invalid_argument("the policy needs an observation");
+  return {Propose(history.bottomRows(1).transpose()), std::nullopt};
 }
 
 }  // namespace pcid::eval

@@ -25,20 +25,59 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "eval/data/dataset.h"
 
 namespace pcid::eval {
 
-class NearestChunkPolicy {
+// What a policy proposes at one control step: K commands (position goals, data units) and,
+// optionally, the K + 1 states it predicts for them (the first the current observation); without
+// states, pcid's ensemble-mean rollout predicts them (eq. 22).
+struct PolicyProposal {
+  Eigen::MatrixXd commands;               // K x 2
+  std::optional<Eigen::MatrixXd> states;  // (K + 1) x 5
+};
+
+// A proposing policy of the closed loop: pcid's nearest-chunk policy, or a user's (from Python,
+// python/closed_loop_binding.cc).
+class ProposingPolicy {
+ public:
+  virtual ~ProposingPolicy() = default;
+  // `history`: the observations at each proposal so far, one row per proposal (every n_exec
+  // control steps; data units, 5 columns), the last row the current observation.
+  virtual PolicyProposal ProposeChunk(const Eigen::Ref<const Eigen::MatrixXd>& history) const = 0;
+  // Stored as closed_loop_episodes.policy.
+  virtual std::string Name() const = 0;
+  // False when calls must not overlap (one episode at a time: a policy with state, or an
+  // interpreter's).
+  virtual bool ConcurrentCalls() const { return true; }
+};
+
+// The episode reflected across the goal T's axis of symmetry (the line through (256, 256) along
+// its stem, at 3 pi / 4): pusher, block and commands mirrored, the block angle theta -> pi / 2 -
+// theta. The goal pose maps to itself. PushT's physics is mirror symmetric up to its contact
+// solver's order of operations: mirrored 8-step windows of the replay end within 2 px of the
+// original's mirror image, most of them within 1e-3 px (tests/runner/closed_loop_test.cc).
+Episode MirrorAcrossGoalAxis(const Episode& e);
+
+class NearestChunkPolicy : public ProposingPolicy {
  public:
   // Indexes every frame of `train` (states of 5 columns, commands of 2) that starts a chunk; throws
   // std::invalid_argument for another layout, chunk < 1 or no frame.
-  NearestChunkPolicy(const std::vector<Episode>& train, int chunk);
+  // With `mirrored`, also every train episode's mirror image across the goal T's axis of
+  // symmetry (MirrorAcrossGoalAxis): the goal and the physics are symmetric under it, so a
+  // mirrored demonstration is one the demonstrator could have given.
+  NearestChunkPolicy(const std::vector<Episode>& train, int chunk, bool mirrored = false);
 
   // The chunk for observed state `observed` (5 numbers, data units): chunk x 2 commands.
   Eigen::MatrixXd Propose(const Eigen::Ref<const Eigen::VectorXd>& observed) const;
+
+  // Propose(the history's last row), states left to the world model.
+  PolicyProposal ProposeChunk(const Eigen::Ref<const Eigen::MatrixXd>& history) const override;
+  std::string Name() const override { return "nearest_chunk"; }
 
   int chunk() const { return chunk_; }
   Eigen::Index frames() const { return features_.rows(); }

@@ -13,8 +13,8 @@
 #include "eval/protocol/run.h"
 #include "stats/bootstrap.h"
 #include "stats/intervals.h"
-#include "stats/random.h"
 #include "stats/metrics.h"
+#include "stats/random.h"
 #include "stats/summary.h"
 
 namespace pcid::eval {
@@ -36,7 +36,7 @@ struct EpisodeRow {
 };
 
 struct ProposalRows {
-  std::vector<std::size_t> episode;       // index into the episode rows
+  std::vector<std::size_t> episode;  // index into the episode rows
   std::vector<int> step;
   std::vector<std::uint8_t> not_realised;
   std::vector<std::string> channels;
@@ -192,6 +192,27 @@ struct ProposalAucs {
   std::vector<std::vector<double>> replicates;
 };
 
+// The realised fraction of a subset's proposals (channel '(outcome)'), with the episode bootstrap.
+void WriteRealisedFraction(Writer& w, const std::string& subset,
+                           const std::vector<std::int32_t>& cluster,
+                           const std::vector<std::uint8_t>& positive, std::int32_t C) {
+  std::vector<double> counts, reps(static_cast<std::size_t>(w.options().replicates));
+  const std::uint64_t seed = stats::DeriveSeed(w.options().seed, {stats::Tag("cl_realised")});
+  double realised = 0;
+  for (std::uint8_t p : positive) realised += p ? 0.0 : 1.0;
+  for (std::size_t r = 0; r < reps.size(); ++r) {
+    stats::ReplicateCounts(seed, static_cast<std::int64_t>(r), C, counts);
+    double n = 0, k = 0;
+    for (std::size_t j = 0; j < positive.size(); ++j) {
+      n += counts[cluster[j]];
+      k += positive[j] ? 0.0 : counts[cluster[j]];
+    }
+    reps[r] = n > 0 ? k / n : kNaN;
+  }
+  w.Bootstrap(db::pseudo_channel::kOutcome, subset, db::metric::kRealisedFraction,
+              positive.empty() ? kNaN : realised / double(positive.size()), reps);
+}
+
 ProposalAucs WriteProposalSubset(Writer& w, const ProposalRows& rows,
                                  const std::vector<std::size_t>& episodes,
                                  const std::string& subset) {
@@ -208,24 +229,7 @@ ProposalAucs WriteProposalSubset(Writer& w, const ProposalRows& rows,
     positive.push_back(rows.not_realised[i]);
   }
   const auto C = static_cast<std::int32_t>(cluster_of.size());
-  // The realised fraction, with the episode bootstrap.
-  std::vector<double> counts, reps(static_cast<std::size_t>(w.options().replicates));
-  const std::uint64_t seed = stats::DeriveSeed(w.options().seed, {stats::Tag("cl_realised")});
-  double realised = 0;
-  for (std::uint8_t p : positive) realised += p ? 0.0 : 1.0;
-  for (std::size_t r = 0; r < reps.size(); ++r) {
-    stats::ReplicateCounts(seed, static_cast<std::int64_t>(r), C, counts);
-    double n = 0, k = 0;
-    for (std::size_t j = 0; j < index.size(); ++j) {
-      n += counts[cluster[j]];
-      k += positive[j] ? 0.0 : counts[cluster[j]];
-    }
-    reps[r] = n > 0 ? k / n : kNaN;
-  }
-  if (w.options().only.empty()) {
-    w.Bootstrap(db::pseudo_channel::kOutcome, subset, db::metric::kRealisedFraction,
-                index.empty() ? kNaN : realised / double(index.size()), reps);
-  }
+  if (w.options().only.empty()) WriteRealisedFraction(w, subset, cluster, positive, C);
   ProposalAucs out;
   const std::size_t npos = std::count(positive.begin(), positive.end(), 1);
   if (npos == 0 || npos == positive.size()) return out;  // one class only: no detection metrics
@@ -263,9 +267,9 @@ ProposalAucs WriteProposalSubset(Writer& w, const ProposalRows& rows,
 // threshold.
 struct EpisodeScores {
   double threshold = kNaN;
-  std::vector<double> max;         // per episode row
-  std::vector<int> first_alarm;    // per episode row; -1: none
-  std::vector<int> first_after;    // the first alarm at a step >= onset; -1: none
+  std::vector<double> max;       // per episode row
+  std::vector<int> first_alarm;  // per episode row; -1: none
+  std::vector<int> first_after;  // the first alarm at a step >= onset; -1: none
 };
 
 EpisodeScores ScoreEpisodes(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
@@ -365,10 +369,9 @@ FaultRates Faults(const std::vector<EpisodeRow>& episodes, const EpisodeScores& 
 }
 
 // Every episode-level row of one channel on one subset, with the episode bootstrap.
-void WriteEpisodeChannel(Writer& w, const std::vector<EpisodeRow>& episodes,
-                         const EpisodeScores& s, const std::string& channel,
-                         const std::vector<std::size_t>& subset, const std::string& name,
-                         bool fault) {
+void WriteEpisodeChannel(Writer& w, const std::vector<EpisodeRow>& episodes, const EpisodeScores& s,
+                         const std::string& channel, const std::vector<std::size_t>& subset,
+                         const std::string& name, bool fault) {
   const ClosedLoopMetricOptions& o = w.options();
   const auto C = static_cast<std::int32_t>(subset.size());
   std::vector<double> ones(subset.size(), 1.0), scores(subset.size());
@@ -393,8 +396,8 @@ void WriteEpisodeChannel(Writer& w, const std::vector<EpisodeRow>& episodes,
     const EpisodeRates x = Rates(episodes, s, subset, counts);
     const FaultRates f = fault ? Faults(episodes, s, subset, counts, o.within) : FaultRates{};
     const double auc = pos.empty() || neg.empty() ? kNaN : ranked.EvaluateAucAp(counts).auc;
-    const double row[] = {x.tpr, x.tnr, x.balanced, auc, x.alarm_true, x.alarm_false,
-                          f.median, f.mean, f.detected};
+    const double row[] = {x.tpr,         x.tnr,    x.balanced, auc,       x.alarm_true,
+                          x.alarm_false, f.median, f.mean,     f.detected};
     for (std::size_t k = 0; k < 9; ++k) reps[k][r] = row[k];
     for (std::size_t d = 0; fault && d < o.within.size(); ++d) reps[9 + d][r] = f.within[d];
   }

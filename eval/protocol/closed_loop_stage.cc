@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "db/vocabulary.h"
@@ -31,7 +32,7 @@ std::int64_t FirstClosedLoopId(const PreparedData& p) {
 }
 
 // Runs the plan on the run's threads; episode i of the plan lands in slot i.
-std::vector<ClosedLoopEpisode> RunEpisodes(const RunOptions& o,
+std::vector<ClosedLoopEpisode> RunEpisodes(int threads,
                                            const std::vector<ClosedLoopPlanEntry>& plan,
                                            const ClosedLoopRunner& runner, const RunIo& io) {
   std::vector<ClosedLoopEpisode> episodes(plan.size());
@@ -39,7 +40,7 @@ std::vector<ClosedLoopEpisode> RunEpisodes(const RunOptions& o,
   std::mutex progress;
   const auto total = static_cast<std::int64_t>(plan.size());
   if (io.progress) io.progress("closed loop", 0, total);
-  stats::ParallelFor(total, o.num_threads, [&](std::int64_t i) {
+  stats::ParallelFor(total, threads, [&](std::int64_t i) {
     ThrowIfInterrupted();
     const ClosedLoopPlanEntry& entry = plan[static_cast<std::size_t>(i)];
     episodes[static_cast<std::size_t>(i)] = runner.Run(entry.shift, entry.seed);
@@ -48,19 +49,17 @@ std::vector<ClosedLoopEpisode> RunEpisodes(const RunOptions& o,
     if (io.progress) {
       std::lock_guard<std::mutex> lock(progress);
       io.progress("closed loop, episodes done (success so far " +
-                      std::to_string(100 * succeeded.load() / std::max<std::int64_t>(1, n)) +
-                      " %)",
+                      std::to_string(100 * succeeded.load() / std::max<std::int64_t>(1, n)) + " %)",
                   n, total);
     }
   });
   return episodes;
 }
 
-void WriteEpisode(const RunIo& io, const ClosedLoopPlanEntry& entry, const ClosedLoopEpisode& ep,
-                  const std::vector<ChannelId>& channels) {
+void WriteEpisode(const RunIo& io, const std::string& policy, const ClosedLoopPlanEntry& entry,
+                  const ClosedLoopEpisode& ep, const std::vector<ChannelId>& channels) {
   db::ResultsStore& store = io.store;
-  store.InsertEpisode(io.run_id, entry.episode, std::string(db::split::kClosedLoop),
-                      ep.steps + 1);
+  store.InsertEpisode(io.run_id, entry.episode, std::string(db::split::kClosedLoop), ep.steps + 1);
   db::Statement row = store.db().Prepare(
       "INSERT INTO closed_loop_episodes(run_id, episode, purpose, shift, level, onset_step, seed, "
       "policy, success, steps, final_coverage) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
@@ -68,7 +67,7 @@ void WriteEpisode(const RunIo& io, const ClosedLoopPlanEntry& entry, const Close
   row.Bind(4, ShiftKindToString(ep.shift.kind)).Bind(5, ep.shift.level);
   if (ep.shift.has_onset()) row.Bind(6, static_cast<std::int64_t>(ep.shift.onset_step));
   row.Bind(7, static_cast<std::int64_t>(ep.seed & 0x7fffffffffffffffULL));
-  row.Bind(8, kNearestChunkPolicyName).Bind(9, static_cast<std::int64_t>(ep.success));
+  row.Bind(8, policy).Bind(9, static_cast<std::int64_t>(ep.success));
   row.Bind(10, static_cast<std::int64_t>(ep.steps)).Bind(11, ep.final_coverage).Run();
   db::Statement proposal = store.db().Prepare(
       "INSERT INTO closed_loop_proposals(window_id, run_id, episode, step, executed, deviation, "
@@ -81,7 +80,7 @@ void WriteEpisode(const RunIo& io, const ClosedLoopPlanEntry& entry, const Close
     w.start = p.step;
     w.states_json = MatrixJson(p.states);
     w.commands_json = MatrixJson(p.commands);
-    w.source = kNearestChunkPolicyName;
+    w.source = policy;
     const std::int64_t id = store.InsertWindow(w);
     proposal.Bind(1, id).Bind(2, io.run_id).Bind(3, entry.episode);
     proposal.Bind(4, static_cast<std::int64_t>(p.step)).Bind(5, MatrixJson(p.executed));
@@ -100,8 +99,8 @@ std::vector<ClosedLoopPlanEntry> ClosedLoopPlan(const RunOptions& o, std::int64_
     ClosedLoopPlanEntry e;
     e.episode = id++;
     e.calibration = true;
-    e.seed = stats::DeriveSeed(o.seed, {stats::Tag("closed_loop_calibration"),
-                                        static_cast<std::uint64_t>(i)});
+    e.seed = stats::DeriveSeed(
+        o.seed, {stats::Tag("closed_loop_calibration"), static_cast<std::uint64_t>(i)});
     plan.push_back(e);
   }
   for (const Shift& shift : c.ShiftLevels()) {
@@ -131,20 +130,24 @@ std::string ClosedLoopOffReason(const ProposalShape& shape, bool physics_enabled
 
 ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& o, const PreparedData& prepared,
                                        const std::shared_ptr<const ModelSet>& models,
-                                       const RunIo& io) {
-  const std::vector<Episode> train = RawTrainEpisodes(prepared);
-  const NearestChunkPolicy policy(train, models->shape.horizon);
-  const ClosedLoopRunner runner(models, policy, o.closed_loop.episode);
+                                       const RunIo& io, const ProposingPolicy* policy) {
+  std::optional<NearestChunkPolicy> nearest;
+  if (!policy) {
+    policy = &nearest.emplace(RawTrainEpisodes(prepared), models->shape.horizon,
+                              o.closed_loop.mirror);
+  }
+  const ClosedLoopRunner runner(models, *policy, o.closed_loop.episode);
   ClosedLoopResult r;
+  r.policy = policy->Name();
   r.plan = ClosedLoopPlan(o, FirstClosedLoopId(prepared));
-  r.episodes = RunEpisodes(o, r.plan, runner, io);
+  r.episodes = RunEpisodes(policy->ConcurrentCalls() ? o.num_threads : 1, r.plan, runner, io);
   r.channels = ActiveChannels(*models);
   return r;
 }
 
 void WriteClosedLoopEpisodes(const ClosedLoopResult& r, const RunIo& io) {
   for (std::size_t i = 0; i < r.plan.size(); ++i) {
-    WriteEpisode(io, r.plan[i], r.episodes[i], r.channels);
+    WriteEpisode(io, r.policy, r.plan[i], r.episodes[i], r.channels);
   }
 }
 

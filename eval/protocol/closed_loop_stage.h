@@ -33,11 +33,9 @@ struct ClosedLoopPlanEntry {
 // The episodes of the stage, in order (see above). `first_id` is the first episode id.
 std::vector<ClosedLoopPlanEntry> ClosedLoopPlan(const RunOptions& options, std::int64_t first_id);
 
-// The policy's name as closed_loop_episodes.policy stores it.
-inline constexpr const char* kNearestChunkPolicyName = "nearest_chunk";
-
 // The stage's episodes, run and not yet written.
 struct ClosedLoopResult {
+  std::string policy;  // its Name()
   std::vector<ClosedLoopPlanEntry> plan;
   std::vector<ClosedLoopEpisode> episodes;  // episodes[i] ran plan[i]
   std::vector<ChannelId> channels;          // the channels each proposal was scored on
@@ -47,11 +45,13 @@ struct ClosedLoopResult {
 // d_a = 2) with the physics on.
 std::string ClosedLoopOffReason(const ProposalShape& shape, bool physics_enabled);
 
-// Runs every episode of the plan on the run's threads. `models` must be calibrated (the score
-// stage done). Progress goes to io.progress as ("closed loop ...", episodes done, episodes).
+// Runs every episode of the plan on the run's threads (one at a time for a policy whose calls
+// must not overlap), with `policy`, or without one the nearest-chunk policy of the run's train
+// episodes. `models` must be calibrated (the score stage done). Progress goes to io.progress as
+// ("closed loop ...", episodes done, episodes).
 ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& options, const PreparedData& prepared,
                                        const std::shared_ptr<const ModelSet>& models,
-                                       const RunIo& io);
+                                       const RunIo& io, const ProposingPolicy* policy = nullptr);
 
 // Writes them (inside the caller's transaction): episodes and closed_loop_episodes rows, a
 // 'closed_loop' window per proposal with its closed_loop_proposals row and one score row per

@@ -137,6 +137,10 @@ struct ClosedLoopProtocolOptions {
   int onset_step = 50;          // t_f of the faults (gain_fault, command_delay)
   ClosedLoopOptions episode;    // max_steps, n_exec, tolerance delta
   double threshold_level = 0.95;  // the episode-level threshold's quantile level
+  // The nearest-chunk policy also indexes each train episode's mirror image across the goal T's
+  // axis of symmetry (eval/closed_loop/policy.h): 0.45 success in distribution instead of 0.30
+  // on the real replay (bench/closed_loop_bench).
+  bool mirror = true;
   // The shift levels as the runner takes them (the options must be valid).
   std::vector<Shift> ShiftLevels() const;
   bool IsValid(std::string* error) const;

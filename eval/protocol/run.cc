@@ -456,8 +456,8 @@ void ClosedLoopStages(const RunOptions& o, const PreparedData& p, const ModelSet
   if (o.closed_loop.episodes == 0) return;
   ThrowIfInterrupted();
   if (!Done(done, db::stage::kClosedLoop)) {
-    const ClosedLoopResult r =
-        RunClosedLoopEpisodes(o, p, std::make_shared<const ModelSet>(models), io);
+    const ClosedLoopResult r = RunClosedLoopEpisodes(o, p, std::make_shared<const ModelSet>(models),
+                                                     io, io.closed_loop_policy);
     ThrowIfInterrupted();
     CommitStage(io, db::stage::kClosedLoop, [&] { WriteClosedLoopEpisodes(r, io); });
   }
@@ -481,7 +481,8 @@ RunSummary WriteRun(const RunOptions& o, const Dataset& data, const RunIo& io) {
   const std::set<std::string> done = db::Stages(io.store.db(), io.run_id);
   const PreparedData p = PrepareStage(o, data, io, done);
   if (o.closed_loop.episodes > 0) {  // before the fits, which take minutes
-    const std::string off = ClosedLoopOffReason(p.shape, PhysicsOffReason(p.shape, o.physics) == "");
+    const std::string off =
+        ClosedLoopOffReason(p.shape, PhysicsOffReason(p.shape, o.physics) == "");
     if (!off.empty()) throw std::invalid_argument(off);
   }
   TrainingResult trained = FitStage(o, p, io, done);

@@ -19,6 +19,7 @@
 #include <string>
 
 #include "db/results_store.h"
+#include "eval/closed_loop/policy.h"
 #include "eval/data/dataset.h"
 #include "eval/protocol/options.h"
 #include "eval/protocol/training.h"
@@ -42,6 +43,9 @@ struct RunIo {
   ProgressFn progress;          // may be empty
   FitProgress* fits = nullptr;  // may be null
   std::string model_path;       // the model set's JSON file
+  // The closed-loop stage's policy in place of the nearest-chunk one (may be null; not stored:
+  // a resumed run uses the nearest-chunk policy).
+  const ProposingPolicy* closed_loop_policy = nullptr;
 };
 
 // Writes every stage of an already-begun run that `stages` does not record as done, and saves

@@ -37,7 +37,12 @@ void WriteAndFinish(const Config& config, const Dataset& data, db::ResultsStore&
     const db::Heartbeat heartbeat(config.db, run_id);
     const bool tty = IsTerminal(log);
     const std::unique_ptr<FitProgress> board = MakeFitBoard(log, tty);
-    const RunIo io{store, run_id, StageProgress(log, tty), board.get(), ModelPath(config, run_id)};
+    const RunIo io{store,
+                   run_id,
+                   StageProgress(log, tty),
+                   board.get(),
+                   ModelPath(config, run_id),
+                   extra.closed_loop_policy.get()};
     const RunSummary summary = WriteRun(config, data, io);
     log << "  models saved to " << summary.model_path << "\n";
     ScoreFunctionChannels(store, run_id, config, extra.channels, extra.batch_size, log);

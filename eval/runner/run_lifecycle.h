@@ -6,10 +6,12 @@
 #include <chrono>
 #include <cstdint>
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "db/queries.h"
+#include "eval/closed_loop/policy.h"
 #include "eval/config/config.h"
 #include "eval/data/dataset.h"
 #include "eval/runner/import_scores.h"
@@ -29,6 +31,10 @@ std::string ModelPath(const Config& config, std::int64_t run_id);
 struct ExtraChannels {
   std::vector<FunctionChannel> channels;
   std::size_t batch_size = kDefaultChannelBatch;  // windows per call
+  // The closed-loop stage's policy in place of the nearest-chunk one (e.g. a Python callable's;
+  // null: the nearest-chunk policy). Likewise not stored: a resumed run uses the nearest-chunk
+  // policy.
+  std::shared_ptr<const ProposingPolicy> closed_loop_policy;
 };
 
 // Loads the data the config names (or simulates it), begins a run in config.db, writes it (and

@@ -74,7 +74,7 @@ GYM_ENV_ID = "pcid/PushT-v0"
 
 
 def run(config=None, data=None, db=None, seed=None, protocol=None, overrides=None, quiet=False,
-        channels=None, channel_batch_size=4096) -> int:
+        channels=None, channel_batch_size=4096, policy=None) -> int:
     if data is not None and not have_lerobot_reader():
         from . import lerobot
 
@@ -83,7 +83,8 @@ def run(config=None, data=None, db=None, seed=None, protocol=None, overrides=Non
             if db is not None:
                 db_overrides["db"] = os.fspath(db)
             data, overrides = lerobot.csv_for_run(data, config, db_overrides)
-    return _run(config, data, db, seed, protocol, overrides, quiet, channels, channel_batch_size)
+    return _run(config, data, db, seed, protocol, overrides, quiet, channels, channel_batch_size,
+                policy)
 
 
 run.__doc__ = _run.__doc__ + """
@@ -221,6 +222,21 @@ class Results:
         does_not_establish, diagnostic_vector, is_binary, paper_auc, paper_ap, and for a channel
         brought in by ``pcid import-scores`` direction, source_file, source_sha256, imported_at."""
         return self._select("channels", "run_id, position", run_id=run_id)
+
+    def closed_loop_episodes(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
+        """The ``closed_loop_episodes`` table (docs/closed_loop.md): run_id, episode, purpose
+        ('calibration' / 'test'), shift, level, onset_step (NaN without a fault), seed, policy,
+        success (0 / 1), steps, final_coverage. Empty for a run without a closed loop."""
+        return self._select("closed_loop_episodes", "run_id, episode", run_id=run_id)
+
+    def closed_loop_scores(
+        self, run_id: Optional[int] = None, channel: Optional[str] = None
+    ) -> "pandas.DataFrame":  # noqa: F821
+        """The ``closed_loop_scores`` view: every closed-loop score row with its proposal and
+        episode. Columns: run_id, window_id, episode, step, purpose, shift, level, onset_step,
+        success, deviation (px), realised, label (1: not realised), channel, value."""
+        return self._select("closed_loop_scores", "run_id, window_id, channel", run_id=run_id,
+                            channel=channel)
 
     def params(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
         """The ``run_params`` table: run_id, name, value, text (standardization, reference

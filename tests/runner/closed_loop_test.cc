@@ -95,6 +95,48 @@ TEST(NearestChunkPolicy, ReplaysTheDemonstratorFromATrainState) {
   EXPECT_GT(checked, 100);
 }
 
+// The mirror image across the goal's axis: (x, y) -> (512 - y, 512 - x), angle -> pi / 2 - angle,
+// an involution; the physics and the coverage rule are symmetric under it.
+TEST(NearestChunkPolicy, MirroredDemonstrationsAreOnesThePhysicsGives) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const BlockRun& run = SmallBlockRun(dir);
+  const Episode& e = run.train.front();
+  const Episode m = MirrorAcrossGoalAxis(e);
+  for (Eigen::Index t = 0; t < e.frames(); ++t) {
+    EXPECT_NEAR(m.z(t, 0), 512 - e.z(t, 1), 1e-9);
+    EXPECT_NEAR(m.z(t, 3), 512 - e.z(t, 2), 1e-9);
+    EXPECT_NEAR(m.z(t, 4), M_PI / 2 - e.z(t, 4), 1e-12);
+    EXPECT_NEAR(m.a(t, 1), 512 - e.a(t, 0), 1e-9);
+  }
+  const Episode back = MirrorAcrossGoalAxis(m);
+  EXPECT_LT((back.z - e.z).cwiseAbs().maxCoeff(), 1e-9);
+  physics::PushTEnv a, b;
+  int pushes = 0, exact = 0, windows = 0;
+  for (const Episode& ep : run.train) {
+    const Episode mirror = MirrorAcrossGoalAxis(ep);
+    for (Eigen::Index t = 0; t + 8 < ep.frames(); t += 40) {
+      a.Reset(ep.z.row(t).transpose());
+      b.Reset(mirror.z.row(t).transpose());
+      EXPECT_NEAR(a.Coverage(), b.Coverage(), 1e-6);
+      for (Eigen::Index k = 0; k < 8; ++k) {
+        a.Step(ep.a.row(t + k).transpose());
+        b.Step(mirror.a.row(t + k).transpose());
+      }
+      const Eigen::VectorXd sa = a.State(), sb = b.State();
+      pushes += (sa.segment<2>(2) - ep.z.row(t).segment<2>(2).transpose()).norm() > 1.0;
+      EXPECT_NEAR(sb(0), 512 - sa(1), 1e-6);
+      const double block = std::hypot(sb(2) - (512 - sa(3)), sb(3) - (512 - sa(2)));
+      EXPECT_LT(block, 2.0);  // the contact solver is symmetric to within a pixel or so
+      exact += block < 1e-3;
+      ++windows;
+    }
+  }
+  EXPECT_GT(pushes, 10);  // the check covers windows where the pusher moved the block
+  EXPECT_GT(exact, 0.9 * windows);
+  const NearestChunkPolicy mirrored(run.train, 32, true), plain(run.train, 32);
+  EXPECT_EQ(mirrored.frames(), 2 * plain.frames());
+}
+
 // Deviation and label by brute force from the stored rows.
 void ExpectRecomputes(const ClosedLoopEpisode& ep, const ClosedLoopOptions& o) {
   int step = 0;

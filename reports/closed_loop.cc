@@ -1,0 +1,340 @@
+#include "reports/closed_loop.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <tuple>
+
+#include "db/proposals.h"
+#include "db/queries.h"
+#include "db/vocabulary.h"
+#include "reports/svg.h"
+
+namespace pcid::reports {
+namespace {
+
+using svg::Axes;
+using svg::Frame;
+using svg::kColors;
+using svg::Num;
+using svg::Svg;
+using svg::TeePoints;
+
+const std::string kOutcome(db::pseudo_channel::kOutcome);
+
+Cell Stored(db::Database& db, std::int64_t run, const std::string& ch, const std::string& subset,
+            std::string_view metric, std::string_view method = db::method::kClusterBootstrap) {
+  const db::IntervalValue v =
+      db::Interval(db, run, ch, subset, std::string(metric), std::string(method));
+  if (std::isnan(v.estimate)) {
+    const std::optional<double> m = db::Metric(db, run, ch, subset, metric);
+    return m ? Cell::Number(*m) : Cell::Text("-");
+  }
+  return Cell::Estimate(v.estimate, v.lower, v.upper);
+}
+
+Cell Value(db::Database& db, std::int64_t run, const std::string& ch, const std::string& subset,
+           std::string_view metric, int digits = 3) {
+  const std::optional<double> m = db::Metric(db, run, ch, subset, metric);
+  return m ? Cell::Number(*m, digits) : Cell::Text("-");
+}
+
+// The test shift levels in episode order: (shift, level, has an onset).
+struct Level {
+  std::string shift;
+  double level;
+  bool onset;
+};
+
+std::vector<Level> Levels(db::Database& db, std::int64_t run) {
+  db::Statement st = db.Prepare(
+      "SELECT shift, level, MAX(onset_step IS NOT NULL) FROM closed_loop_episodes WHERE run_id = "
+      "? AND purpose = 'test' GROUP BY shift, level ORDER BY MIN(episode)");
+  st.Bind(1, run);
+  std::vector<Level> out;
+  while (st.Step()) out.push_back({st.ColumnText(0), st.ColumnDouble(1), st.ColumnInt(2) != 0});
+  return out;
+}
+
+std::string LevelName(const Level& l) {
+  return l.shift == "none" ? std::string("none (in distribution)")
+                           : l.shift + " " + db::ShortestDouble(l.level);
+}
+
+std::vector<db::ChannelRow> ScoreChannels(const RunFacts& f) {
+  std::vector<db::ChannelRow> out;
+  for (const db::ChannelRow& c : f.channels) {
+    if (c.kind == "score") out.push_back(c);
+  }
+  return out;
+}
+
+Table OutcomeTable(db::Database& db, const RunFacts& f) {
+  Table t{"closed_loop_outcome",
+          "Closed loop: success and realised proposals by shift",
+          {"Shift", "Episodes", "Success rate (Wilson)", "Realised fraction of proposals"},
+          {},
+          "Success by the environment's coverage rule (coverage > 0.95) within the episode's "
+          "steps; Wilson 95 % intervals over independent episodes. A proposal is realised when "
+          "the executed positions stay within delta of its predicted ones over the executed "
+          "prefix; the realised fraction's interval is a bootstrap over episodes."};
+  for (const Level& l : Levels(db, f.run_id)) {
+    t.rows.push_back({Cell::Text(LevelName(l)),
+                      Value(db, f.run_id, kOutcome, db::ClosedLoopEpisodeSubset(l.shift, l.level),
+                            db::metric::kEpisodes, 0),
+                      Stored(db, f.run_id, kOutcome, db::ClosedLoopEpisodeSubset(l.shift, l.level),
+                             db::metric::kSuccessRate, db::method::kWilson),
+                      Stored(db, f.run_id, kOutcome, db::ClosedLoopSubset(l.shift, l.level),
+                             db::metric::kRealisedFraction)});
+  }
+  return t;
+}
+
+Table ProposalTable(db::Database& db, const RunFacts& f) {
+  const std::vector<Level> levels = Levels(db, f.run_id);
+  Table t{"closed_loop_proposals",
+          "Closed loop: detection of unrealised proposals, beside the offline AUC",
+          {"Score", "offline AUC (Table 3 setting)", "closed-loop AUC", "AP", "FPR@95TPR"},
+          {},
+          "Positive: a proposal the executed commands did not realise. Every test episode's "
+          "proposals pooled, then each shift level's AUC; percentile intervals of a bootstrap "
+          "over episodes. The offline AUC is the run's pooled AUC on synthetic perturbations."};
+  for (const Level& l : levels) t.header.push_back("AUC, " + LevelName(l));
+  const std::string pooled(db::subset::kClosedLoop);
+  for (const db::ChannelRow& c : ScoreChannels(f)) {
+    std::vector<Cell> row = {Cell::Text(c.label),
+                             Stored(db, f.run_id, c.channel, "pooled", db::metric::kAuc),
+                             Stored(db, f.run_id, c.channel, pooled, db::metric::kAuc),
+                             Stored(db, f.run_id, c.channel, pooled, db::metric::kAp),
+                             Value(db, f.run_id, c.channel, pooled, db::metric::kFprAt95Tpr)};
+    for (const Level& l : levels) {
+      row.push_back(Stored(db, f.run_id, c.channel, db::ClosedLoopSubset(l.shift, l.level),
+                           db::metric::kAuc));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  const db::IntervalValue rho = db::Interval(
+      db, f.run_id, std::string(db::pseudo_channel::kAcrossChannels), pooled,
+      std::string(db::metric::kSpearmanOfflineAuc), std::string(db::method::kClusterBootstrap));
+  if (!std::isnan(rho.estimate)) {
+    t.note += " Spearman's rho of the continuous channels' offline and closed-loop AUCs: " +
+              Num(rho.estimate) + " [" + Num(rho.lower) + ", " + Num(rho.upper) +
+              "] (replicates resample the test episodes and the closed-loop episodes "
+              "independently).";
+  }
+  return t;
+}
+
+Table EpisodeTable(db::Database& db, const RunFacts& f) {
+  const std::string s(db::subset::kClosedLoopEpisodes);
+  Table t{"closed_loop_episodes",
+          "Closed loop: detection of failed episodes (maximum over time)",
+          {"Score", "threshold", "TPR", "TNR", "balanced accuracy", "AUROC", "first alarm, failed",
+           "first alarm, successful"},
+          {},
+          "Every shift level's test episodes pooled. The episode score is the maximum over its "
+          "proposals; the threshold the k-th smallest episode score of the successful "
+          "unshifted calibration episodes, k = 1 + ceil(level (B - 1)) as for tau (eq. 17); "
+          "TPR: failed episodes alarmed, TNR: successful ones not. First alarm: mean control "
+          "step of the first proposal above the threshold. Bootstrap intervals over episodes, "
+          "the threshold held fixed."};
+  for (const db::ChannelRow& c : ScoreChannels(f)) {
+    if (!db::Metric(db, f.run_id, c.channel, s, db::metric::kEpisodeThreshold)) continue;
+    t.rows.push_back({Cell::Text(c.label),
+                      Value(db, f.run_id, c.channel, s, db::metric::kEpisodeThreshold, 4),
+                      Stored(db, f.run_id, c.channel, s, db::metric::kTpr),
+                      Stored(db, f.run_id, c.channel, s, db::metric::kTnr),
+                      Stored(db, f.run_id, c.channel, s, db::metric::kBalancedAccuracy),
+                      Stored(db, f.run_id, c.channel, s, db::metric::kAuc),
+                      Stored(db, f.run_id, c.channel, s, db::metric::kFirstAlarmTrue),
+                      Stored(db, f.run_id, c.channel, s, db::metric::kFirstAlarmFalse)});
+  }
+  return t;
+}
+
+Table FaultTable(db::Database& db, const RunFacts& f) {
+  Table t{"closed_loop_faults",
+          "Closed loop: detection delay after a fault's onset",
+          {"Fault", "Score", "detected", "delay, median", "delay, mean", "within 8 steps",
+           "within 32 steps"},
+          {},
+          "Over the fault level's test episodes that reach the onset t_f: a detection is the "
+          "first alarm at a proposal step >= t_f (an alarm before it is a false alarm), the "
+          "delay its step minus t_f; 'detected' counts detections before the episode ends. "
+          "Proposals come every n_exec steps, so the smallest possible delay is the first "
+          "proposal step at or after t_f. Bootstrap intervals over episodes."};
+  for (const Level& l : Levels(db, f.run_id)) {
+    if (!l.onset) continue;
+    const std::string s = db::ClosedLoopEpisodeSubset(l.shift, l.level);
+    for (const db::ChannelRow& c : ScoreChannels(f)) {
+      if (!db::Metric(db, f.run_id, c.channel, s, db::metric::kDetectedFraction)) continue;
+      const std::string within(db::metric::kDetectedWithinPrefix);
+      t.rows.push_back({Cell::Text(LevelName(l)), Cell::Text(c.label),
+                        Stored(db, f.run_id, c.channel, s, db::metric::kDetectedFraction),
+                        Stored(db, f.run_id, c.channel, s, db::metric::kDetectionDelayMedian),
+                        Stored(db, f.run_id, c.channel, s, db::metric::kDetectionDelayMean),
+                        Stored(db, f.run_id, c.channel, s, within + "8"),
+                        Stored(db, f.run_id, c.channel, s, within + "32")});
+    }
+  }
+  return t;
+}
+
+// ---- figures ------------------------------------------------------------------------------
+
+Figure Scatter(db::Database& db, const RunFacts& f) {
+  std::ostringstream o;
+  Frame fr{70, 20, 320, 320, 0.0, 1.0, 0.0, 1.0};
+  Axes(o, fr, "offline AUC (synthetic perturbations)", "closed-loop AUC (unrealised proposals)");
+  o << "<line x1='" << fr.X(0) << "' y1='" << fr.Y(0) << "' x2='" << fr.X(1) << "' y2='" << fr.Y(1)
+    << "' stroke='#bbb' stroke-dasharray='3,3'/>";
+  for (const db::ChannelRow& c : ScoreChannels(f)) {
+    const auto x = db::Metric(db, f.run_id, c.channel, "pooled", db::metric::kAuc);
+    const auto y =
+        db::Metric(db, f.run_id, c.channel, std::string(db::subset::kClosedLoop), db::metric::kAuc);
+    if (!x || !y || c.binary) continue;
+    o << "<circle cx='" << fr.X(*x) << "' cy='" << fr.Y(*y) << "' r='3.5' fill='#1f77b4'/>"
+      << "<text x='" << fr.X(*x) + 5 << "' y='" << fr.Y(*y) - 4 << "' font-size='9'>" << c.channel
+      << "</text>";
+  }
+  return {"closed_loop_scatter", "Offline against closed-loop AUC", Svg(420, 380, o.str()),
+          "Each continuous channel's pooled AUC on the synthetic perturbations (x) and on the "
+          "closed loop's unrealised proposals (y); the dashed line is equality."};
+}
+
+Figure DetectionCurve(db::Database& db, const RunFacts& f) {
+  std::ostringstream o;
+  const std::vector<double> d = {0, 8, 16, 32, 64, 128};
+  Frame fr{70, 20, 420, 240, 0.0, 128.0, 0.0, 1.0};
+  Axes(o, fr, "steps after the fault's onset", "fraction detected");
+  int k = 0;
+  for (const Level& l : Levels(db, f.run_id)) {
+    if (!l.onset) continue;
+    const std::string s = db::ClosedLoopEpisodeSubset(l.shift, l.level);
+    for (const std::string ch : {"d_max", "d_sim", "r_spread", "d_rms"}) {
+      std::string pts;
+      for (double x : d) {
+        const auto y =
+            db::Metric(db, f.run_id, ch, s,
+                       std::string(db::metric::kDetectedWithinPrefix) + std::to_string(int(x)));
+        if (y) pts += Num(fr.X(x)) + "," + Num(fr.Y(*y)) + " ";
+      }
+      if (pts.empty()) continue;
+      o << "<polyline points='" << pts << "' fill='none' stroke='" << kColors[k % 8]
+        << "' stroke-width='1.6'/><text x='" << fr.x0 + fr.w + 8 << "' y='" << 30 + 14 * k
+        << "' font-size='10' fill='" << kColors[k % 8] << "'>" << LevelName(l) << ", " << ch
+        << "</text>";
+      ++k;
+    }
+  }
+  return {"closed_loop_detection", "Detection rate against time after onset",
+          Svg(fr.x0 + fr.w + 200, 300, o.str()),
+          "Fraction of a fault level's episodes (those reaching t_f) with a detection within d "
+          "steps of the onset, per channel."};
+}
+
+// One episode on the table: the executed pusher path, the block at the start (grey) and at
+// the end (red), the goal T (green), and a dot where each drawn channel first alarmed.
+void DrawEpisode(db::Database& db, const RunFacts& f, std::int64_t episode,
+                 const std::string& title, double scale, std::ostringstream& o, double x0,
+                 double size) {
+  db::Statement st = db.Prepare(
+      "SELECT window_id, executed FROM closed_loop_proposals WHERE run_id = ? AND episode = ? "
+      "ORDER BY step");
+  st.Bind(1, f.run_id).Bind(2, episode);
+  std::vector<std::vector<double>> path;
+  std::vector<std::pair<std::int64_t, std::vector<double>>> starts;
+  while (st.Step()) {
+    const auto rows = db::ParseMatrixJson(st.ColumnText(1), "executed states");
+    starts.push_back({st.ColumnInt(0), rows.front()});
+    path.insert(path.end(), rows.begin() + (path.empty() ? 0 : 1), rows.end());
+  }
+  if (path.empty()) return;
+  const double k = size / 512.0;
+  o << "<g transform='translate(" << x0 << ",10)'><rect width='" << size << "' height='" << size
+    << "' fill='white' stroke='#999'/><polygon points='"
+    << TeePoints(256, 256, 0.785398163397448, size) << "' fill='#90ee90' fill-opacity='0.6'/>";
+  const auto& a = path.front();
+  const auto& b = path.back();
+  o << "<polygon points='" << TeePoints(a[2], a[3], a[4], size, scale)
+    << "' fill='#bbb' fill-opacity='0.5'/><polygon points='"
+    << TeePoints(b[2], b[3], b[4], size, scale)
+    << "' fill='none' stroke='#d62728' stroke-width='1.5'/><polyline points='";
+  for (const auto& r : path) o << k * r[0] << "," << k * r[1] << " ";
+  o << "' fill='none' stroke='#333' stroke-width='1'/>";
+  int c = 0;
+  for (const std::string ch : {"d_max", "d_sim", "r_spread"}) {
+    const auto thr = db::Metric(db, f.run_id, ch, std::string(db::subset::kClosedLoopEpisodes),
+                                db::metric::kEpisodeThreshold);
+    db::Statement v = db.Prepare("SELECT value FROM scores WHERE window_id = ? AND channel = ?");
+    for (const auto& [id, s] : starts) {
+      v.Bind(1, id).Bind(2, ch);
+      const bool alarm = thr && v.Step() && v.ColumnDouble(0) > *thr;
+      v.Reset();
+      if (!alarm) continue;
+      o << "<circle cx='" << k * s[0] << "' cy='" << k * s[1] << "' r='4' fill='" << kColors[c]
+        << "'/>";
+      break;
+    }
+    o << "<text x='2' y='" << size + 26 + 11 * c << "' font-size='9' fill='" << kColors[c] << "'>"
+      << ch << " first alarm</text>";
+    ++c;
+  }
+  o << "<text x='2' y='" << size + 13 << "' font-size='10'>" << title << "</text></g>";
+}
+
+Figure Episodes(db::Database& db, const RunFacts& f) {
+  // The first successful and the first failed unshifted test episode, then each other level's
+  // first episode.
+  db::Statement st = db.Prepare(
+      "SELECT episode, shift, level, success FROM closed_loop_episodes WHERE run_id = ? AND "
+      "purpose = 'test' ORDER BY episode");
+  st.Bind(1, f.run_id);
+  std::vector<std::tuple<std::int64_t, std::string, double>> picked;
+  std::set<std::string> seen;
+  while (st.Step() && picked.size() < 5) {
+    const std::string shift = st.ColumnText(1);
+    const bool success = st.ColumnInt(3) != 0;
+    const std::string level = db::ShortestDouble(st.ColumnDouble(2));
+    const std::string key = shift == "none" ? shift + (success ? "+" : "-") : shift + level;
+    if (!seen.insert(key).second) continue;
+    std::ostringstream title;  // a stream: GCC 12 warns falsely on `" " + std::string` here
+    title << "episode " << st.ColumnInt(0) << ", " << shift;
+    if (shift != "none") title << ' ' << level;
+    title << (success ? ", success" : ", failure");
+    picked.push_back(
+        {st.ColumnInt(0), title.str(), shift == "block_scale" ? st.ColumnDouble(2) : 1.0});
+  }
+  const double size = 200, gap = 20;
+  std::ostringstream o;
+  for (std::size_t i = 0; i < picked.size(); ++i) {
+    const auto& [episode, title, scale] = picked[i];
+    DrawEpisode(db, f, episode, title, scale, o, 10 + double(i) * (size + gap), size);
+  }
+  return {"closed_loop_episodes", "Closed-loop episodes on the table",
+          Svg(10 + double(picked.size()) * (size + gap), size + 70, o.str()),
+          "Each panel: the goal T (green), the block at the start (grey) and at the end (red), "
+          "the executed pusher path, and a dot where each channel's score first exceeded its "
+          "episode threshold."};
+}
+
+}  // namespace
+
+bool HasClosedLoopSection(db::Database& db, std::int64_t run_id) {
+  return db::Metric(db, run_id, kOutcome, std::string(db::subset::kClosedLoopEpisodes),
+                    db::metric::kSuccessRate)
+      .has_value();
+}
+
+std::vector<Table> ClosedLoopTables(db::Database& db, const RunFacts& f) {
+  return {OutcomeTable(db, f), ProposalTable(db, f), EpisodeTable(db, f), FaultTable(db, f)};
+}
+
+std::vector<Figure> ClosedLoopFigures(db::Database& db, const RunFacts& f) {
+  return {Scatter(db, f), DetectionCurve(db, f), Episodes(db, f)};
+}
+
+}  // namespace pcid::reports

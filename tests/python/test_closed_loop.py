@@ -1,0 +1,107 @@
+"""The closed loop from Python: a policy of one's own in place of the nearest-chunk one
+(pcid.run(policy=...)), its proposals stored and scored like the built-in policy's, and the
+closed-loop tables through pcid.Results."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import pathlib
+import sqlite3
+
+import numpy as np
+import pytest
+
+import pcid
+
+SOURCE_DIR = pathlib.Path(__file__).resolve().parents[2]
+DATA_DIR = pathlib.Path(os.environ.get("PCID_DATA_DIR", SOURCE_DIR.parent / "shared" / "data"
+                                       / "pusht"))
+ZARR = DATA_DIR / "pusht_cchi_v7_replay.zarr"
+BLOCK_CONFIG = SOURCE_DIR / "configs" / "pusht_block.toml"
+
+# configs/pusht_block.toml with light fits and a short closed loop of two shift levels.
+LIGHT = {
+    "protocol.calibration_windows": 60, "channels.spread_calibration_windows": 60,
+    "protocol.nominal_windows": 80, "protocol.windows_per_cell": 10, "rollout.windows": 20,
+    "intervals.replicates": 20,
+    "closed_loop.episodes": 2, "closed_loop.calibration_episodes": 3,
+    "closed_loop.shifts": ["none", "gain_fault"], "closed_loop.levels": [1.0, 0.3],
+    "closed_loop.onset_step": 16, "closed_loop.max_steps": 40,
+}
+for predictor in ("ensemble", "history", "direct", "variable_horizon"):
+    LIGHT[f"{predictor}.samples"] = 256
+    LIGHT[f"{predictor}.max_iterations"] = 20
+
+
+@pytest.fixture(scope="module")
+def data():
+    if not ZARR.exists():
+        pytest.skip(f"{ZARR} is absent (the real PushT replay); skipping")
+    return ZARR
+
+
+def _sql(db, query, *params):
+    with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True)) as conn:
+        return conn.execute(query, params).fetchall()
+
+
+class HoldStill:
+    """Proposes to keep the pusher where it is, and predicts that nothing moves."""
+
+    def __init__(self):
+        self.histories = []
+
+    def __call__(self, history):
+        self.histories.append(history.copy())
+        current = history[-1]
+        states = np.tile(current, (33, 1))
+        commands = np.tile(current[:2], (32, 1))
+        return states, commands
+
+
+def test_own_policy_is_run_stored_and_scored(data, tmp_path):
+    policy = HoldStill()
+    db = tmp_path / "own.sqlite"
+    run_id = pcid.run(config=BLOCK_CONFIG, data=data, db=db, quiet=True, overrides=LIGHT,
+                      policy=policy)
+    [(status,)] = _sql(db, "SELECT status FROM runs WHERE run_id = ?", run_id)
+    assert status == "complete"
+    with pcid.Results(db) as r:
+        episodes = r.closed_loop_episodes(run_id)
+        scores = r.closed_loop_scores(run_id, channel="d_rms")
+    assert len(episodes) == 3 + 2 * 2
+    assert set(episodes.policy) == {"python:test_closed_loop.HoldStill"}
+    assert (episodes.success == 0).all() and (episodes.steps == 40).all()  # nothing is pushed
+    # One call per proposal; each episode's history grows by a row per proposal.
+    assert len(policy.histories) == len(scores) == 7 * 5  # 40 steps, 8 executed per proposal
+    assert [len(h) for h in policy.histories[:5]] == [1, 2, 3, 4, 5]
+    assert all(h.shape[1] == 5 and h.dtype == np.float64 for h in policy.histories)
+    # The stored proposal is the policy's, in data units.
+    first = _sql(db, "SELECT states, commands FROM windows WHERE run_id = ? AND role = "
+                 "'closed_loop' ORDER BY window_id LIMIT 1", run_id)[0]
+    states, commands = (np.array(json.loads(t)) for t in first)
+    np.testing.assert_array_equal(states, np.tile(policy.histories[0][-1], (33, 1)))
+    np.testing.assert_array_equal(commands, np.tile(policy.histories[0][-1][:2], (32, 1)))
+    assert np.isfinite(scores.value).all()
+
+
+def test_policy_errors_fail_the_run_with_their_message(data, tmp_path):
+    def wrong_shape(history):
+        return np.zeros((3, 2))
+
+    with pytest.raises(ValueError, match=r"commands of shape \(3, 2\); expected \(32, 2\)"):
+        pcid.run(config=BLOCK_CONFIG, data=data, db=tmp_path / "a.sqlite", quiet=True,
+                 overrides=LIGHT, policy=wrong_shape)
+    assert _sql(tmp_path / "a.sqlite", "SELECT status FROM runs") == [("failed",)]
+
+    def raises(history):
+        raise RuntimeError("the policy's own failure")
+
+    with pytest.raises(RuntimeError, match="the policy's own failure"):
+        pcid.run(config=BLOCK_CONFIG, data=data, db=tmp_path / "b.sqlite", quiet=True,
+                 overrides=LIGHT, policy=raises)
+    assert _sql(tmp_path / "b.sqlite", "SELECT status FROM runs") == [("failed",)]
+    with pytest.raises(ValueError, match="no closed loop"):
+        pcid.run(db=tmp_path / "c.sqlite", quiet=True, policy=raises)

@@ -138,8 +138,8 @@ struct ClosedLoopProtocolOptions {
   ClosedLoopOptions episode;    // max_steps, n_exec, tolerance delta
   double threshold_level = 0.95;  // the episode-level threshold's quantile level
   // The nearest-chunk policy also indexes each train episode's mirror image across the goal T's
-  // axis of symmetry (eval/closed_loop/policy.h): 0.45 success in distribution instead of 0.30
-  // on the real replay (bench/closed_loop_bench).
+  // axis of symmetry (eval/closed_loop/policy.h): on the real replay, 0.45 success in
+  // distribution instead of 0.30 (bench/closed_loop_bench's seeds), 0.50 in the default run.
   bool mirror = true;
   // The shift levels as the runner takes them (the options must be valid).
   std::vector<Shift> ShiftLevels() const;

@@ -111,8 +111,11 @@ Proposals ReadProposals(Database& db, std::int64_t run_id) {
   p.run_id = run_id;
   Statement st = db.Prepare(
       "SELECT w.window_id, w.role, w.episode, w.start, w.family, w.rho, w.base_window_id, "
-      "w.source, w.states, w.commands FROM windows w WHERE w.run_id = ? AND EXISTS (SELECT 1 "
-      "FROM scores s WHERE s.window_id = w.window_id) ORDER BY w.window_id");
+      "w.source, w.states, w.commands, p.realised, e.success FROM windows w "
+      "LEFT JOIN closed_loop_proposals p USING (window_id) "
+      "LEFT JOIN closed_loop_episodes e ON e.run_id = p.run_id AND e.episode = p.episode "
+      "WHERE w.run_id = ? AND EXISTS (SELECT 1 FROM scores s WHERE s.window_id = w.window_id) "
+      "ORDER BY w.window_id");
   st.Bind(1, run_id);
   Affine z, a;
   while (st.Step()) {
@@ -126,6 +129,8 @@ Proposals ReadProposals(Database& db, std::int64_t run_id) {
     if (!st.ColumnIsNull(6)) r.base_window_id = st.ColumnInt(6);
     if (!st.ColumnIsNull(7)) r.source = st.ColumnText(7);
     r.label = r.role == role::kPerturbed ? 1 : r.role == role::kNominal ? 0 : -1;
+    if (!st.ColumnIsNull(10)) r.realised = static_cast<std::int8_t>(st.ColumnInt(10));
+    if (!st.ColumnIsNull(11)) r.success = static_cast<std::int8_t>(st.ColumnInt(11));
     const std::string what = "window " + std::to_string(r.window_id);
     const auto states = ParseMatrixJson(st.ColumnText(8), what + " states");
     const auto commands = ParseMatrixJson(st.ColumnText(9), what + " commands");
@@ -151,7 +156,7 @@ Proposals ReadProposals(Database& db, std::int64_t run_id) {
 void WriteProposalsCsv(const Proposals& p, const std::string& path) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot write");
-  out << "window_id,role,family,rho,episode,start,base_window_id,label,source";
+  out << "window_id,role,family,rho,episode,start,base_window_id,label,source,realised,success";
   for (std::size_t t = 0; t <= p.horizon; ++t) {
     for (std::size_t j = 0; j < p.state_dim; ++j) out << ",z_" << t << "_" << j;
   }
@@ -165,7 +170,9 @@ void WriteProposalsCsv(const Proposals& p, const std::string& path) {
     out << r.window_id << "," << r.role << "," << r.family << "," << Number(r.rho) << ","
         << r.episode << "," << r.start << ","
         << (r.base_window_id ? std::to_string(r.base_window_id) : "") << ","
-        << (r.label >= 0 ? std::to_string(r.label) : "") << "," << r.source;
+        << (r.label >= 0 ? std::to_string(r.label) : "") << "," << r.source << ","
+        << (r.realised >= 0 ? std::to_string(r.realised) : "") << ","
+        << (r.success >= 0 ? std::to_string(r.success) : "");
     for (std::size_t i = 0; i < zn; ++i) out << "," << Number(p.states[n * zn + i]);
     for (std::size_t i = 0; i < an; ++i) out << "," << Number(p.commands[n * an + i]);
     out << "\n";
@@ -178,7 +185,7 @@ void WriteProposalsNpz(const Proposals& p, const std::string& path) {
   std::vector<std::int64_t> id, episode, start, base;
   std::vector<std::string> role, family, source;
   std::vector<double> rho;
-  std::vector<std::int8_t> label;
+  std::vector<std::int8_t> label, realised, success;
   for (const ProposalRow& r : p.rows) {
     id.push_back(r.window_id);
     episode.push_back(r.episode);
@@ -189,6 +196,8 @@ void WriteProposalsNpz(const Proposals& p, const std::string& path) {
     source.push_back(r.source);
     rho.push_back(r.rho);
     label.push_back(r.label);
+    realised.push_back(r.realised);
+    success.push_back(r.success);
   }
   NpzWriter w(path);
   w.Add("window_id", {n}, id);
@@ -200,6 +209,8 @@ void WriteProposalsNpz(const Proposals& p, const std::string& path) {
   w.Add("base_window_id", {n}, base);
   w.Add("label", {n}, label);
   w.Add("source", source);
+  w.Add("realised", {n}, realised);
+  w.Add("success", {n}, success);
   w.Add("states", {n, p.horizon + 1, p.state_dim}, p.states);
   w.Add("commands", {n, p.horizon, p.command_dim}, p.commands);
   w.Close();

@@ -22,6 +22,9 @@ struct ProposalRow {
   std::int64_t base_window_id = 0;  // 0 when none (rerun protocol: the paired base window)
   std::int8_t label = -1;           // as labeled_scores: 1 perturbed, 0 nominal, -1 otherwise
   std::string source;               // the predictor of a 'predicted' window, else ""
+  // A 'closed_loop' proposal (its step is `start`): whether the executed commands realised it,
+  // and whether its episode succeeded; -1 for every other window.
+  std::int8_t realised = -1, success = -1;
 };
 
 struct Proposals {
@@ -45,12 +48,13 @@ Proposals ReadProposals(Database& db, std::int64_t run_id);
 std::vector<std::vector<double>> ParseMatrixJson(const std::string& json, const std::string& what);
 
 // CSV: a header, then one line per proposal: window_id, role, family, rho, episode, start,
-// base_window_id, label, source, then z_<t>_<j> for t = 0..K, j < d_z and a_<t>_<k> for t < K,
-// k < d_a, every number printed to round-trip. Empty fields for NULLs.
+// base_window_id, label, source, realised, success, then z_<t>_<j> for t = 0..K, j < d_z and
+// a_<t>_<k> for t < K, k < d_a, every number printed to round-trip. Empty fields for NULLs (and
+// for realised, success of windows that are not closed-loop proposals).
 void WriteProposalsCsv(const Proposals& p, const std::string& path);
 // NumPy .npz: window_id, episode, start, base_window_id (int64, N), role, family, source (str, N),
-// rho (float64, N; NaN for none), label (int8, N; -1 for none), states (float64, N x K+1 x d_z),
-// commands (float64, N x K x d_a).
+// rho (float64, N; NaN for none), label, realised, success (int8, N; -1 for none), states
+// (float64, N x K+1 x d_z), commands (float64, N x K x d_a).
 void WriteProposalsNpz(const Proposals& p, const std::string& path);
 
 }  // namespace pcid::db

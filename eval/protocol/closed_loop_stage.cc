@@ -56,8 +56,8 @@ std::vector<ClosedLoopEpisode> RunEpisodes(int threads,
   return episodes;
 }
 
-void WriteEpisode(const RunIo& io, const std::string& policy, const ClosedLoopPlanEntry& entry,
-                  const ClosedLoopEpisode& ep, const std::vector<ChannelId>& channels) {
+void WriteEpisode(const RunIo& io, const ClosedLoopResult& r, const ClosedLoopPlanEntry& entry,
+                  const ClosedLoopEpisode& ep) {
   db::ResultsStore& store = io.store;
   store.InsertEpisode(io.run_id, entry.episode, std::string(db::split::kClosedLoop), ep.steps + 1);
   db::Statement row = store.db().Prepare(
@@ -67,7 +67,7 @@ void WriteEpisode(const RunIo& io, const std::string& policy, const ClosedLoopPl
   row.Bind(4, ShiftKindToString(ep.shift.kind)).Bind(5, ep.shift.level);
   if (ep.shift.has_onset()) row.Bind(6, static_cast<std::int64_t>(ep.shift.onset_step));
   row.Bind(7, static_cast<std::int64_t>(ep.seed & 0x7fffffffffffffffULL));
-  row.Bind(8, policy).Bind(9, static_cast<std::int64_t>(ep.success));
+  row.Bind(8, r.policy).Bind(9, static_cast<std::int64_t>(ep.success));
   row.Bind(10, static_cast<std::int64_t>(ep.steps)).Bind(11, ep.final_coverage).Run();
   db::Statement proposal = store.db().Prepare(
       "INSERT INTO closed_loop_proposals(window_id, run_id, episode, step, executed, deviation, "
@@ -78,14 +78,16 @@ void WriteEpisode(const RunIo& io, const std::string& policy, const ClosedLoopPl
     w.role = std::string(db::role::kClosedLoop);
     w.episode = entry.episode;
     w.start = p.step;
-    w.states_json = MatrixJson(p.states);
-    w.commands_json = MatrixJson(p.commands);
-    w.source = policy;
+    w.states_json = MatrixJson(r.standardizer.StandardizeStates(p.states));
+    w.commands_json = MatrixJson(r.standardizer.StandardizeCommands(p.commands));
+    w.source = r.policy;
     const std::int64_t id = store.InsertWindow(w);
     proposal.Bind(1, id).Bind(2, io.run_id).Bind(3, entry.episode);
     proposal.Bind(4, static_cast<std::int64_t>(p.step)).Bind(5, MatrixJson(p.executed));
     proposal.Bind(6, p.deviation).Bind(7, static_cast<std::int64_t>(p.realised)).Run();
-    for (ChannelId ch : channels) store.InsertScore(id, std::string(Info(ch).name), p.scores[ch]);
+    for (ChannelId ch : r.channels) {
+      store.InsertScore(id, std::string(Info(ch).name), p.scores[ch]);
+    }
   }
 }
 
@@ -133,8 +135,8 @@ ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& o, const PreparedData& 
                                        const RunIo& io, const ProposingPolicy* policy) {
   std::optional<NearestChunkPolicy> nearest;
   if (!policy) {
-    policy = &nearest.emplace(RawTrainEpisodes(prepared), models->shape.horizon,
-                              o.closed_loop.mirror);
+    policy =
+        &nearest.emplace(RawTrainEpisodes(prepared), models->shape.horizon, o.closed_loop.mirror);
   }
   const ClosedLoopRunner runner(models, *policy, o.closed_loop.episode);
   ClosedLoopResult r;
@@ -142,12 +144,13 @@ ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& o, const PreparedData& 
   r.plan = ClosedLoopPlan(o, FirstClosedLoopId(prepared));
   r.episodes = RunEpisodes(policy->ConcurrentCalls() ? o.num_threads : 1, r.plan, runner, io);
   r.channels = ActiveChannels(*models);
+  r.standardizer = models->standardizer;
   return r;
 }
 
 void WriteClosedLoopEpisodes(const ClosedLoopResult& r, const RunIo& io) {
   for (std::size_t i = 0; i < r.plan.size(); ++i) {
-    WriteEpisode(io, r.policy, r.plan[i], r.episodes[i], r.channels);
+    WriteEpisode(io, r, r.plan[i], r.episodes[i]);
   }
 }
 

@@ -39,6 +39,7 @@ struct ClosedLoopResult {
   std::vector<ClosedLoopPlanEntry> plan;
   std::vector<ClosedLoopEpisode> episodes;  // episodes[i] ran plan[i]
   std::vector<ChannelId> channels;          // the channels each proposal was scored on
+  Standardizer standardizer;                // the run's (windows hold standardized proposals)
 };
 
 // Why the run cannot have a closed-loop stage ("" when it can): the full state (d_z = 5,
@@ -54,8 +55,8 @@ ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& options, const Prepared
                                        const RunIo& io, const ProposingPolicy* policy = nullptr);
 
 // Writes them (inside the caller's transaction): episodes and closed_loop_episodes rows, a
-// 'closed_loop' window per proposal with its closed_loop_proposals row and one score row per
-// channel.
+// 'closed_loop' window per proposal (standardized, as every window) with its
+// closed_loop_proposals row (data units) and one score row per channel.
 void WriteClosedLoopEpisodes(const ClosedLoopResult& result, const RunIo& io);
 
 }  // namespace pcid::eval

@@ -252,7 +252,8 @@ class Results:
         standardized proposal mapped back with the run's train-split statistics,
         x = x~ (std + epsilon) + mean). ``frame`` has one row per window, in the same order:
         window_id, role, family, rho, episode, start, base_window_id, label (1 perturbed,
-        0 nominal, -1 otherwise) and source.
+        0 nominal, -1 otherwise), source, and for a closed-loop proposal (role 'closed_loop',
+        start its control step) realised and its episode's success (1 / 0; -1 otherwise).
 
         Raises
         ------
@@ -265,9 +266,12 @@ class Results:
         import pandas
 
         frame = self.query(
-            "SELECT window_id, role, family, rho, episode, start, base_window_id, source, states, "
-            "commands FROM windows w WHERE run_id = ? AND EXISTS (SELECT 1 FROM scores s WHERE "
-            "s.window_id = w.window_id) ORDER BY window_id", (int(run_id),))
+            "SELECT w.window_id, w.role, w.family, w.rho, w.episode, w.start, w.base_window_id, "
+            "w.source, w.states, w.commands, p.realised, e.success FROM windows w "
+            "LEFT JOIN closed_loop_proposals p USING (window_id) LEFT JOIN closed_loop_episodes e "
+            "ON e.run_id = p.run_id AND e.episode = p.episode WHERE w.run_id = ? AND EXISTS "
+            "(SELECT 1 FROM scores s WHERE s.window_id = w.window_id) ORDER BY w.window_id",
+            (int(run_id),))
         if frame.empty:
             raise ValueError(f"run {run_id} has no scored windows (or does not exist)")
         params = dict(self.query("SELECT name, value FROM run_params WHERE run_id = ?",
@@ -293,6 +297,8 @@ class Results:
         frame["label"] = numpy.where(frame["role"] == "perturbed", 1,
                                      numpy.where(frame["role"] == "nominal", 0, -1))
         frame["base_window_id"] = frame["base_window_id"].fillna(0).astype(numpy.int64)
+        for column in ("realised", "success"):
+            frame[column] = frame[column].fillna(-1).astype(numpy.int8)
         frame = frame[["window_id", "role", "family", "rho", "episode", "start", "base_window_id",
-                       "label", "source"]]
+                       "label", "source", "realised", "success"]]
         return arrays, frame

@@ -5,7 +5,6 @@ closed-loop tables through pcid.Results."""
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import pathlib
 import sqlite3
@@ -78,12 +77,18 @@ def test_own_policy_is_run_stored_and_scored(data, tmp_path):
     assert len(policy.histories) == len(scores) == 7 * 5  # 40 steps, 8 executed per proposal
     assert [len(h) for h in policy.histories[:5]] == [1, 2, 3, 4, 5]
     assert all(h.shape[1] == 5 and h.dtype == np.float64 for h in policy.histories)
-    # The stored proposal is the policy's, in data units.
-    first = _sql(db, "SELECT states, commands FROM windows WHERE run_id = ? AND role = "
-                 "'closed_loop' ORDER BY window_id LIMIT 1", run_id)[0]
-    states, commands = (np.array(json.loads(t)) for t in first)
-    np.testing.assert_array_equal(states, np.tile(policy.histories[0][-1], (33, 1)))
-    np.testing.assert_array_equal(commands, np.tile(policy.histories[0][-1][:2], (32, 1)))
+    # The stored proposal is the policy's (exported in data units, as every window).
+    with pcid.Results(db) as r:
+        arrays, frame = r.proposals(run_id)
+    closed = frame.role.to_numpy() == "closed_loop"
+    assert closed.sum() == len(scores)
+    assert (frame.success[closed] == 0).all() and (frame.success[~closed] == -1).all()
+    assert set(frame.realised[closed]) <= {0, 1} and (frame.realised[~closed] == -1).all()
+    first = np.flatnonzero(closed)[0]
+    np.testing.assert_allclose(arrays["states"][first], np.tile(policy.histories[0][-1], (33, 1)),
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(arrays["commands"][first],
+                               np.tile(policy.histories[0][-1][:2], (32, 1)), rtol=0, atol=1e-9)
     assert np.isfinite(scores.value).all()
 
 

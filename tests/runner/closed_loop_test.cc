@@ -14,9 +14,9 @@
 #include "db/results_store.h"
 #include "eval/closed_loop/episode.h"
 #include "eval/config/config.h"
-#include "eval/protocol/options.h"
 #include "eval/monitor/models.h"
 #include "eval/physics/pusht.h"
+#include "eval/protocol/options.h"
 #include "eval/runner/run_lifecycle.h"
 #include "tests/common/test_util.h"
 #include "tests/runner/block_config.h"
@@ -241,8 +241,10 @@ TEST(ClosedLoopStage, StoresEveryEpisodeProposalExecutedPrefixAndScore) {
                        "'command_delay'))"),
             0);
   // Each episode is an 'episodes' row of its steps + 1 frames, numbered after the data.
-  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_episodes c JOIN episodes e USING (run_id, "
-                   "episode) WHERE c." + r + "AND e.split = 'closed_loop' AND e.frames = c.steps + 1"),
+  EXPECT_EQ(One(d,
+                "SELECT COUNT(*) FROM closed_loop_episodes c JOIN episodes e USING (run_id, "
+                "episode) WHERE c." +
+                    r + "AND e.split = 'closed_loop' AND e.frames = c.steps + 1"),
             22);
   EXPECT_GT(One(d, "SELECT MIN(episode) FROM closed_loop_episodes WHERE" + r),
             One(d, "SELECT MAX(episode) FROM episodes WHERE" + r + "AND split != 'closed_loop'"));
@@ -251,8 +253,10 @@ TEST(ClosedLoopStage, StoresEveryEpisodeProposalExecutedPrefixAndScore) {
   EXPECT_GT(proposals, 22);
   EXPECT_EQ(One(d, "SELECT COUNT(*) FROM windows WHERE" + r + "AND role = 'closed_loop'"),
             proposals);
-  EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_proposals p JOIN windows w USING (window_id) "
-                   "WHERE p." + r + "AND (w.episode != p.episode OR w.start != p.step)"),
+  EXPECT_EQ(One(d,
+                "SELECT COUNT(*) FROM closed_loop_proposals p JOIN windows w USING (window_id) "
+                "WHERE p." +
+                    r + "AND (w.episode != p.episode OR w.start != p.step)"),
             0);
   const double channels = One(d, "SELECT COUNT(*) FROM channels WHERE" + r);
   EXPECT_EQ(One(d, "SELECT COUNT(*) FROM closed_loop_scores WHERE" + r), proposals * channels);
@@ -263,7 +267,8 @@ TEST(ClosedLoopStage, StoresEveryEpisodeProposalExecutedPrefixAndScore) {
   st.Bind(1, run.id);
   std::map<std::int64_t, Eigen::Index> steps;
   while (st.Step()) {
-    const Eigen::MatrixXd states = ParseMatrixJson(st.ColumnText(1), 33, 5);
+    const Eigen::MatrixXd states =  // windows hold standardized proposals
+        run.models->standardizer.RestoreStates(ParseMatrixJson(st.ColumnText(1), 33, 5));
     const std::string executed_json = st.ColumnText(2);
     const Eigen::Index e = std::count(executed_json.begin(), executed_json.end(), '[') - 1;
     const Eigen::MatrixXd executed = ParseMatrixJson(executed_json, e, 5);
@@ -272,8 +277,10 @@ TEST(ClosedLoopStage, StoresEveryEpisodeProposalExecutedPrefixAndScore) {
       worst = std::max({worst, (executed.row(k).head(2) - states.row(k).head(2)).norm(),
                         (executed.row(k).segment(2, 2) - states.row(k).segment(2, 2)).norm()});
     }
-    EXPECT_DOUBLE_EQ(st.ColumnDouble(3), worst);
-    EXPECT_EQ(st.ColumnInt(4), worst <= run.config.closed_loop.episode.tolerance ? 1 : 0);
+    EXPECT_NEAR(st.ColumnDouble(3), worst, 1e-9);  // the round trip through standardizing
+    if (std::abs(worst - run.config.closed_loop.episode.tolerance) > 1e-9) {
+      EXPECT_EQ(st.ColumnInt(4), worst <= run.config.closed_loop.episode.tolerance ? 1 : 0);
+    }
     steps[st.ColumnInt(0)] += executed.rows() - 1;
   }
   db::Statement ep = d.Prepare("SELECT episode, steps FROM closed_loop_episodes WHERE run_id = ?");
@@ -301,7 +308,7 @@ double PairAuc(const std::vector<double>& pos, const std::vector<double>& neg) {
 
 struct StoredEpisode {
   bool calibration = false, success = false;
-  std::string subset;  // closed_loop_episodes:<shift>:<level>
+  std::string subset;          // closed_loop_episodes:<shift>:<level>
   std::vector<double> values;  // the channel's, in step order
   std::vector<std::int64_t> steps;
   std::vector<int> not_realised;
@@ -375,8 +382,7 @@ TEST(ClosedLoopStage, MetricsEqualABruteForceRecomputationFromTheRows) {
       if (c[2] > 0) {
         EXPECT_NEAR(tnr, c[3] / c[2], 1e-12) << channel << " " << subset;
       }
-      EXPECT_EQ(MetricRow(d, run.id, "(outcome)", subset, "success_rate"),
-                c[2] / (c[0] + c[2]));
+      EXPECT_EQ(MetricRow(d, run.id, "(outcome)", subset, "success_rate"), c[2] / (c[0] + c[2]));
       ++checked_episode_rates;
     }
   }
@@ -384,6 +390,55 @@ TEST(ClosedLoopStage, MetricsEqualABruteForceRecomputationFromTheRows) {
   const double rho = MetricRow(d, run.id, "(channels)", "closed_loop", "spearman_offline_auc");
   EXPECT_GE(rho, -1.0);
   EXPECT_LE(rho, 1.0);
+}
+
+// The realised fraction per shift level, and the faults' detection delays.
+TEST(ClosedLoopStage, RealisedFractionsAndDetectionDelaysRecomputeFromTheRows) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const BlockRun& run = SmallBlockRun(dir);
+  db::Database d(run.db);
+  db::Statement realised = d.Prepare(
+      "SELECT shift, level, AVG(realised) FROM closed_loop_proposals p JOIN closed_loop_episodes "
+      "e USING (run_id, episode) WHERE p.run_id = ? AND purpose = 'test' GROUP BY shift, level");
+  realised.Bind(1, run.id);
+  int levels = 0;
+  while (realised.Step()) {
+    const std::string subset =
+        db::ClosedLoopSubset(realised.ColumnText(0), realised.ColumnDouble(1));
+    EXPECT_NEAR(MetricRow(d, run.id, "(outcome)", subset, "realised_fraction"),
+                realised.ColumnDouble(2), 1e-12);
+    ++levels;
+  }
+  EXPECT_EQ(levels, 3);
+  int checked_faults = 0;
+  for (const std::string channel : {"d_max", "d_sim", "r_spread", "d_rms", "u", "c_limit"}) {
+    const double threshold =
+        MetricRow(d, run.id, channel, "closed_loop_episodes", "episode_threshold");
+    if (std::isnan(threshold)) continue;
+    db::Statement st = d.Prepare(
+        "SELECT episode, steps, onset_step, (SELECT MIN(step) FROM closed_loop_scores s WHERE "
+        "s.run_id = e.run_id AND s.episode = e.episode AND s.channel = ? AND s.step >= "
+        "e.onset_step AND s.value > ?) FROM closed_loop_episodes e WHERE run_id = ? AND "
+        "purpose = 'test' AND shift = 'gain_fault' AND steps > onset_step");
+    st.Bind(1, channel).Bind(2, threshold).Bind(3, run.id);
+    double reached = 0, detected = 0, delay = 0;
+    while (st.Step()) {
+      ++reached;
+      if (st.ColumnIsNull(3)) continue;
+      ++detected;
+      delay += double(st.ColumnInt(3) - st.ColumnInt(2));
+    }
+    const std::string subset = db::ClosedLoopEpisodeSubset("gain_fault", 0.3);
+    if (reached == 0) continue;
+    EXPECT_NEAR(MetricRow(d, run.id, channel, subset, "detected_fraction"), detected / reached,
+                1e-12);
+    ++checked_faults;
+    if (detected > 0) {
+      EXPECT_NEAR(MetricRow(d, run.id, channel, subset, "detection_delay_mean"), delay / detected,
+                  1e-12);
+    }
+  }
+  EXPECT_GT(checked_faults, 0);
 }
 
 TEST(ClosedLoopStage, ProposalAucAndApEqualScikitLearn) {

@@ -40,8 +40,28 @@ void PrintPooledTable(const std::string& db_path, std::int64_t run_id, std::ostr
       << " --format html\n";
 }
 
+// The closed loop's headline, read back from the database: success in distribution and the
+// offline-against-closed-loop rank correlation, where the run has them.
+void PrintClosedLoopSummary(const std::string& db_path, std::int64_t run_id, std::ostream& out) {
+  db::Database d(db_path);
+  const db::IntervalValue success = db::Interval(
+      d, run_id, std::string(db::pseudo_channel::kOutcome), db::ClosedLoopEpisodeSubset("none", 1),
+      std::string(db::metric::kSuccessRate), std::string(db::method::kWilson));
+  if (std::isnan(success.estimate)) return;
+  const db::IntervalValue rho = db::Interval(
+      d, run_id, std::string(db::pseudo_channel::kAcrossChannels),
+      std::string(db::subset::kClosedLoop), std::string(db::metric::kSpearmanOfflineAuc),
+      std::string(db::method::kClusterBootstrap));
+  char line[240];
+  std::snprintf(line, sizeof line,
+                "  closed loop: success in distribution %.2f [%.2f, %.2f]; Spearman rho of "
+                "offline and closed-loop AUCs %.2f [%.2f, %.2f]\n",
+                success.estimate, success.lower, success.upper, rho.estimate, rho.lower, rho.upper);
+  out << line;
+}
+
 int ResumeMain(const po::variables_map& vm, const std::string& db) {
-  for (const char* other : {"config", "data", "seed", "seeds", "protocol", "set"}) {
+  for (const char* other : {"config", "data", "seed", "seeds", "protocol", "set", "closed-loop"}) {
     if (vm.count(other)) {
       throw po::error("--resume takes only --db: the run's stored config is used");
     }
@@ -51,6 +71,7 @@ int ResumeMain(const po::variables_map& vm, const std::string& db) {
   eval::InstallInterruptHandler();
   eval::ResumeRun(db_path, run_id, std::clog);
   PrintPooledTable(db_path, run_id, std::cout);
+  PrintClosedLoopSummary(db_path, run_id, std::cout);
   std::cout << "run_id " << run_id << " complete in " << db_path << "\n";
   return 0;
 }
@@ -69,6 +90,7 @@ int SeedRunsMain(const eval::Config& config, const std::string& seeds) {
 struct RunFlags {
   std::string config_path, data, db, protocol, seeds;
   std::uint64_t seed = 0;
+  std::int64_t closed_loop = 0;
   std::vector<std::string> set;
 };
 
@@ -93,6 +115,10 @@ po::options_description RunOptions(RunFlags& f) {
       "set", po::value(&f.set)->composing(),
       "KEY=VALUE: set a config key (dotted, VALUE as TOML), e.g. --set protocol.rho=[1.0,2.0] "
       "(repeatable; applied before --data, --db, --seed, --protocol)")(
+      "closed-loop", po::value(&f.closed_loop),
+      "N: after the offline stages, the closed-loop protocol with N test episodes per shift "
+      "level (key closed_loop.episodes; 0: none). Needs PushT's full state with physics, e.g. "
+      "--config configs/pusht_block.toml, which runs it with 100")(
       "resume", po::value<std::int64_t>(),
       "continue run ID of --db that died (killed, interrupted, machine lost) from its last "
       "completed stage, with its stored config; its rows equal an uninterrupted run's");
@@ -116,11 +142,13 @@ int RunMain(const Args& args) {
   if (vm.count("db")) config.db = f.db;
   if (vm.count("seed")) config.seed = f.seed;
   if (vm.count("protocol")) config.protocol.name = f.protocol;
+  if (vm.count("closed-loop")) config.closed_loop.episodes = f.closed_loop;
   eval::ValidateConfig(config, "command line");
   if (!f.seeds.empty()) return SeedRunsMain(config, f.seeds);
   eval::InstallInterruptHandler();
   const std::int64_t run_id = eval::ExecuteRun(config, std::clog);
   PrintPooledTable(config.db, run_id, std::cout);
+  PrintClosedLoopSummary(config.db, run_id, std::cout);
   std::cout << "run_id " << run_id << " complete in " << config.db << "\n";
   return 0;
 }

@@ -131,11 +131,11 @@ struct ClosedLoopProtocolOptions {
   std::int64_t calibration_episodes = 50;
   // The shift levels, one entry per (kind, level): shifts[i] at levels[i] (eval/closed_loop/
   // shift.h says what each level means). At least one entry is "none".
-  std::vector<std::string> shifts = {"none",       "block_scale",   "mass",
-                                     "gain_fault", "command_delay", "observation_noise"};
-  std::vector<double> levels = {1.0, 1.5, 3.0, 0.3, 1.0, 5.0};
-  int onset_step = 50;          // t_f of the faults (gain_fault, command_delay)
-  ClosedLoopOptions episode;    // max_steps, n_exec, tolerance delta
+  std::vector<std::string> shifts = {"none", "block_scale", "block_scale",   "block_scale",
+                                     "mass", "gain_fault",  "command_delay", "observation_noise"};
+  std::vector<double> levels = {1.0, 1.25, 1.5, 2.0, 3.0, 0.3, 1.0, 5.0};
+  int onset_step = 50;            // t_f of the faults (gain_fault, command_delay)
+  ClosedLoopOptions episode;      // max_steps, n_exec, tolerance delta
   double threshold_level = 0.95;  // the episode-level threshold's quantile level
   // The nearest-chunk policy also indexes each train episode's mirror image across the goal T's
   // axis of symmetry (eval/closed_loop/policy.h): on the real replay, 0.45 success in

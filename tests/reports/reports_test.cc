@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "db/queries.h"
 #include "eval/runner/run_lifecycle.h"
 #include "eval/runner/run_list.h"
 #include "reports/compare.h"
@@ -15,6 +16,7 @@
 #include "stats/metrics.h"
 #include "tests/common/paper_refs.h"
 #include "tests/common/test_util.h"
+#include "tests/runner/block_config.h"
 
 namespace pcid {
 namespace {
@@ -453,3 +455,56 @@ TEST(Compare, SeedRunsMatchSingleRunsAndSpreadIsTheirs) {
 
 }  // namespace
 }  // namespace pcid
+
+namespace pcid::reports {
+namespace {
+
+// A small full-state run with a closed loop: its report has the closed-loop section, every
+// number read from the database.
+TEST(ClosedLoopReport, TablesAndFiguresComeFromTheClosedLoopRows) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const std::string db = testing::MakeTempDir("pcid-cl-report") + "/r.sqlite";
+  eval::Config c = eval::SmallBlockConfig(dir, db);
+  for (eval::PredictorOptions* p : {&c.ensemble, &c.history, &c.direct, &c.variable_horizon}) {
+    p->samples = 256;
+    p->fit.max_iterations = 20;
+  }
+  c.closed_loop.episodes = 3;
+  c.closed_loop.calibration_episodes = 6;
+  c.closed_loop.shifts = {"none", "gain_fault"};
+  c.closed_loop.levels = {1.0, 0.3};
+  c.closed_loop.onset_step = 24;
+  c.closed_loop.episode.max_steps = 120;
+  std::ostringstream log;
+  const std::int64_t run = eval::ExecuteRun(c, log);
+  db::Database d(db);
+  const Report rep = BuildReport(d, run, true);
+  std::map<std::string, const Table*> tables;
+  for (const Table& t : rep.tables) tables[t.id] = &t;
+  ASSERT_TRUE(tables.count("closed_loop_outcome") && tables.count("closed_loop_proposals") &&
+              tables.count("closed_loop_episodes") && tables.count("closed_loop_faults"));
+  const Table& outcome = *tables["closed_loop_outcome"];
+  ASSERT_EQ(outcome.rows.size(), 2u);  // none, gain_fault 0.3
+  EXPECT_EQ(outcome.rows[0][0].text, "none (in distribution)");
+  EXPECT_EQ(outcome.rows[0][1].value, 3.0);
+  EXPECT_EQ(outcome.rows[0][2].value,
+            *db::Metric(d, run, "(outcome)", "closed_loop_episodes:none:1", "success_rate"));
+  const Table& proposals = *tables["closed_loop_proposals"];
+  const auto d_max =
+      std::find_if(proposals.rows.begin(), proposals.rows.end(),
+                   [](const auto& row) { return row[0].text.find("d_max") != std::string::npos; });
+  ASSERT_NE(d_max, proposals.rows.end());
+  EXPECT_EQ((*d_max)[2].value, *db::Metric(d, run, "d_max", "closed_loop", "auc"));
+  EXPECT_EQ((*d_max)[1].value, *db::Metric(d, run, "d_max", "pooled", "auc"));
+  std::map<std::string, std::string> svg;
+  for (const Figure& f : rep.figures) svg[f.id] = f.svg;
+  EXPECT_NE(svg["closed_loop_scatter"].find("<circle"), std::string::npos);
+  EXPECT_NE(svg["closed_loop_episodes"].find("<polyline"), std::string::npos);
+  EXPECT_NE(svg["closed_loop_detection"].find("<svg"), std::string::npos);
+  const std::string md = RenderMarkdown(rep);
+  EXPECT_NE(md.find("## Closed loop: success and realised proposals by shift"), std::string::npos);
+  EXPECT_NE(RenderHtml(rep).find("Closed-loop episodes on the table"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pcid::reports

@@ -441,6 +441,51 @@ TEST(ClosedLoopStage, RealisedFractionsAndDetectionDelaysRecomputeFromTheRows) {
   EXPECT_GT(checked_faults, 0);
 }
 
+// Episode level beyond the rates: AUROC of the per-episode maxima for failure, balanced accuracy,
+// and the mean first-alarm steps of alarmed failed and successful episodes.
+TEST(ClosedLoopStage, EpisodeAurocAndFirstAlarmsRecomputeFromTheRows) {
+  PCID_REQUIRE_REAL_DATA(dir);
+  const BlockRun& run = SmallBlockRun(dir);
+  db::Database d(run.db);
+  int checked = 0;
+  for (const std::string channel : {"d_max", "d_rms", "r_spread", "d_sim", "u", "c_limit"}) {
+    const double threshold =
+        MetricRow(d, run.id, channel, "closed_loop_episodes", "episode_threshold");
+    if (std::isnan(threshold)) continue;
+    std::vector<double> failed, succeeded;
+    double alarm_true = 0, n_true = 0, alarm_false = 0, n_false = 0;
+    for (const auto& [id, e] : StoredEpisodes(d, run.id, channel)) {
+      if (e.calibration) continue;
+      (e.success ? succeeded : failed)
+          .push_back(*std::max_element(e.values.begin(), e.values.end()));
+      for (std::size_t k = 0; k < e.values.size(); ++k) {
+        if (!(e.values[k] > threshold)) continue;
+        (e.success ? alarm_false : alarm_true) += double(e.steps[k]);
+        (e.success ? n_false : n_true) += 1;
+        break;
+      }
+    }
+    const std::string s = "closed_loop_episodes";
+    if (!failed.empty() && !succeeded.empty()) {
+      EXPECT_NEAR(MetricRow(d, run.id, channel, s, "auc"), PairAuc(failed, succeeded), 1e-12);
+      EXPECT_NEAR(
+          MetricRow(d, run.id, channel, s, "balanced_accuracy"),
+          0.5 * (MetricRow(d, run.id, channel, s, "tpr") + MetricRow(d, run.id, channel, s, "tnr")),
+          1e-12);
+    }
+    if (n_true > 0) {
+      EXPECT_NEAR(MetricRow(d, run.id, channel, s, "first_alarm_step_true"), alarm_true / n_true,
+                  1e-12);
+    }
+    if (n_false > 0) {
+      EXPECT_NEAR(MetricRow(d, run.id, channel, s, "first_alarm_step_false"), alarm_false / n_false,
+                  1e-12);
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 0);
+}
+
 TEST(ClosedLoopStage, ProposalAucAndApEqualScikitLearn) {
   PCID_REQUIRE_REAL_DATA(dir);
   const std::string python = PCID_PYTHON;
@@ -525,12 +570,13 @@ TEST(ClosedLoop, ShiftNamesRoundTripAndBadOptionsAreRefused) {
   EXPECT_FALSE(p.IsValid(&error));
   EXPECT_NE(error.find("\"none\""), std::string::npos);
   p = {};
-  p.levels[4] = 0.5;  // a command delay of half a step
+  p.levels[6] = 0.5;  // a command delay of half a step
   EXPECT_FALSE(p.IsValid(&error));
-  EXPECT_NE(error.find("levels[4]"), std::string::npos);
+  EXPECT_NE(error.find("levels[6]"), std::string::npos);
   p = {};
-  EXPECT_EQ(p.ShiftLevels()[3], (Shift{ShiftKind::kGainFault, 0.3, 50}));
-  EXPECT_EQ(p.ShiftLevels()[2], (Shift{ShiftKind::kMass, 3.0, -1}));
+  EXPECT_EQ(p.ShiftLevels()[5], (Shift{ShiftKind::kGainFault, 0.3, 50}));
+  EXPECT_EQ(p.ShiftLevels()[4], (Shift{ShiftKind::kMass, 3.0, -1}));
+  EXPECT_EQ(p.ShiftLevels()[3], (Shift{ShiftKind::kBlockScale, 2.0, -1}));
 }
 
 }  // namespace

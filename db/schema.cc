@@ -224,7 +224,7 @@ CREATE TABLE paired_tests(
 std::string Version2Schema() {
   std::string sql = kVersion2Tables;
   const std::pair<const char*, std::string> fills[] = {
-      {"@STATUSES@", SqlList(kStatuses)},     {"@PROTOCOLS@", SqlList(kProtocols)},
+      {"@STATUSES@", SqlList(kStatuses)},        {"@PROTOCOLS@", SqlList(kProtocols)},
       {"@EPISODES@", EpisodesTable("episodes")}, {"@METHODS@", SqlList(kMethods)},
       {"@WINDOWS@", WindowsTable("windows")},    {"@ROLLOUTS@", RolloutsTable("rollouts")}};
   for (const auto& [name, text] : fills) sql.replace(sql.find(name), std::strlen(name), text);

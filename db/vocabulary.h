@@ -74,8 +74,8 @@ inline constexpr std::string_view kClosedLoop = "closed_loop";
 inline constexpr std::string_view kClosedLoopMetrics = "closed_loop_metrics";
 }  // namespace stage
 inline constexpr std::array<std::string_view, 7> kStages = {
-    stage::kPrepare,   stage::kFit,        stage::kScore,
-    stage::kMetrics,   stage::kIntervals,  stage::kClosedLoop,
+    stage::kPrepare,          stage::kFit,       stage::kScore,
+    stage::kMetrics,          stage::kIntervals, stage::kClosedLoop,
     stage::kClosedLoopMetrics};
 
 // Subsets of the labeled rows a metric is computed on: every row ("pooled"), the nominal rows

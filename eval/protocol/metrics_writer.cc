@@ -30,9 +30,8 @@ void Put(db::ResultsStore& store, std::int64_t run_id, const std::string& channe
 
 }  // namespace
 
-void WriteDetectionMetrics(db::ResultsStore& store, std::int64_t run_id,
-                           const std::string& channel, const std::string& subset,
-                           const std::vector<double>& positives,
+void WriteDetectionMetrics(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
+                           const std::string& subset, const std::vector<double>& positives,
                            const std::vector<double>& negatives) {
   const double np = static_cast<double>(positives.size());
   const double nn = static_cast<double>(negatives.size());

@@ -33,9 +33,8 @@ namespace pcid::eval {
 // One channel's detection metrics on one subset (inside the caller's transaction): AUC, AP,
 // n_pos, n_neg, prevalence, the operating-point metrics, and for a binary channel its rate on the
 // positives.
-void WriteDetectionMetrics(db::ResultsStore& store, std::int64_t run_id,
-                           const std::string& channel, const std::string& subset,
-                           const std::vector<double>& positives,
+void WriteDetectionMetrics(db::ResultsStore& store, std::int64_t run_id, const std::string& channel,
+                           const std::string& subset, const std::vector<double>& positives,
                            const std::vector<double>& negatives);
 
 // Inside the caller's transaction. With `only`, the metrics of those channels alone.

@@ -180,8 +180,9 @@ bool ClosedLoopProtocolOptions::IsValid(std::string* error) const {
     return Fail(error, "closed_loop.calibration_episodes must lie in [2, 1000000]");
   }
   if (shifts.empty() || shifts.size() != levels.size()) {
-    return Fail(error, "closed_loop.shifts and closed_loop.levels must be non-empty lists of "
-                       "the same length");
+    return Fail(error,
+                "closed_loop.shifts and closed_loop.levels must be non-empty lists of "
+                "the same length");
   }
   bool none = false;
   for (std::size_t i = 0; i < shifts.size(); ++i) {
@@ -193,7 +194,7 @@ bool ClosedLoopProtocolOptions::IsValid(std::string* error) const {
     }
     none = none || kind == ShiftKind::kNone;
     const double l = levels[i];
-    const bool ok = kind == ShiftKind::kNone              ? l == 1.0
+    const bool ok = kind == ShiftKind::kNone               ? l == 1.0
                     : kind == ShiftKind::kCommandDelay     ? l >= 1 && l <= 100 && l == int(l)
                     : kind == ShiftKind::kObservationNoise ? l >= 0 && l < 1e3
                                                            : l > 0 && l < 1e3;
@@ -237,8 +238,7 @@ bool RunOptions::IsValid(std::string* error) const {
   }
   if (!plant.IsValid(error) || !physics.IsValid(error) || !channels.IsValid(error) ||
       !trigger.IsValid(error) || !intervals.IsValid(error) || !compat.IsValid(error) ||
-      !closed_loop.IsValid(error) ||
-      !consistency.IsValid(protocol.horizon, error)) {
+      !closed_loop.IsValid(error) || !consistency.IsValid(protocol.horizon, error)) {
     return false;
   }
   if (trigger.score == "d_consist" && !consistency.enabled) {

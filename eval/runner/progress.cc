@@ -3,9 +3,9 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <memory>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <ostream>
 #include <string>

@@ -49,7 +49,9 @@ std::vector<std::string> Columns(Database& db, const std::string& table) {
   return out;
 }
 
-// Columns of `table` that reference windows(window_id).
+// Columns of `table` that reference windows(window_id): its foreign keys to windows, and a
+// column named window_id that is not declared one (score_values', which SQLite could not keep
+// without an index on it).
 std::set<std::string> WindowReferences(Database& db, const std::string& table) {
   Statement st = db.Prepare(
       "SELECT \"from\" FROM pragma_foreign_key_list(?) WHERE \"table\" = ? AND "
@@ -57,6 +59,11 @@ std::set<std::string> WindowReferences(Database& db, const std::string& table) {
   st.Bind(1, table).Bind(2, kWindowsTable);
   std::set<std::string> out;
   while (st.Step()) out.insert(st.ColumnText(0));
+  if (table != kWindowsTable) {
+    Statement named = db.Prepare("SELECT 1 FROM pragma_table_info(?) WHERE name = 'window_id'");
+    named.Bind(1, table);
+    if (named.Step()) out.insert("window_id");
+  }
   return out;
 }
 

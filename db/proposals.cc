@@ -95,10 +95,20 @@ std::vector<std::vector<double>> ParseMatrixJson(const std::string& json, const 
   return out;
 }
 
+namespace {
+
+// The score rows of the run's first score channel (parameter 1: the run): every channel of a run
+// scores the same windows (the protocol writes all of a window's channels together, and an
+// import or a function channel must score exactly these windows).
+constexpr const char* kScoredWindows =
+    "score_values WHERE run_id = ?1 AND channel_no = (SELECT MIN(channel_no) FROM score_channels "
+    "WHERE run_id = ?1)";
+
+}  // namespace
+
 std::vector<std::int64_t> ScoredWindowIds(Database& db, std::int64_t run_id) {
-  Statement st = db.Prepare(
-      "SELECT w.window_id FROM windows w WHERE w.run_id = ? AND EXISTS (SELECT 1 FROM scores s "
-      "WHERE s.window_id = w.window_id) ORDER BY w.window_id");
+  Statement st =
+      db.Prepare(std::string("SELECT window_id FROM ") + kScoredWindows + " ORDER BY window_id");
   st.Bind(1, run_id);
   std::vector<std::int64_t> out;
   while (st.Step()) out.push_back(st.ColumnInt(0));
@@ -114,8 +124,8 @@ Proposals ReadProposals(Database& db, std::int64_t run_id) {
       "w.source, w.states, w.commands, p.realised, e.success FROM windows w "
       "LEFT JOIN closed_loop_proposals p USING (window_id) "
       "LEFT JOIN closed_loop_episodes e ON e.run_id = p.run_id AND e.episode = p.episode "
-      "WHERE w.run_id = ? AND EXISTS (SELECT 1 FROM scores s WHERE s.window_id = w.window_id) "
-      "ORDER BY w.window_id");
+      "WHERE w.window_id IN (SELECT window_id FROM " +
+      std::string(kScoredWindows) + ") ORDER BY w.window_id");
   st.Bind(1, run_id);
   Affine z, a;
   while (st.Step()) {

@@ -28,7 +28,13 @@ struct ResultsStore::Prepared {
             db.Prepare("INSERT INTO windows(run_id, role, episode, start, family, rho, "
                        "base_window_id, states, commands, source) VALUES (?,?,?,?,?,?,?,?,?,?)")),
         score(
-            db.Prepare("INSERT OR REPLACE INTO scores(window_id, channel, value) VALUES (?,?,?)")),
+            db.Prepare("INSERT OR REPLACE INTO score_values(run_id, channel_no, window_id, value) "
+                       "VALUES (?,?,?,?)")),
+        score_channel(
+            db.Prepare("SELECT channel_no FROM score_channels WHERE run_id = ? AND channel = ?")),
+        new_score_channel(db.Prepare(
+            "INSERT INTO score_channels(run_id, channel_no, channel) SELECT ?1, "
+            "COALESCE(MAX(channel_no) + 1, 0), ?2 FROM score_channels WHERE run_id = ?1")),
         metric(db.Prepare("INSERT OR REPLACE INTO metrics(run_id, channel, subset, metric, value) "
                           "VALUES (?,?,?,?,?)")),
         fitted(db.Prepare("INSERT OR REPLACE INTO fitted_models(run_id, predictor, member, "
@@ -38,7 +44,8 @@ struct ResultsStore::Prepared {
             "equation, table1_row, supports, does_not_establish, diagnostic_vector, is_binary, "
             "paper_auc, paper_ap, direction, source_file, source_sha256, imported_at) VALUES "
             "(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")) {}
-  Statement fit, rollout, interval, paired, param, episode, window, score, metric, fitted, channel;
+  Statement fit, rollout, interval, paired, param, episode, window, score, score_channel,
+      new_score_channel, metric, fitted, channel;
 };
 
 ResultsStore::ResultsStore(const std::string& path) : db_(path) {
@@ -82,8 +89,23 @@ std::int64_t ResultsStore::InsertWindow(const WindowRow& row) {
   return db_.LastInsertRowId();
 }
 
-void ResultsStore::InsertScore(std::int64_t window_id, const std::string& channel, double value) {
-  prepared_->score.Bind(1, window_id).Bind(2, channel).Bind(3, value).Run();
+std::int64_t ResultsStore::ScoreChannel(std::int64_t run_id, const std::string& channel) {
+  Statement& find = prepared_->score_channel;
+  find.Bind(1, run_id).Bind(2, channel);
+  if (!find.Step()) {
+    find.Reset();
+    prepared_->new_score_channel.Bind(1, run_id).Bind(2, channel).Run();
+    find.Bind(1, run_id).Bind(2, channel);
+    find.Step();
+  }
+  const std::int64_t no = find.ColumnInt(0);
+  find.Reset();
+  return no;
+}
+
+void ResultsStore::InsertScore(std::int64_t run_id, std::int64_t channel_no, std::int64_t window_id,
+                               double value) {
+  prepared_->score.Bind(1, run_id).Bind(2, channel_no).Bind(3, window_id).Bind(4, value).Run();
 }
 
 void ResultsStore::InsertMetric(std::int64_t run_id, const std::string& channel,
@@ -240,8 +262,9 @@ std::optional<std::string> ResultsStore::TextParam(std::int64_t run_id, const st
 
 std::vector<std::string> ResultsStore::Channels(std::int64_t run_id) {
   Statement st = db_.Prepare(
-      "SELECT DISTINCT s.channel FROM scores s JOIN windows w USING (window_id) "
-      "WHERE w.run_id = ? ORDER BY s.channel");
+      "SELECT c.channel FROM score_channels c WHERE c.run_id = ? AND EXISTS (SELECT 1 FROM "
+      "score_values v WHERE v.run_id = c.run_id AND v.channel_no = c.channel_no) ORDER BY "
+      "c.channel");
   st.Bind(1, run_id);
   std::vector<std::string> out;
   while (st.Step()) out.push_back(st.ColumnText(0));
@@ -251,10 +274,11 @@ std::vector<std::string> ResultsStore::Channels(std::int64_t run_id) {
 std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::string& channel,
                                            const std::vector<std::string>& roles) {
   std::string sql =
-      "SELECT w.window_id, w.role, w.episode, w.family, w.rho, s.value, w.source FROM windows w "
-      "JOIN scores s USING (window_id) WHERE w.run_id = ? AND s.channel = ? AND w.role IN (";
+      "SELECT w.window_id, w.role, w.episode, w.family, w.rho, v.value, w.source FROM "
+      "score_values v JOIN windows w USING (window_id) WHERE v.run_id = ?1 AND v.channel_no = "
+      "(SELECT channel_no FROM score_channels WHERE run_id = ?1 AND channel = ?2) AND w.role IN (";
   for (std::size_t i = 0; i < roles.size(); ++i) sql += (i ? ",?" : "?");
-  sql += ") ORDER BY w.window_id";
+  sql += ") ORDER BY v.window_id";
   Statement st = db_.Prepare(sql);
   st.Bind(1, run_id).Bind(2, channel);
   for (std::size_t i = 0; i < roles.size(); ++i) st.Bind(static_cast<int>(3 + i), roles[i]);

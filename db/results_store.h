@@ -115,7 +115,12 @@ class ResultsStore {
   void InsertEpisode(std::int64_t run_id, std::int64_t episode, const std::string& split,
                      std::int64_t frames);
   std::int64_t InsertWindow(const WindowRow& row);
-  void InsertScore(std::int64_t window_id, const std::string& channel, double value);
+  // The number under which the run's scores of `channel` are stored (score_channels), made on
+  // first use: the run's next number. Writers resolve it once and then insert by number.
+  std::int64_t ScoreChannel(std::int64_t run_id, const std::string& channel);
+  // One score (higher is anomalous) of a window of the run; the window must be the run's.
+  void InsertScore(std::int64_t run_id, std::int64_t channel_no, std::int64_t window_id,
+                   double value);
   void InsertMetric(std::int64_t run_id, const std::string& channel, const std::string& subset,
                     std::string_view metric, double value);
   void InsertFit(const FitRow& fit);

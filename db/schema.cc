@@ -281,6 +281,88 @@ CREATE VIEW IF NOT EXISTS closed_loop_scores AS
        JOIN scores s USING (window_id);
 )sql";
 
+// Version 6's score layout. A run's score channels are numbered in score_channels (0, 1, ... in
+// the order they were first written, which for pcid's channels is the catalogue's), and each
+// value is keyed (run, channel number, window) in score_values: a channel's rows are one
+// contiguous range, so a channel added later (pcid import-scores) is appended as one range
+// instead of being threaded between every window's rows, and a channel's scores are read in
+// window order. `scores` is the view with the names of before (window_id, channel, value) plus
+// run_id. score_values.window_id is not declared a foreign key: SQLite would scan score_values
+// for every deleted window, having no index on it; the rows go with their run (through
+// score_channels), and the windows they name are written by the same writers in the same
+// transaction.
+const char* kVersion6Scores = R"sql(
+CREATE TABLE score_channels(
+  run_id INTEGER NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE,
+  channel_no INTEGER NOT NULL,
+  channel TEXT NOT NULL,
+  PRIMARY KEY (run_id, channel_no),
+  UNIQUE (run_id, channel));
+
+CREATE TABLE score_values(
+  run_id INTEGER NOT NULL,
+  channel_no INTEGER NOT NULL,
+  window_id INTEGER NOT NULL,
+  value REAL,
+  PRIMARY KEY (run_id, channel_no, window_id),
+  FOREIGN KEY (run_id, channel_no) REFERENCES score_channels(run_id, channel_no)
+    ON DELETE CASCADE) WITHOUT ROWID;
+)sql";
+
+// The views over the scores of version 6, with version 5's columns, so that queries written
+// against them read the same. CROSS JOIN keeps score_values innermost in every plan, probed with
+// its whole key: `scores` by channel reads one range, and by window alone probes the key once per
+// channel, where SQLite, knowing no table sizes, would otherwise scan score_values for every
+// window; labeled_scores walks the run's windows (their role in the index) as version 5 did.
+const char* kVersion6Views = R"sql(
+-- Every score row by its names: the window, the channel, the value (higher is anomalous).
+CREATE VIEW scores AS
+  SELECT v.window_id AS window_id, c.channel AS channel, v.value AS value
+  FROM score_channels c CROSS JOIN score_values v
+       ON v.run_id = c.run_id AND v.channel_no = c.channel_no;
+
+-- Every score row beside what its window is; label is 1 for perturbed rows, 0 for nominal test
+-- rows and NULL for every other role.
+CREATE VIEW labeled_scores AS
+  SELECT w.run_id, w.window_id, w.role, w.episode, w.start, w.family, w.rho, w.base_window_id,
+         w.source, c.channel, v.value,
+         CASE w.role WHEN 'perturbed' THEN 1 WHEN 'nominal' THEN 0 END AS label
+  FROM windows w JOIN score_channels c ON c.run_id = w.run_id
+       CROSS JOIN score_values v
+       ON v.run_id = c.run_id AND v.channel_no = c.channel_no AND v.window_id = w.window_id;
+
+-- Every closed-loop score row beside its proposal and episode; label is 1 for a proposal the
+-- world did not realise.
+CREATE VIEW closed_loop_scores AS
+  SELECT p.run_id, p.window_id, p.episode, p.step, e.purpose, e.shift, e.level, e.onset_step,
+         e.success, p.deviation, p.realised, 1 - p.realised AS label, c.channel, v.value
+  FROM closed_loop_proposals p JOIN closed_loop_episodes e USING (run_id, episode)
+       JOIN score_channels c ON c.run_id = p.run_id
+       CROSS JOIN score_values v
+       ON v.run_id = c.run_id AND v.channel_no = c.channel_no AND v.window_id = p.window_id;
+)sql";
+
+// Version 5 -> 6: the scores table becomes score_channels + score_values and the view `scores`.
+// Channels are numbered per run by their catalogue position (then name, for a channel the
+// catalogue lacks); a score row whose window is gone is dropped.
+void UpgradeFrom5(Database& db) {
+  db.Exec(kVersion6Scores);
+  db.Exec(
+      "INSERT INTO score_channels(run_id, channel_no, channel) "
+      "SELECT run_id, ROW_NUMBER() OVER (PARTITION BY run_id ORDER BY c.position IS NULL, "
+      "c.position, channel) - 1, channel FROM (SELECT DISTINCT w.run_id, s.channel FROM scores s "
+      "JOIN windows w USING (window_id)) LEFT JOIN channels c USING (run_id, channel)");
+  db.Exec(
+      "INSERT INTO score_values(run_id, channel_no, window_id, value) "
+      "SELECT w.run_id, c.channel_no, s.window_id, s.value FROM scores s "
+      "JOIN windows w USING (window_id) JOIN score_channels c ON c.run_id = w.run_id AND "
+      "c.channel = s.channel ORDER BY 1, 2, 3");
+  db.Exec(
+      "DROP VIEW IF EXISTS labeled_scores; DROP VIEW IF EXISTS closed_loop_scores; DROP TABLE "
+      "scores");
+  db.Exec(kVersion6Views);
+}
+
 // Rebuilds `table` under the current CHECK lists (made by `create`), keeping every row; foreign
 // keys must be off.
 void Rebuild(Database& db, const std::string& table,
@@ -382,6 +464,7 @@ void CreateOrUpgradeSchema(Database& db) {
       db.Exec(Version3Schema());
       AddVersion4Columns(db);
       db.Exec(kVersion5Additions);
+      UpgradeFrom5(db);
       SetVersion(db);
       tx.Commit();
       return;
@@ -397,6 +480,7 @@ void CreateOrUpgradeSchema(Database& db) {
     if (found <= 2) db.Exec(kVersion3Additions);  // version 2 -> 3: new tables only
     if (found <= 3) AddVersion4Columns(db);       // version 3 -> 4: new columns only
     if (found <= 4) UpgradeFrom4(db);
+    if (found <= 5) UpgradeFrom5(db);
     if (db.Prepare("PRAGMA foreign_key_check").Step()) {
       throw DbError("database '" + db.path() + "': foreign keys broken by the schema upgrade");
     }

@@ -16,8 +16,10 @@ namespace pcid::db {
 // replays and replay_deviations tables; version 4 the provenance of imported channels
 // (channels.direction, source_file, source_sha256, imported_at); version 5 the closed-loop
 // protocol (the role and split 'closed_loop', the closed_loop_episodes and closed_loop_proposals
-// tables, the closed_loop_scores view). An older file is upgraded in place when opened.
-inline constexpr int kSchemaVersion = 5;
+// tables, the closed_loop_scores view); version 6 the score layout (the scores table became
+// score_channels and score_values, keyed by run, channel number and window, and the view scores).
+// An older file is upgraded in place when opened.
+inline constexpr int kSchemaVersion = 6;
 
 // Creates the schema in an empty database, or upgrades an older one in place (in one
 // transaction). Throws DbError for a file written by a newer pcid.

@@ -269,9 +269,10 @@ void DrawEpisode(db::Database& db, const RunFacts& f, std::int64_t episode,
   for (const std::string ch : {"d_max", "d_sim", "r_spread"}) {
     const auto thr = db::Metric(db, f.run_id, ch, std::string(db::subset::kClosedLoopEpisodes),
                                 db::metric::kEpisodeThreshold);
-    db::Statement v = db.Prepare("SELECT value FROM scores WHERE window_id = ? AND channel = ?");
+    db::Statement v = db.Prepare(
+        "SELECT value FROM labeled_scores WHERE run_id = ? AND window_id = ? AND channel = ?");
     for (const auto& [id, s] : starts) {
-      v.Bind(1, id).Bind(2, ch);
+      v.Bind(1, f.run_id).Bind(2, id).Bind(3, ch);
       const bool alarm = thr && v.Step() && v.ColumnDouble(0) > *thr;
       v.Reset();
       if (!alarm) continue;

@@ -46,7 +46,8 @@ void RestoreStates(db::Database& db, std::int64_t run_id, Rows& rows) {
 std::vector<Panel> ReadPanels(db::Database& db, std::int64_t run_id) {
   db::Statement st = db.Prepare(
       "SELECT w.role, w.family, w.rho, w.source, w.states, s.states, "
-      "(SELECT value FROM scores WHERE window_id = w.window_id AND channel = 'd_sim') "
+      "(SELECT l.value FROM labeled_scores l WHERE l.run_id = w.run_id AND l.window_id = "
+      "w.window_id AND l.channel = 'd_sim') "
       "FROM simulated_windows s JOIN windows w USING (window_id) WHERE w.run_id = ? "
       "ORDER BY w.window_id");
   st.Bind(1, run_id);

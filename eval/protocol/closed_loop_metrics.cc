@@ -82,8 +82,7 @@ ProposalRows LoadProposals(db::ResultsStore& store, std::int64_t run,
   }
   rows.channels = only.empty() ? store.Channels(run) : only;
   db::Statement scores = store.db().Prepare(
-      "SELECT s.value FROM closed_loop_proposals p JOIN scores s USING (window_id) "
-      "WHERE p.run_id = ? AND s.channel = ? ORDER BY p.window_id");
+      "SELECT value FROM closed_loop_scores WHERE run_id = ? AND channel = ? ORDER BY window_id");
   for (const std::string& ch : rows.channels) {
     std::vector<double>& v = rows.values[ch];
     scores.Bind(1, run).Bind(2, ch);

@@ -72,6 +72,8 @@ void WriteEpisode(const RunIo& io, const ClosedLoopResult& r, const ClosedLoopPl
   db::Statement proposal = store.db().Prepare(
       "INSERT INTO closed_loop_proposals(window_id, run_id, episode, step, executed, deviation, "
       "realised) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  std::vector<std::int64_t> ids;
+  ids.reserve(ep.proposals.size());
   for (const ClosedLoopProposal& p : ep.proposals) {
     db::WindowRow w;
     w.run_id = io.run_id;
@@ -85,8 +87,12 @@ void WriteEpisode(const RunIo& io, const ClosedLoopResult& r, const ClosedLoopPl
     proposal.Bind(1, id).Bind(2, io.run_id).Bind(3, entry.episode);
     proposal.Bind(4, static_cast<std::int64_t>(p.step)).Bind(5, MatrixJson(p.executed));
     proposal.Bind(6, p.deviation).Bind(7, static_cast<std::int64_t>(p.realised)).Run();
-    for (ChannelId ch : r.channels) {
-      store.InsertScore(id, std::string(Info(ch).name), p.scores[ch]);
+    ids.push_back(id);
+  }
+  for (ChannelId ch : r.channels) {  // a channel at a time: each is one range of score_values
+    const std::int64_t no = store.ScoreChannel(io.run_id, std::string(Info(ch).name));
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      store.InsertScore(io.run_id, no, ids[i], ep.proposals[i].scores[ch]);
     }
   }
 }

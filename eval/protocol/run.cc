@@ -240,11 +240,11 @@ std::string ConsistencyParam(const ConsistencySplit& s) {
   return "consistency_eps_" + std::to_string(s.h) + "_" + std::to_string(s.k);
 }
 
-// Writes the windows and their scores; returns the windows' ids, in order.
+// Writes the windows and their scores, a channel at a time (each channel's rows are one range of
+// score_values); returns the windows' ids, in order.
 std::vector<std::int64_t> WriteScoredWindows(const RunIo& io, const ModelSet& models,
                                              const std::vector<PendingWindow>& pending,
                                              const std::vector<WindowScores>& scores) {
-  const std::vector<ChannelId> channels = ActiveChannels(models);
   std::vector<std::int64_t> ids(pending.size(), 0);
   for (std::size_t i = 0; i < pending.size(); ++i) {
     const PendingWindow& pw = pending[i];
@@ -254,8 +254,11 @@ std::vector<std::int64_t> WriteScoredWindows(const RunIo& io, const ModelSet& mo
     row.source = pw.source;
     if (pw.base_index >= 0) row.base_window_id = ids[static_cast<std::size_t>(pw.base_index)];
     ids[i] = io.store.InsertWindow(row);
-    for (ChannelId ch : channels) {
-      io.store.InsertScore(ids[i], std::string(Info(ch).name), scores[i][ch]);
+  }
+  for (ChannelId ch : ActiveChannels(models)) {
+    const std::int64_t no = io.store.ScoreChannel(io.run_id, std::string(Info(ch).name));
+    for (std::size_t i = 0; i < pending.size(); ++i) {
+      io.store.InsertScore(io.run_id, no, ids[i], scores[i][ch]);
     }
   }
   return ids;

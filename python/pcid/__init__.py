@@ -269,8 +269,9 @@ class Results:
             "SELECT w.window_id, w.role, w.family, w.rho, w.episode, w.start, w.base_window_id, "
             "w.source, w.states, w.commands, p.realised, e.success FROM windows w "
             "LEFT JOIN closed_loop_proposals p USING (window_id) LEFT JOIN closed_loop_episodes e "
-            "ON e.run_id = p.run_id AND e.episode = p.episode WHERE w.run_id = ? AND EXISTS "
-            "(SELECT 1 FROM scores s WHERE s.window_id = w.window_id) ORDER BY w.window_id",
+            "ON e.run_id = p.run_id AND e.episode = p.episode WHERE w.window_id IN "
+            "(SELECT window_id FROM score_values WHERE run_id = ?1 AND channel_no = "
+            "(SELECT MIN(channel_no) FROM score_channels WHERE run_id = ?1)) ORDER BY w.window_id",
             (int(run_id),))
         if frame.empty:
             raise ValueError(f"run {run_id} has no scored windows (or does not exist)")

@@ -71,19 +71,43 @@ TEST(Schema, Version1FilesAreUpgradedInPlaceKeepingEveryRow) {
   EXPECT_EQ(*store.TextParam(1, "trigger_score"), "d_max");
   store.InsertRollout(1, "variable", 12, 0.5);  // the predictor list is open in version 2
   // Foreign keys still hold across the rebuilt tables.
-  EXPECT_THROW(d.Exec("INSERT INTO scores VALUES (999, 'u', 1.0)"), DbError);
+  EXPECT_THROW(d.Exec("INSERT INTO score_values VALUES (1, 99, 11, 1.0)"), DbError);
   d.Exec("DELETE FROM runs WHERE run_id = 1");
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM windows"), 0);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_values"), 0);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_channels"), 0);
   // Opening again is a no-op.
   ResultsStore again(path);
   EXPECT_EQ(Count(again.db(), "SELECT value FROM schema_info WHERE key = 'schema_version'"),
             db::kSchemaVersion);
 }
 
+// Turns a current file's score_channels and score_values back into version 5's scores table
+// (keyed by window, then channel); foreign keys off and legacy_alter_table on.
+void WriteVersion5Scores(Database& d) {
+  d.Exec(
+      "CREATE TABLE scores_v5(window_id INTEGER NOT NULL REFERENCES windows(window_id) ON DELETE "
+      "CASCADE, channel TEXT NOT NULL, value REAL, PRIMARY KEY (window_id, channel)) WITHOUT "
+      "ROWID; INSERT INTO scores_v5 SELECT window_id, channel, value FROM scores; DROP VIEW "
+      "scores; DROP TABLE score_values; DROP TABLE score_channels; ALTER TABLE scores_v5 RENAME "
+      "TO scores; CREATE INDEX scores_by_channel ON scores(channel);"
+      "DROP VIEW labeled_scores; DROP VIEW closed_loop_scores;"
+      "CREATE VIEW labeled_scores AS SELECT w.run_id, w.window_id, w.role, w.episode, w.start, "
+      "w.family, w.rho, w.base_window_id, w.source, s.channel, s.value, CASE w.role WHEN "
+      "'perturbed' THEN 1 WHEN 'nominal' THEN 0 END AS label FROM scores s JOIN windows w USING "
+      "(window_id);"
+      "CREATE VIEW closed_loop_scores AS SELECT p.run_id, p.window_id, p.episode, p.step, "
+      "e.purpose, e.shift, e.level, e.onset_step, e.success, p.deviation, p.realised, 1 - "
+      "p.realised AS label, s.channel, s.value FROM closed_loop_proposals p JOIN "
+      "closed_loop_episodes e USING (run_id, episode) JOIN scores s USING (window_id);");
+}
+
 TEST(Schema, Version2FilesGetTheReplayTables) {
   const std::string path = testing::MakeTempDir("pcid-schema-v2") + "/v2.sqlite";
   {
     ResultsStore store(path);
+    store.db().Exec("PRAGMA foreign_keys=OFF; PRAGMA legacy_alter_table=ON");
+    WriteVersion5Scores(store.db());
     store.db().Exec(
         "DROP TABLE replay_deviations; DROP TABLE replays;"
         "UPDATE schema_info SET value = '2' WHERE key = 'schema_version'");
@@ -101,6 +125,8 @@ TEST(Schema, Version3FilesGetTheImportProvenanceColumns) {
   const std::string path = testing::MakeTempDir("pcid-schema-v3") + "/v3.sqlite";
   {
     ResultsStore store(path);
+    store.db().Exec("PRAGMA foreign_keys=OFF; PRAGMA legacy_alter_table=ON");
+    WriteVersion5Scores(store.db());
     store.db().Exec(
         "ALTER TABLE channels DROP COLUMN direction; ALTER TABLE channels DROP COLUMN "
         "source_file; ALTER TABLE channels DROP COLUMN source_sha256; ALTER TABLE channels DROP "
@@ -142,13 +168,14 @@ void WriteVersion4(const std::string& path) {
     w.role = std::string(role::kNominal);
     w.episode = 3;
     w.states_json = w.commands_json = "[[1]]";
-    store.InsertScore(store.InsertWindow(w), "d_rms", 0.5);
+    store.InsertScore(run, store.ScoreChannel(run, "d_rms"), store.InsertWindow(w), 0.5);
   }
   Database d(path);
-  const std::string episodes = CreateWithout(d, "episodes", ", 'closed_loop'");
-  const std::string windows = CreateWithout(d, "windows", ", 'closed_loop'");
   d.Exec("PRAGMA foreign_keys=OFF");
   d.Exec("PRAGMA legacy_alter_table=ON");  // the renames leave other tables' references alone
+  WriteVersion5Scores(d);
+  const std::string episodes = CreateWithout(d, "episodes", ", 'closed_loop'");
+  const std::string windows = CreateWithout(d, "windows", ", 'closed_loop'");
   d.Exec(
       "DROP VIEW closed_loop_scores; DROP TABLE closed_loop_proposals; DROP TABLE "
       "closed_loop_episodes; DROP VIEW labeled_scores;"
@@ -167,9 +194,10 @@ TEST(Schema, Version4FilesGetTheClosedLoopRoleSplitAndTables) {
     Database d(path);
     EXPECT_THROW(d.Exec("INSERT INTO episodes VALUES (1, 9, 'closed_loop', 5)"), DbError);
   }
-  ResultsStore store(path);  // upgrades 4 -> 5
+  ResultsStore store(path);  // upgrades 4 -> the current version
   Database& d = store.db();
-  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"), 5);
+  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM labeled_scores WHERE label = 0 AND value = 0.5"), 1);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM pragma_foreign_key_check"), 0);
   store.InsertEpisode(1, 9, std::string(split::kClosedLoop), 5);
@@ -182,7 +210,7 @@ TEST(Schema, Version4FilesGetTheClosedLoopRoleSplitAndTables) {
   w.episode = 9;
   w.states_json = w.commands_json = "[[1]]";
   const std::int64_t id = store.InsertWindow(w);
-  store.InsertScore(id, "d_rms", 2.0);
+  store.InsertScore(1, store.ScoreChannel(1, "d_rms"), id, 2.0);
   d.Prepare("INSERT INTO closed_loop_proposals VALUES (?, 1, 9, 0, '[[1]]', 20.0, 0)")
       .Bind(1, id)
       .Run();
@@ -190,6 +218,70 @@ TEST(Schema, Version4FilesGetTheClosedLoopRoleSplitAndTables) {
   w.role = "sideways";
   EXPECT_THROW(store.InsertWindow(w), DbError);  // the rebuilt CHECK still holds
   EXPECT_THROW(store.InsertEpisode(1, 10, "holdout", 5), DbError);
+}
+
+// A version 5 file with two runs whose channels were written out of their catalogue order, one
+// channel the catalogue lacks, and a score row whose window is gone.
+TEST(Schema, Version5FilesGetTheScoreLayoutKeepingEveryScoreRow) {
+  const std::string path = testing::MakeTempDir("pcid-schema-v5") + "/v5.sqlite";
+  std::string before;
+  {
+    ResultsStore store(path);
+    for (int r = 0; r < 2; ++r) {
+      RunInfo info;
+      info.protocol = "fixed";
+      info.config = "seed = 1";
+      const std::int64_t run = db::BeginRun(store.db(), info);
+      store.InsertEpisode(run, 0, "test", 40);
+      for (const char* ch : {"u", "d_rms"}) {
+        ChannelRow c;
+        c.channel = ch;
+        c.position = std::string(ch) == "u" ? 1 : 0;
+        c.kind = "score";
+        store.InsertChannel(run, c);
+      }
+      for (int k = 0; k < 3; ++k) {
+        WindowRow w;
+        w.run_id = run;
+        w.role = std::string(role::kNominal);
+        w.states_json = w.commands_json = "[[1]]";
+        const std::int64_t id = store.InsertWindow(w);
+        for (const char* ch : {"u", "mine", "d_rms"}) {
+          store.InsertScore(run, store.ScoreChannel(run, ch), id, 10.0 * r + k + ch[0] / 256.0);
+        }
+      }
+    }
+    Database& d = store.db();
+    d.Exec("PRAGMA foreign_keys=OFF");
+    d.Exec("PRAGMA legacy_alter_table=ON");
+    WriteVersion5Scores(d);
+    d.Exec(
+        "INSERT INTO scores VALUES (999, 'u', 1.0);"  // an orphan: its window is gone
+        "UPDATE schema_info SET value = '5' WHERE key = 'schema_version'");
+    before = DumpRun(d, 1) + DumpRun(d, 2);
+  }
+  ResultsStore store(path);  // upgrades 5 -> 6
+  Database& d = store.db();
+  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"), 6);
+  EXPECT_EQ(DumpRun(d, 1) + DumpRun(d, 2), before);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_values"), 18);  // the orphan is dropped
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM pragma_foreign_key_check"), 0);
+  // Numbered by catalogue position, then name for a channel the catalogue lacks.
+  Statement no = d.Prepare(
+      "SELECT group_concat(channel, ' ') FROM (SELECT channel FROM "
+      "score_channels WHERE run_id = 2 ORDER BY channel_no)");
+  ASSERT_TRUE(no.Step());
+  EXPECT_EQ(no.ColumnText(0), "d_rms u mine");
+  EXPECT_EQ(store.Channels(2), (std::vector<std::string>{"d_rms", "mine", "u"}));
+  ASSERT_EQ(store.Scores(2, "mine", {"nominal"}).size(), 3u);
+  EXPECT_EQ(store.Scores(2, "mine", {"nominal"})[2].value, 12.0 + 'm' / 256.0);
+  // A new channel gets the run's next number; deleting a run takes its scores.
+  EXPECT_EQ(store.ScoreChannel(2, "new"), 3);
+  EXPECT_EQ(store.ScoreChannel(1, "d_rms"), 0);
+  d.Exec("DELETE FROM runs WHERE run_id = 1");
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_values"), 9);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM labeled_scores WHERE run_id = 2"), 9);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores"), 9);
 }
 
 TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {

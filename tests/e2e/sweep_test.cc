@@ -267,8 +267,8 @@ TEST_F(SweepRuns, MergedRowsEqualTheShardsAndTheSameRunsMadeByOneProcess) {
   }
   // Every table a run writes came along, windows' self-references included.
   for (const char* table :
-       {"run_params", "episodes", "windows", "scores", "metrics", "fits", "fitted_models", "stages",
-        "intervals", "paired_tests", "rollouts", "channels"}) {
+       {"run_params", "episodes", "windows", "score_channels", "score_values", "metrics", "fits",
+        "fitted_models", "stages", "intervals", "paired_tests", "rollouts", "channels"}) {
     EXPECT_GT(r.rows.at(table), 0) << table;
   }
   db::Statement fk = merged.Prepare("PRAGMA foreign_key_check");
@@ -331,10 +331,10 @@ TEST_F(SweepRuns, EveryColumnIsCarriedOverIncludingColumnsNewToTheOutputAndPredi
   {
     db::Database d(extra);
     d.Exec("ALTER TABLE windows ADD COLUMN note TEXT");
-    d.Exec("ALTER TABLE scores ADD COLUMN weight REAL");
+    d.Exec("ALTER TABLE score_values ADD COLUMN weight REAL");
     d.Exec("ALTER TABLE fitted_models ADD COLUMN digest BLOB");
     d.Exec("UPDATE windows SET note = 'w' || window_id");
-    d.Exec("UPDATE scores SET weight = value / 2 + 0.25");
+    d.Exec("UPDATE score_values SET weight = value / 2 + 0.25");
     d.Exec("UPDATE fitted_models SET digest = substr(theta, 1, 8)");
     d.Exec(
         "UPDATE windows SET role = 'predicted', source = 'direct' WHERE role = 'nominal' AND "

@@ -121,13 +121,14 @@ using CsvRow = std::map<std::string, std::string>;
 void ExpectTable3RowEqualsSql(db::Database& d, std::int64_t run, const CsvRow& row,
                               const std::string& ch) {
   const std::string r = std::to_string(run);
-  // Mann-Whitney AUC written out in SQL: pairs won plus half the ties, over P Q.
+  // Mann-Whitney AUC written out in SQL: pairs won plus half the ties, over P Q (the channel's
+  // labeled rows read once, then paired).
   const double sql_auc =
-      Sql(d,
-          "SELECT (SUM(CASE WHEN p.value > n.value THEN 1.0 WHEN p.value = n.value THEN 0.5 "
-          "ELSE 0 END)) / (COUNT(*)) FROM labeled_scores p JOIN labeled_scores n ON "
-          "p.run_id = n.run_id AND p.channel = n.channel WHERE p.run_id = " +
-              r + " AND p.channel = '" + ch + "' AND p.label = 1 AND n.label = 0");
+      Sql(d, "WITH l AS MATERIALIZED (SELECT label, value FROM labeled_scores WHERE run_id = " + r +
+                 " AND channel = '" + ch +
+                 "' AND label IS NOT NULL) SELECT (SUM(CASE WHEN p.value > n.value THEN 1.0 WHEN "
+                 "p.value = n.value THEN 0.5 ELSE 0 END)) / (COUNT(*)) FROM l p JOIN l n WHERE "
+                 "p.label = 1 AND n.label = 0");
   EXPECT_NEAR(std::stod(row.at("ROC AUC")), sql_auc, 1e-12) << ch;
   // AP from the same rows.
   std::vector<double> pos, neg;

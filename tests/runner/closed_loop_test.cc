@@ -521,7 +521,9 @@ TEST(ClosedLoopStage, ResumedOnOneThreadGivesTheSameRows) {
     db::ResultsStore store(copy);
     db::Database& d = store.db();
     d.Exec(
-        "DELETE FROM windows WHERE role = 'closed_loop'; DELETE FROM closed_loop_episodes; "
+        "DELETE FROM score_values WHERE window_id IN (SELECT window_id FROM windows WHERE role = "
+        "'closed_loop'); DELETE FROM windows WHERE role = 'closed_loop'; DELETE FROM "
+        "closed_loop_episodes; "
         "DELETE FROM episodes WHERE split = 'closed_loop'; DELETE FROM metrics WHERE subset LIKE "
         "'closed_loop%'; DELETE FROM intervals WHERE subset LIKE 'closed_loop%'; DELETE FROM "
         "stages WHERE stage LIKE 'closed_loop%'; UPDATE runs SET status = 'failed'");

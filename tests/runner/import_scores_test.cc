@@ -49,7 +49,7 @@ class ImportScores : public ::testing::Test {
       w.role = "nominal";
       w.states_json = "[[0, 0], [1, 1]]";
       w.commands_json = "[[0, 0]]";
-      store.InsertScore(store.InsertWindow(w), "u", 0.5 * k);
+      store.InsertScore(other, store.ScoreChannel(other, "u"), store.InsertWindow(w), 0.5 * k);
     }
     db::FinishRun(store.db(), other, true);
   }

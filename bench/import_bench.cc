@@ -8,10 +8,13 @@
 //               the scores, and evaluating the channel (tau, metrics, intervals and the paired
 //               difference d_rms - it, which every import computes against each score channel);
 //   npz         the same as NumPy .npz, into a copy whose catalogue lists no score channel, so
-//               that its evaluation is the built-in's work alone (no paired difference).
+//               that its evaluation is the built-in's work alone (no paired difference);
+//   and d_rms's evaluation once more, on the file the .npz import went into, since the machine's
+//   speed drifts between the first and the last measurement.
 // The bootstrap's cost grows with its replicates, and the BCa jackknife's with the episodes
 // times the rows (it leaves out one episode at a time); every evaluation uses the same numbers.
 // Usage: import_bench [windows=1000000] [replicates=200] [dir=a new temporary directory]
+//                     [extra channels=0]
 #include <unistd.h>
 
 #include <chrono>
@@ -56,8 +59,10 @@ Kind KindOf(std::size_t k, std::size_t n) {
   return {"perturbed", std::string(eval::FamilyName(eval::kAllFamilies[k % 6])), kRho[(k / 6) % 3]};
 }
 
-// A complete run of n scored windows with d_rms, as the protocol would have written it.
-std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, const eval::Config& config) {
+// A complete run of n scored windows with d_rms, as the protocol would have written it, and
+// `extra` more score channels (noise, not in the catalogue) as a real run has about 20 channels.
+std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, int extra,
+                               const eval::Config& config) {
   db::RunInfo info;
   info.protocol = config.protocol.name;
   info.seed = static_cast<std::int64_t>(config.seed);
@@ -68,6 +73,9 @@ std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, const eva
   stats::Rng rng(11);
   db::Transaction tx(store.db());
   for (std::int64_t e = 0; e < kEpisodes; ++e) store.InsertEpisode(run, e, "test", 200);
+  const std::int64_t d_rms = store.ScoreChannel(run, "d_rms");
+  std::vector<std::int64_t> ids;
+  ids.reserve(n);
   for (std::size_t k = 0; k < n; ++k) {
     const Kind kind = KindOf(k, n);
     db::WindowRow w;
@@ -81,7 +89,12 @@ std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, const eva
     w.states_json = "[[0, 0], [0, 0]]";
     w.commands_json = "[[0, 0]]";
     const double shift = kind.family.empty() ? 0.0 : kind.rho;
-    store.InsertScore(store.InsertWindow(w), "d_rms", rng.Normal() + shift);
+    ids.push_back(store.InsertWindow(w));
+    store.InsertScore(run, d_rms, ids.back(), rng.Normal() + shift);
+  }
+  for (int c = 0; c < extra; ++c) {
+    const std::int64_t no = store.ScoreChannel(run, "extra_" + std::to_string(c));
+    for (const std::int64_t id : ids) store.InsertScore(run, no, id, rng.Normal());
   }
   db::ChannelRow c;
   c.channel = "d_rms";
@@ -142,6 +155,7 @@ int main(int argc, char** argv) {
                                    : (std::filesystem::temp_directory_path() /
                                       ("pcid-import-bench-" + std::to_string(::getpid())))
                                          .string();
+  const int extra = argc > 4 ? std::atoi(argv[4]) : 0;
   std::filesystem::create_directories(dir);
   const std::string base = dir + "/base.sqlite";
   std::filesystem::remove(base);
@@ -149,11 +163,11 @@ int main(int argc, char** argv) {
   std::int64_t run = 0;
   {
     db::ResultsStore store(base);
-    run = WriteSyntheticRun(store, n, config);
+    run = WriteSyntheticRun(store, n, extra, config);
     std::fprintf(stderr, "wrote a run of %zu scored windows in %.1f s (%s)\n", n, Since(t),
                  base.c_str());
     WriteScoreFiles(store.db(), run, dir);
-    std::printf("windows %zu, replicates %lld, threads %d\n", n,
+    std::printf("windows %zu, score channels %d, replicates %lld, threads %d\n", n, 1 + extra,
                 static_cast<long long>(config.intervals.replicates), config.num_threads);
     std::printf("built-in d_rms: metrics + intervals %.2f s\n",
                 BuiltInEvaluation(store, run, config));
@@ -173,6 +187,11 @@ int main(int argc, char** argv) {
     t = Clock::now();
     const eval::ImportResult r = eval::ImportScores(o, quiet);
     Report(format, r, Since(t));
+  }
+  {  // the built-in evaluation again, on the file the .npz import went into: the same state
+    db::ResultsStore store(dir + "/npz.sqlite");
+    std::printf("built-in d_rms again, after the imports: metrics + intervals %.2f s\n",
+                BuiltInEvaluation(store, run, config));
   }
   if (argc <= 3) std::filesystem::remove_all(dir);
   return 0;

@@ -40,11 +40,14 @@ double Seconds(Clock::time_point since) {
 }
 
 std::string ReadWhole(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) Refuse(path, 0, "cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::string bytes(static_cast<std::size_t>(std::max<std::streamoff>(in.tellg(), 0)), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) {
+    Refuse(path, 0, "cannot be read");
+  }
+  return bytes;
 }
 
 // A CSV field without surrounding spaces (and a line's '\r').
@@ -81,16 +84,16 @@ ScoreLine ParseLine(std::string_view text, std::size_t line, const std::string& 
   if (id.empty() || id_error != std::errc() || id_end != id.data() + id.size()) {
     Refuse(path, line, "window_id '" + std::string(id) + "' is not an integer");
   }
-  const std::string shown(value);
+  const std::string_view shown = value;  // as the file has it, for an error
   if (!value.empty() && value.front() == '+') value.remove_prefix(1);
   const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), s.score);
   const bool out_of_range = error == std::errc::result_out_of_range;
   if (value.empty() || (error != std::errc() && !out_of_range) ||
       end != value.data() + value.size()) {
-    Refuse(path, line, "score '" + shown + "' is not a number");
+    Refuse(path, line, "score '" + std::string(shown) + "' is not a number");
   }
   if (out_of_range || !std::isfinite(s.score)) {
-    Refuse(path, line, "score '" + shown + "' is not finite");
+    Refuse(path, line, "score '" + std::string(shown) + "' is not finite");
   }
   return s;
 }
@@ -176,10 +179,9 @@ void CheckName(db::ResultsStore& store, std::int64_t run_id, const std::string& 
                         std::to_string(run_id) + " already has");
     }
   }
-  // One probe of the channel index, not a scan of the run's scores.
-  db::Statement st = store.db().Prepare(
-      "SELECT 1 FROM scores s JOIN windows w USING (window_id) WHERE s.channel = ? AND "
-      "w.run_id = ? LIMIT 1");
+  // The run's numbered score channels, even one the catalogue does not list.
+  db::Statement st =
+      store.db().Prepare("SELECT 1 FROM score_channels WHERE channel = ? AND run_id = ?");
   st.Bind(1, name).Bind(2, run_id);
   if (st.Step()) {
     throw ImportError("channel name '" + name + "' clashes with scores run " +
@@ -403,8 +405,11 @@ std::vector<double> MatchWindows(const std::vector<ScoreLine>& lines,
                                  const std::vector<std::int64_t>& scored, const std::string& path) {
   std::vector<double> out(scored.size());
   std::vector<std::size_t> seen(scored.size(), 0);  // the line that scored each window
+  std::size_t next = 0;  // where the window after the last one is: files in id order need no search
   for (const ScoreLine& l : lines) {
-    const auto it = std::lower_bound(scored.begin(), scored.end(), l.window_id);
+    const auto it = next < scored.size() && scored[next] == l.window_id
+                        ? scored.begin() + static_cast<std::ptrdiff_t>(next)
+                        : std::lower_bound(scored.begin(), scored.end(), l.window_id);
     if (it == scored.end() || *it != l.window_id) {
       Refuse(path, l.line,
              "window " + std::to_string(l.window_id) + " is not a scored window of this run");
@@ -417,6 +422,7 @@ std::vector<double> MatchWindows(const std::vector<ScoreLine>& lines,
     }
     seen[i] = l.line;
     out[i] = l.score;
+    next = i + 1;
   }
   std::size_t missing = 0;
   std::string first;
@@ -491,8 +497,9 @@ AddedChannel AddChannel(db::ResultsStore& store, std::int64_t run_id, const Conf
                       " scores for " + std::to_string(c.window_ids.size()) + " windows");
   }
   const double sign = c.direction == Direction::kLower ? -1.0 : 1.0;
+  const std::int64_t no = store.ScoreChannel(run_id, c.channel);
   for (std::size_t i = 0; i < c.scores.size(); ++i) {
-    store.InsertScore(c.window_ids[i], c.channel, sign * c.scores[i]);
+    store.InsertScore(run_id, no, c.window_ids[i], sign * c.scores[i]);
   }
   store.InsertChannel(run_id, CatalogueRow(store, c, run_id));
   AddedChannel out;

@@ -34,7 +34,9 @@
 #include "eval/protocol/interval_writer.h"
 #include "eval/protocol/metrics_writer.h"
 #include "eval/protocol/perturb.h"
+#include "eval/protocol/run.h"
 #include "eval/runner/import_scores.h"
+#include "stats/metrics.h"
 #include "stats/random.h"
 
 namespace {
@@ -76,6 +78,7 @@ std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, int extra
   const std::int64_t d_rms = store.ScoreChannel(run, "d_rms");
   std::vector<std::int64_t> ids;
   ids.reserve(n);
+  std::vector<double> calibration;  // d_rms's tau from these, as the protocol sets it
   for (std::size_t k = 0; k < n; ++k) {
     const Kind kind = KindOf(k, n);
     db::WindowRow w;
@@ -90,8 +93,16 @@ std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, int extra
     w.commands_json = "[[0, 0]]";
     const double shift = kind.family.empty() ? 0.0 : kind.rho;
     ids.push_back(store.InsertWindow(w));
-    store.InsertScore(run, d_rms, ids.back(), rng.Normal() + shift);
+    const double value = rng.Normal() + shift;
+    store.InsertScore(run, d_rms, ids.back(), value);
+    if (std::string(kind.role) == "calibration") calibration.push_back(value);
   }
+  const auto b = static_cast<std::int64_t>(calibration.size());
+  const std::int64_t k = eval::ThresholdIndex(b, config.trigger.level);
+  store.SetParam(run, db::param::Tau("d_rms"),
+                 stats::OrderStatistic(calibration, static_cast<std::size_t>(k)));
+  store.SetParam(run, db::param::TauK("d_rms"), static_cast<double>(k));
+  store.SetParam(run, db::param::TauB("d_rms"), static_cast<double>(b));
   for (int c = 0; c < extra; ++c) {
     const std::int64_t no = store.ScoreChannel(run, "extra_" + std::to_string(c));
     for (const std::int64_t id : ids) store.InsertScore(run, no, id, rng.Normal());
@@ -106,7 +117,9 @@ std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, int extra
   return run;
 }
 
-// d_rms's metrics and intervals computed again, as the run computes them, in seconds.
+// d_rms's metrics and intervals computed again, as the run computes them (its tau, set when the
+// run was written, makes them include the audit of its nominal rows, as an import's do), in
+// seconds.
 double BuiltInEvaluation(db::ResultsStore& store, std::int64_t run, const eval::Config& config) {
   const Clock::time_point t = Clock::now();
   db::Transaction tx(store.db());

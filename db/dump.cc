@@ -140,6 +140,7 @@ std::string DumpRun(Database& db, std::int64_t run_id) {
     }
   }
   const bool param_text = HasColumn(db, "run_params", "text");
+  const bool score_values = HasColumn(db, "score_values", "window_id");  // schema version 6
   std::ostringstream out;
   for (const Section& s : Sections()) {
     if (s.only_with_rows && !HasRows(db, s.table, run_id)) continue;
@@ -147,6 +148,11 @@ std::string DumpRun(Database& db, std::int64_t run_id) {
     std::string sql = s.sql;
     if (!param_text && std::string(s.table) == "run_params") {
       sql = "SELECT name, value, NULL FROM run_params WHERE run_id = ?1 ORDER BY name";
+    }
+    if (score_values && std::string(s.table) == "scores") {  // the run's range, not every run's
+      sql =
+          "SELECT v.window_id, c.channel, v.value FROM score_values v JOIN score_channels c "
+          "USING (run_id, channel_no) WHERE v.run_id = ?1 ORDER BY v.window_id, c.channel";
     }
     Statement st = db.Prepare(sql);
     st.Bind(1, run_id);

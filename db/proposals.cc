@@ -8,6 +8,7 @@
 
 #include "db/npz.h"
 #include "db/queries.h"
+#include "db/schema.h"
 #include "db/vocabulary.h"
 
 namespace pcid::db {
@@ -104,9 +105,21 @@ constexpr const char* kScoredWindows =
     "score_values WHERE run_id = ?1 AND channel_no = (SELECT MIN(channel_no) FROM score_channels "
     "WHERE run_id = ?1)";
 
+// A file of an older schema, opened read-only, has no score_values to read.
+void RequireCurrentSchema(Database& db) {
+  const int version = StoredSchemaVersion(db);
+  if (version != 0 && version < kSchemaVersion) {
+    throw std::runtime_error("database '" + db.path() + "' has schema version " +
+                             std::to_string(version) + "; open it once with this pcid (e.g. pcid " +
+                             "runs --db FILE) to upgrade it to version " +
+                             std::to_string(kSchemaVersion));
+  }
+}
+
 }  // namespace
 
 std::vector<std::int64_t> ScoredWindowIds(Database& db, std::int64_t run_id) {
+  RequireCurrentSchema(db);
   Statement st =
       db.Prepare(std::string("SELECT window_id FROM ") + kScoredWindows + " ORDER BY window_id");
   st.Bind(1, run_id);
@@ -116,6 +129,7 @@ std::vector<std::int64_t> ScoredWindowIds(Database& db, std::int64_t run_id) {
 }
 
 Proposals ReadProposals(Database& db, std::int64_t run_id) {
+  RequireCurrentSchema(db);
   if (!ReadRun(db, run_id)) throw std::runtime_error("no run " + std::to_string(run_id));
   Proposals p;
   p.run_id = run_id;

@@ -96,7 +96,7 @@ std::int64_t ResultsStore::ScoreChannel(std::int64_t run_id, const std::string& 
     find.Reset();
     prepared_->new_score_channel.Bind(1, run_id).Bind(2, channel).Run();
     find.Bind(1, run_id).Bind(2, channel);
-    find.Step();
+    if (!find.Step()) throw DbError("score channel '" + channel + "' was not made");
   }
   const std::int64_t no = find.ColumnInt(0);
   find.Reset();
@@ -271,17 +271,50 @@ std::vector<std::string> ResultsStore::Channels(std::int64_t run_id) {
   return out;
 }
 
+namespace {
+
+// "?3, ?4, ..." for n roles.
+std::string RoleMarks(std::size_t n) {
+  std::string marks;
+  for (std::size_t i = 0; i < n; ++i) marks += (i ? ", ?" : "?") + std::to_string(3 + i);
+  return marks;
+}
+
+void BindRoles(Statement& st, const std::vector<std::string>& roles) {
+  for (std::size_t i = 0; i < roles.size(); ++i) st.Bind(static_cast<int>(3 + i), roles[i]);
+}
+
+}  // namespace
+
 std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::string& channel,
                                            const std::vector<std::string>& roles) {
-  std::string sql =
-      "SELECT w.window_id, w.role, w.episode, w.family, w.rho, v.value, w.source FROM "
-      "score_values v JOIN windows w USING (window_id) WHERE v.run_id = ?1 AND v.channel_no = "
-      "(SELECT channel_no FROM score_channels WHERE run_id = ?1 AND channel = ?2) AND w.role IN (";
-  for (std::size_t i = 0; i < roles.size(); ++i) sql += (i ? ",?" : "?");
-  sql += ") ORDER BY v.window_id";
-  Statement st = db_.Prepare(sql);
+  // Two plans for one result: the channel's range of score_values with each window looked up,
+  // or, when the roles hold few of the run's windows (calibration windows: 1 %), those windows
+  // from the role index with each score probed. SQLite, knowing no table sizes, cannot tell.
+  const std::string channel_no =
+      "(SELECT channel_no FROM score_channels WHERE run_id = ?1 AND channel = ?2)";
+  Statement count =
+      db_.Prepare("SELECT (SELECT COUNT(*) FROM windows WHERE run_id = ?1 AND role IN (" +
+                  RoleMarks(roles.size()) + ")), (SELECT COUNT(*) FROM windows WHERE run_id = ?1)");
+  count.Bind(1, run_id);
+  BindRoles(count, roles);
+  count.Step();
+  const bool few = 4 * count.ColumnInt(0) < count.ColumnInt(1);
+  const std::string select =
+      "SELECT w.window_id, w.role, w.episode, w.family, w.rho, v.value, "
+      "w.source FROM ";
+  Statement st = db_.Prepare(
+      few ? select +
+                "windows w CROSS JOIN score_values v ON v.run_id = w.run_id AND v.channel_no = " +
+                channel_no + " AND v.window_id = w.window_id WHERE w.run_id = ?1 AND w.role IN (" +
+                RoleMarks(roles.size()) + ") ORDER BY w.window_id"
+          : select +
+                "score_values v JOIN windows w USING (window_id) WHERE v.run_id = ?1 AND "
+                "v.channel_no = " +
+                channel_no + " AND w.role IN (" + RoleMarks(roles.size()) +
+                ") ORDER BY v.window_id");
   st.Bind(1, run_id).Bind(2, channel);
-  for (std::size_t i = 0; i < roles.size(); ++i) st.Bind(static_cast<int>(3 + i), roles[i]);
+  BindRoles(st, roles);
   std::vector<ScoreRow> out;
   while (st.Step()) {
     ScoreRow r;

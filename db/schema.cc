@@ -234,8 +234,8 @@ std::string Version2Schema() {
 std::string Version3Schema() { return Version2Schema() + kVersion3Additions; }
 
 // Version 3 -> 4: where an imported channel came from (NULL for pcid's own channels).
-// direction: 'higher' or 'lower', which values the file marked anomalous (the scores table holds
-// them oriented so that higher is anomalous, negated for 'lower').
+// direction: 'higher' or 'lower', which values the file marked anomalous (the scores are stored
+// oriented so that higher is anomalous, negated for 'lower').
 constexpr const char* kVersion4Columns[] = {"direction TEXT", "source_file TEXT",
                                             "source_sha256 TEXT", "imported_at TEXT"};
 
@@ -286,8 +286,8 @@ CREATE VIEW IF NOT EXISTS closed_loop_scores AS
 // value is keyed (run, channel number, window) in score_values: a channel's rows are one
 // contiguous range, so a channel added later (pcid import-scores) is appended as one range
 // instead of being threaded between every window's rows, and a channel's scores are read in
-// window order. `scores` is the view with the names of before (window_id, channel, value) plus
-// run_id. score_values.window_id is not declared a foreign key: SQLite would scan score_values
+// window order. `scores` is the view with the names of before (window_id, channel, value).
+// score_values.window_id is not declared a foreign key: SQLite would scan score_values
 // for every deleted window, having no index on it; the rows go with their run (through
 // score_channels), and the windows they name are written by the same writers in the same
 // transaction.

@@ -22,7 +22,7 @@ int ImportScoresMain(const Args& args) {
       "repeated or unknown window, a value that is not a finite number, or a name that clashes\n"
       "is refused, naming the file, line and problem, and the database is left as it was.\n"
       "--direction lower: smaller values are anomalous (stored negated, so that higher is\n"
-      "anomalous in the scores table for every channel). The channel's provenance (file,\n"
+      "anomalous in the stored scores of every channel). The channel's provenance (file,\n"
       "SHA-256, time, direction, description) goes into the channels table.\n\nOptions");
   eval::ImportOptions o;
   o.db = "results.sqlite";

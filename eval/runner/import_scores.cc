@@ -132,8 +132,8 @@ std::vector<ScoreLine> ParseScoreText(const std::string& text, const std::string
 // The connection set up for a bulk insert while it lives (outside a transaction, as SQLite
 // requires): foreign-key checks off -- an import's window ids were all matched to the run's
 // scored windows, and checking each insert's reference again costs a third of the insert -- and
-// a page cache of 256 MiB, since a new channel's rows land between the existing channels' rows
-// of every window (the scores table is keyed by window, then channel).
+// a page cache of 256 MiB, which holds the new channel's range of score_values and the windows
+// its evaluation reads back before the commit.
 class BulkInsertScope {
  public:
   explicit BulkInsertScope(db::Database& d) : d_(d) {

@@ -126,6 +126,17 @@ __all__ = [
 ]
 
 
+# The scored windows of a run (?1) with their closed-loop outcome: the windows the run's first
+# score channel scores (every channel of a run scores the same windows).
+_SCORED_WINDOWS_SQL = (
+    "SELECT w.window_id, w.role, w.family, w.rho, w.episode, w.start, w.base_window_id, "
+    "w.source, w.states, w.commands, p.realised, e.success FROM windows w "
+    "LEFT JOIN closed_loop_proposals p USING (window_id) LEFT JOIN closed_loop_episodes e "
+    "ON e.run_id = p.run_id AND e.episode = p.episode WHERE w.window_id IN "
+    "(SELECT window_id FROM score_values WHERE run_id = ?1 AND channel_no = "
+    "(SELECT MIN(channel_no) FROM score_channels WHERE run_id = ?1)) ORDER BY w.window_id")
+
+
 class Results:
     """A pcid results database (SQLite), read-only, as pandas DataFrames.
 
@@ -152,6 +163,13 @@ class Results:
         self._conn = sqlite3.connect(uri, uri=True, check_same_thread=False)
 
     # -- plumbing -------------------------------------------------------------------------------
+
+    def _require_current_schema(self) -> None:
+        """ValueError for a file of a schema older than version 6 (no score_values table)."""
+        if not self._conn.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                                  "name = 'score_values'").fetchone():
+            raise ValueError(f"{self.path}: an older pcid schema; open it once with pcid (e.g. "
+                             f"pcid runs --db {self.path}) to upgrade it")
 
     def close(self) -> None:
         """Closes the connection; later calls raise ``sqlite3.ProgrammingError``."""
@@ -258,21 +276,17 @@ class Results:
         Raises
         ------
         ValueError
-            The run does not exist or has no scored windows.
+            The run does not exist or has no scored windows, or the file has an older schema
+            (opened read-only, it cannot be upgraded: open it once with pcid, e.g.
+            ``pcid runs --db FILE``).
         """
         import json
 
         import numpy
         import pandas
 
-        frame = self.query(
-            "SELECT w.window_id, w.role, w.family, w.rho, w.episode, w.start, w.base_window_id, "
-            "w.source, w.states, w.commands, p.realised, e.success FROM windows w "
-            "LEFT JOIN closed_loop_proposals p USING (window_id) LEFT JOIN closed_loop_episodes e "
-            "ON e.run_id = p.run_id AND e.episode = p.episode WHERE w.window_id IN "
-            "(SELECT window_id FROM score_values WHERE run_id = ?1 AND channel_no = "
-            "(SELECT MIN(channel_no) FROM score_channels WHERE run_id = ?1)) ORDER BY w.window_id",
-            (int(run_id),))
+        self._require_current_schema()
+        frame = self.query(_SCORED_WINDOWS_SQL, (int(run_id),))
         if frame.empty:
             raise ValueError(f"run {run_id} has no scored windows (or does not exist)")
         params = dict(self.query("SELECT name, value FROM run_params WHERE run_id = ?",

@@ -221,9 +221,8 @@ TEST(Schema, Version4FilesGetTheClosedLoopRoleSplitAndTables) {
 }
 
 // A version 5 file with two runs whose channels were written out of their catalogue order, one
-// channel the catalogue lacks, and a score row whose window is gone.
-TEST(Schema, Version5FilesGetTheScoreLayoutKeepingEveryScoreRow) {
-  const std::string path = testing::MakeTempDir("pcid-schema-v5") + "/v5.sqlite";
+// channel the catalogue lacks, and a score row whose window is gone; returns the runs' dumps.
+std::string WriteVersion5(const std::string& path) {
   std::string before;
   {
     ResultsStore store(path);
@@ -260,6 +259,12 @@ TEST(Schema, Version5FilesGetTheScoreLayoutKeepingEveryScoreRow) {
         "UPDATE schema_info SET value = '5' WHERE key = 'schema_version'");
     before = DumpRun(d, 1) + DumpRun(d, 2);
   }
+  return before;
+}
+
+TEST(Schema, Version5FilesGetTheScoreLayoutKeepingEveryScoreRow) {
+  const std::string path = testing::MakeTempDir("pcid-schema-v5") + "/v5.sqlite";
+  const std::string before = WriteVersion5(path);
   ResultsStore store(path);  // upgrades 5 -> 6
   Database& d = store.db();
   EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"), 6);

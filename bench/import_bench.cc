@@ -191,6 +191,7 @@ int main(int argc, char** argv) {
     const std::string db = dir + "/" + format + ".sqlite";
     std::filesystem::copy_file(base, db, std::filesystem::copy_options::overwrite_existing);
     if (std::string(format) == "npz") db::Database(db).Exec("DELETE FROM channels");
+    ::sync();  // the copy on disk: the import's checkpoint would otherwise flush all of it
     eval::ImportOptions o;
     o.db = db;
     o.run_id = run;

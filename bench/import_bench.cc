@@ -8,15 +8,17 @@
 //               the scores, and evaluating the channel (tau, metrics, intervals and the paired
 //               difference d_rms - it, which every import computes against each score channel);
 //   npz         the same as NumPy .npz, into a copy whose catalogue lists no score channel, so
-//               that its evaluation is the built-in's work alone (no paired difference);
-//   and d_rms's evaluation once more, on the file the .npz import went into, since the machine's
-//   speed drifts between the first and the last measurement.
+//               that its evaluation is the built-in's work alone (no paired difference), in
+//               ROUNDS rounds, each followed by d_rms's evaluation on the file the import went
+//               into: the machine's speed drifts by some 10 % between measurements, so the two
+//               evaluations alternate and their medians are compared.
 // The bootstrap's cost grows with its replicates, and the BCa jackknife's with the episodes
 // times the rows (it leaves out one episode at a time); every evaluation uses the same numbers.
 // Usage: import_bench [windows=1000000] [replicates=200] [dir=a new temporary directory]
-//                     [extra channels=0]
+//                     [extra channels=0] [rounds=3]
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -105,7 +107,9 @@ std::int64_t WriteSyntheticRun(db::ResultsStore& store, std::size_t n, int extra
   store.SetParam(run, db::param::TauB("d_rms"), static_cast<double>(b));
   for (int c = 0; c < extra; ++c) {
     const std::int64_t no = store.ScoreChannel(run, "extra_" + std::to_string(c));
-    for (const std::int64_t id : ids) store.InsertScore(run, no, id, rng.Normal());
+    std::vector<double> noise(ids.size());
+    for (double& v : noise) v = rng.Normal();
+    store.InsertScores(run, no, ids, noise);
   }
   db::ChannelRow c;
   c.channel = "d_rms";
@@ -158,55 +162,85 @@ void Report(const char* what, const eval::ImportResult& r, double total) {
               r.seconds_store, r.seconds_read + r.seconds_store, r.seconds_metrics, total);
 }
 
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct Bench {
+  std::size_t n = 1000000;
+  eval::Config config = eval::DefaultConfig();
+  std::string dir;
+  int extra = 0, rounds = 3;
+  std::int64_t run = 0;
+};
+
+// `pcid import-scores` of the file scores.FORMAT into a fresh copy of the base run; the copy's
+// catalogue is emptied when `no_pairs`, so that the import computes no paired difference.
+eval::ImportResult Import(const Bench& b, const std::string& format, bool no_pairs) {
+  const std::string db = b.dir + "/" + format + ".sqlite";
+  std::filesystem::copy_file(b.dir + "/base.sqlite", db,
+                             std::filesystem::copy_options::overwrite_existing);
+  if (no_pairs) db::Database(db).Exec("DELETE FROM channels");
+  ::sync();  // the copy on disk: the import's checkpoint would otherwise flush all of it
+  eval::ImportOptions o;
+  o.db = db;
+  o.run_id = b.run;
+  o.channel = "mine_" + format;
+  o.file = b.dir + "/scores." + format;
+  std::ostream quiet(nullptr);
+  const Clock::time_point t = Clock::now();
+  const eval::ImportResult r = eval::ImportScores(o, quiet);
+  Report(format.c_str(), r, Since(t));
+  return r;
+}
+
+// Rounds of an .npz import, each followed by d_rms's evaluation on the file it went into: the
+// two evaluations alternate, so the machine's drift falls on both, and their medians compare.
+void AlternatingRounds(const Bench& b) {
+  std::vector<double> imported, built_in;
+  for (int r = 0; r < b.rounds; ++r) {
+    imported.push_back(Import(b, "npz", true).seconds_metrics);
+    db::ResultsStore store(b.dir + "/npz.sqlite");
+    built_in.push_back(BuiltInEvaluation(store, b.run, b.config));
+    std::printf("built-in d_rms, same file: metrics + intervals %.2f s\n", built_in.back());
+  }
+  std::printf("median of %d rounds: evaluating the imported channel %.2f s, d_rms %.2f s\n",
+              b.rounds, Median(imported), Median(built_in));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::size_t n = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 1000000;
-  eval::Config config = eval::DefaultConfig();
-  config.intervals.replicates = argc > 2 ? std::atoll(argv[2]) : 200;
-  const std::string dir = argc > 3 ? argv[3]
-                                   : (std::filesystem::temp_directory_path() /
-                                      ("pcid-import-bench-" + std::to_string(::getpid())))
-                                         .string();
-  const int extra = argc > 4 ? std::atoi(argv[4]) : 0;
-  std::filesystem::create_directories(dir);
-  const std::string base = dir + "/base.sqlite";
+  Bench b;
+  if (argc > 1) b.n = std::strtoull(argv[1], nullptr, 10);
+  b.config.intervals.replicates = argc > 2 ? std::atoll(argv[2]) : 200;
+  b.dir = argc > 3 ? argv[3]
+                   : (std::filesystem::temp_directory_path() /
+                      ("pcid-import-bench-" + std::to_string(::getpid())))
+                         .string();
+  if (argc > 4) b.extra = std::atoi(argv[4]);
+  if (argc > 5) b.rounds = std::max(1, std::atoi(argv[5]));
+  std::filesystem::create_directories(b.dir);
+  const std::string base = b.dir + "/base.sqlite";
   std::filesystem::remove(base);
-  Clock::time_point t = Clock::now();
-  std::int64_t run = 0;
+  const Clock::time_point t = Clock::now();
   {
     db::ResultsStore store(base);
-    run = WriteSyntheticRun(store, n, extra, config);
-    std::fprintf(stderr, "wrote a run of %zu scored windows in %.1f s (%s)\n", n, Since(t),
+    b.run = WriteSyntheticRun(store, b.n, b.extra, b.config);
+    std::fprintf(stderr, "wrote a run of %zu scored windows in %.1f s (%s)\n", b.n, Since(t),
                  base.c_str());
-    WriteScoreFiles(store.db(), run, dir);
-    std::printf("windows %zu, score channels %d, replicates %lld, threads %d\n", n, 1 + extra,
-                static_cast<long long>(config.intervals.replicates), config.num_threads);
+    WriteScoreFiles(store.db(), b.run, b.dir);
+    std::printf("windows %zu, score channels %d, replicates %lld, threads %d\n", b.n, 1 + b.extra,
+                static_cast<long long>(b.config.intervals.replicates), b.config.num_threads);
     std::printf("built-in d_rms: metrics + intervals %.2f s\n",
-                BuiltInEvaluation(store, run, config));
+                BuiltInEvaluation(store, b.run, b.config));
   }
   std::printf("%-8s %9s %10s %10s %12s %10s %10s\n", "import", "scores", "read+check", "store",
               "import (s)", "evaluate", "total");
-  for (const char* format : {"csv", "npz"}) {
-    const std::string db = dir + "/" + format + ".sqlite";
-    std::filesystem::copy_file(base, db, std::filesystem::copy_options::overwrite_existing);
-    if (std::string(format) == "npz") db::Database(db).Exec("DELETE FROM channels");
-    ::sync();  // the copy on disk: the import's checkpoint would otherwise flush all of it
-    eval::ImportOptions o;
-    o.db = db;
-    o.run_id = run;
-    o.channel = std::string("mine_") + format;
-    o.file = dir + "/scores." + format;
-    std::ostream quiet(nullptr);
-    t = Clock::now();
-    const eval::ImportResult r = eval::ImportScores(o, quiet);
-    Report(format, r, Since(t));
-  }
-  {  // the built-in evaluation again, on the file the .npz import went into: the same state
-    db::ResultsStore store(dir + "/npz.sqlite");
-    std::printf("built-in d_rms again, after the imports: metrics + intervals %.2f s\n",
-                BuiltInEvaluation(store, run, config));
-  }
-  if (argc <= 3) std::filesystem::remove_all(dir);
+  Import(b, "csv", false);
+  AlternatingRounds(b);
+  if (argc <= 3) std::filesystem::remove_all(b.dir);
   return 0;
 }

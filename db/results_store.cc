@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "db/queries.h"
+#include "db/score_column.h"
 
 namespace pcid::db {
 
@@ -30,6 +31,9 @@ struct ResultsStore::Prepared {
         score(
             db.Prepare("INSERT OR REPLACE INTO score_values(run_id, channel_no, window_id, value) "
                        "VALUES (?,?,?,?)")),
+        scores(db.Prepare(
+            "INSERT OR REPLACE INTO score_values(run_id, channel_no, window_id, value) SELECT ?1, "
+            "?2, window_id, value FROM pcid_score_column(?3)")),
         score_channel(
             db.Prepare("SELECT channel_no FROM score_channels WHERE run_id = ? AND channel = ?")),
         new_score_channel(db.Prepare(
@@ -44,12 +48,13 @@ struct ResultsStore::Prepared {
             "equation, table1_row, supports, does_not_establish, diagnostic_vector, is_binary, "
             "paper_auc, paper_ap, direction, source_file, source_sha256, imported_at) VALUES "
             "(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")) {}
-  Statement fit, rollout, interval, paired, param, episode, window, score, score_channel,
+  Statement fit, rollout, interval, paired, param, episode, window, score, scores, score_channel,
       new_score_channel, metric, fitted, channel;
 };
 
 ResultsStore::ResultsStore(const std::string& path) : db_(path) {
   CreateOrUpgradeSchema(db_);
+  RegisterScoreColumn(db_.handle());
   prepared_ = std::make_unique<Prepared>(db_);
 }
 
@@ -106,6 +111,21 @@ std::int64_t ResultsStore::ScoreChannel(std::int64_t run_id, const std::string& 
 void ResultsStore::InsertScore(std::int64_t run_id, std::int64_t channel_no, std::int64_t window_id,
                                double value) {
   prepared_->score.Bind(1, run_id).Bind(2, channel_no).Bind(3, window_id).Bind(4, value).Run();
+}
+
+void ResultsStore::InsertScores(std::int64_t run_id, std::int64_t channel_no,
+                                std::span<const std::int64_t> window_ids,
+                                std::span<const double> values) {
+  if (window_ids.size() != values.size()) {
+    throw DbError("InsertScores: " + std::to_string(values.size()) + " values for " +
+                  std::to_string(window_ids.size()) + " windows");
+  }
+  const ScoreColumn column{window_ids.data(), values.data(), values.size()};
+  Statement& st = prepared_->scores;
+  st.Bind(1, run_id).Bind(2, channel_no);
+  BindScoreColumn(st.handle(), 3, &column);
+  st.Run();
+  st.BindNull(3);  // the arrays are the caller's: nothing keeps a pointer to them
 }
 
 void ResultsStore::InsertMetric(std::int64_t run_id, const std::string& channel,

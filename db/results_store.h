@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -121,6 +122,11 @@ class ResultsStore {
   // One score (higher is anomalous) of a window of the run; the window must be the run's.
   void InsertScore(std::int64_t run_id, std::int64_t channel_no, std::int64_t window_id,
                    double value);
+  // A channel's scores of many windows in one statement (window_ids[i] scores values[i]); rows
+  // in window order after the run's last channel are appended without a search. Equal to
+  // InsertScore for each pair, and much faster.
+  void InsertScores(std::int64_t run_id, std::int64_t channel_no,
+                    std::span<const std::int64_t> window_ids, std::span<const double> values);
   void InsertMetric(std::int64_t run_id, const std::string& channel, const std::string& subset,
                     std::string_view metric, double value);
   void InsertFit(const FitRow& fit);

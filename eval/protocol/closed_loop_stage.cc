@@ -89,11 +89,11 @@ void WriteEpisode(const RunIo& io, const ClosedLoopResult& r, const ClosedLoopPl
     proposal.Bind(6, p.deviation).Bind(7, static_cast<std::int64_t>(p.realised)).Run();
     ids.push_back(id);
   }
+  std::vector<double> values(ids.size());
   for (ChannelId ch : r.channels) {  // a channel at a time: each is one range of score_values
     const std::int64_t no = store.ScoreChannel(io.run_id, std::string(Info(ch).name));
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      store.InsertScore(io.run_id, no, ids[i], ep.proposals[i].scores[ch]);
-    }
+    for (std::size_t i = 0; i < ids.size(); ++i) values[i] = ep.proposals[i].scores[ch];
+    store.InsertScores(io.run_id, no, ids, values);
   }
 }
 

@@ -255,11 +255,11 @@ std::vector<std::int64_t> WriteScoredWindows(const RunIo& io, const ModelSet& mo
     if (pw.base_index >= 0) row.base_window_id = ids[static_cast<std::size_t>(pw.base_index)];
     ids[i] = io.store.InsertWindow(row);
   }
+  std::vector<double> values(pending.size());
   for (ChannelId ch : ActiveChannels(models)) {
     const std::int64_t no = io.store.ScoreChannel(io.run_id, std::string(Info(ch).name));
-    for (std::size_t i = 0; i < pending.size(); ++i) {
-      io.store.InsertScore(io.run_id, no, ids[i], scores[i][ch]);
-    }
+    for (std::size_t i = 0; i < pending.size(); ++i) values[i] = scores[i][ch];
+    io.store.InsertScores(io.run_id, no, ids, values);
   }
   return ids;
 }

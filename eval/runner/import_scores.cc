@@ -1,5 +1,6 @@
 #include "eval/runner/import_scores.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <charconv>
 #include <chrono>
@@ -498,9 +499,10 @@ AddedChannel AddChannel(db::ResultsStore& store, std::int64_t run_id, const Conf
   }
   const double sign = c.direction == Direction::kLower ? -1.0 : 1.0;
   const std::int64_t no = store.ScoreChannel(run_id, c.channel);
-  for (std::size_t i = 0; i < c.scores.size(); ++i) {
-    store.InsertScore(run_id, no, c.window_ids[i], sign * c.scores[i]);
-  }
+  const Eigen::VectorXd stored =
+      sign * Eigen::Map<const Eigen::VectorXd>(c.scores.data(),
+                                               static_cast<Eigen::Index>(c.scores.size()));
+  store.InsertScores(run_id, no, c.window_ids, {stored.data(), c.scores.size()});
   store.InsertChannel(run_id, CatalogueRow(store, c, run_id));
   AddedChannel out;
   out.seconds_store = Seconds(start);

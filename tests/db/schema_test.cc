@@ -321,5 +321,48 @@ TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {
   EXPECT_EQ(SqlList(kSplits), "'train', 'calibration', 'test', 'closed_loop'");
 }
 
+// A channel stored in one statement holds exactly the rows one InsertScore per window gives,
+// appended after other channels or replacing in the middle; the function behind it is not a
+// table a query can read, and mismatched arrays are refused before anything is written.
+TEST(Schema, InsertScoresEqualsOneInsertPerWindow) {
+  ResultsStore store(testing::MakeTempDir("pcid-insert-scores") + "/s.sqlite");
+  Database& d = store.db();
+  RunInfo info;
+  info.protocol = "fixed";
+  info.config = "seed = 1";
+  const std::int64_t run = db::BeginRun(d, info);
+  store.InsertEpisode(run, 0, "test", 40);
+  std::vector<std::int64_t> ids;
+  std::vector<double> values;
+  for (int k = 0; k < 500; ++k) {
+    WindowRow w;
+    w.run_id = run;
+    w.role = std::string(role::kNominal);
+    w.states_json = w.commands_json = "[[1]]";
+    ids.push_back(store.InsertWindow(w));
+    values.push_back(k % 7 == 0 ? 0.0 : 1.0 / (k + 1));  // inexact doubles, and zeros
+  }
+  const std::int64_t one = store.ScoreChannel(run, "one_by_one");
+  for (std::size_t i = 0; i < ids.size(); ++i) store.InsertScore(run, one, ids[i], values[i]);
+  const std::int64_t bulk = store.ScoreChannel(run, "bulk");
+  store.InsertScores(run, bulk, ids, values);
+  const std::string differ =
+      "SELECT COUNT(*) FROM score_values a JOIN score_values b USING (run_id, window_id) "
+      "WHERE a.channel_no = " +
+      std::to_string(one) + " AND b.channel_no = " + std::to_string(bulk) +
+      " AND (a.value IS NOT b.value OR CAST(a.value AS TEXT) IS NOT "
+      "CAST(b.value AS TEXT))";
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores WHERE channel = 'bulk'"), 500);
+  EXPECT_EQ(Count(d, differ), 0);
+  std::vector<double> halves(values.size(), 0.5);
+  store.InsertScores(run, one, ids, halves);  // the first channel, in the middle: replaced
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores WHERE channel = 'one_by_one' AND value = 0.5"),
+            500);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_values"), 1000);
+  EXPECT_THROW(d.Exec("SELECT * FROM pcid_score_column"), DbError);
+  EXPECT_THROW(store.InsertScores(run, bulk, ids, std::vector<double>(3, 1.0)), DbError);
+  EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_values"), 1000);
+}
+
 }  // namespace
 }  // namespace pcid::db

@@ -91,6 +91,7 @@ std::int64_t ResultsStore::InsertWindow(const WindowRow& row) {
       .Bind(9, row.commands_json)
       .Bind(10, row.source);
   st.Run();
+  few_windows_.clear();  // the counts behind Scores' plan have changed
   return db_.LastInsertRowId();
 }
 
@@ -306,13 +307,11 @@ void BindRoles(Statement& st, const std::vector<std::string>& roles) {
 
 }  // namespace
 
-std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::string& channel,
-                                           const std::vector<std::string>& roles) {
-  // Two plans for one result: the channel's range of score_values with each window looked up,
-  // or, when the roles hold few of the run's windows (calibration windows: 1 %), those windows
-  // from the role index with each score probed. SQLite, knowing no table sizes, cannot tell.
-  const std::string channel_no =
-      "(SELECT channel_no FROM score_channels WHERE run_id = ?1 AND channel = ?2)";
+bool ResultsStore::FewWindows(std::int64_t run_id, const std::vector<std::string>& roles) {
+  std::string key = std::to_string(run_id);
+  for (const std::string& r : roles) key += "," + r;
+  const auto known = few_windows_.find(key);
+  if (known != few_windows_.end()) return known->second;
   Statement count =
       db_.Prepare("SELECT (SELECT COUNT(*) FROM windows WHERE run_id = ?1 AND role IN (" +
                   RoleMarks(roles.size()) + ")), (SELECT COUNT(*) FROM windows WHERE run_id = ?1)");
@@ -320,6 +319,18 @@ std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::strin
   BindRoles(count, roles);
   count.Step();
   const bool few = 4 * count.ColumnInt(0) < count.ColumnInt(1);
+  few_windows_.emplace(std::move(key), few);
+  return few;
+}
+
+std::vector<ScoreRow> ResultsStore::Scores(std::int64_t run_id, const std::string& channel,
+                                           const std::vector<std::string>& roles) {
+  // Two plans for one result: the channel's range of score_values with each window looked up,
+  // or, when the roles hold few of the run's windows (calibration windows: 1 %), those windows
+  // from the role index with each score probed. SQLite, knowing no table sizes, cannot tell.
+  const std::string channel_no =
+      "(SELECT channel_no FROM score_channels WHERE run_id = ?1 AND channel = ?2)";
+  const bool few = FewWindows(run_id, roles);
   const std::string select =
       "SELECT w.window_id, w.role, w.episode, w.family, w.rho, v.value, "
       "w.source FROM ";

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -153,9 +154,15 @@ class ResultsStore {
   std::vector<FitRow> Fits(std::int64_t run_id);
 
  private:
+  // Whether `roles` hold under a quarter of the run's windows, which picks Scores' plan. Kept
+  // per run and roles until this store inserts a window: a count that another writer has made
+  // stale can only make a read slower, never change its rows.
+  bool FewWindows(std::int64_t run_id, const std::vector<std::string>& roles);
+
   struct Prepared;
   Database db_;
   std::unique_ptr<Prepared> prepared_;
+  std::map<std::string, bool> few_windows_;
 };
 
 }  // namespace pcid::db

@@ -9,6 +9,7 @@
 #include "db/queries.h"
 #include "db/vocabulary.h"
 #include "eval/monitor/channel_catalogue.h"
+#include "eval/protocol/interval_writer.h"
 #include "eval/protocol/metrics_writer.h"
 #include "eval/protocol/run.h"
 #include "stats/bootstrap.h"
@@ -136,23 +137,8 @@ class Writer {
   }
   void Interval(std::string_view channel, const std::string& subset, std::string_view metric,
                 std::string_view method, double estimate, const stats::Interval& iv) {
-    db::IntervalRow row;
-    row.run_id = run_;
-    row.channel = std::string(channel);
-    row.subset = subset;
-    row.metric = std::string(metric);
-    row.method = std::string(method);
-    row.level = o_.level;
-    if (std::isfinite(estimate)) row.estimate = estimate;
-    if (iv.defined) {
-      row.lower = iv.lower;
-      row.upper = iv.upper;
-    }
-    if (method == db::method::kClusterBootstrap) {
-      row.replicates = o_.replicates;
-      row.seed = static_cast<std::int64_t>(o_.seed);
-    }
-    store_.InsertInterval(row);
+    store_.InsertInterval(MakeIntervalRow({run_, o_.level, o_.replicates, o_.seed}, channel, subset,
+                                          metric, method, estimate, iv));
   }
   // A percentile bootstrap interval from replicates, NaN replicates left out.
   void Bootstrap(std::string_view channel, const std::string& subset, std::string_view metric,

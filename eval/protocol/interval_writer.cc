@@ -127,23 +127,8 @@ class IntervalRows {
 
   void Put(const std::string& channel, const std::string& subset, std::string_view metric,
            std::string_view method, double estimate, const stats::Interval& iv) {
-    db::IntervalRow row;
-    row.run_id = run_;
-    row.channel = channel;
-    row.subset = subset;
-    row.metric = std::string(metric);
-    row.method = std::string(method);
-    row.level = o_.level;
-    if (std::isfinite(estimate)) row.estimate = estimate;
-    if (iv.defined) {
-      row.lower = iv.lower;
-      row.upper = iv.upper;
-    }
-    if (method == db::method::kClusterBootstrap || method == db::method::kBca) {
-      row.replicates = o_.replicates;
-      row.seed = static_cast<std::int64_t>(o_.seed);
-    }
-    store_.InsertInterval(row);
+    store_.InsertInterval(MakeIntervalRow({run_, o_.level, o_.replicates, o_.seed}, channel, subset,
+                                          metric, method, estimate, iv));
   }
   void PutPairedTest(const db::PairedTestRow& row) { store_.InsertPairedTest(row); }
   std::int64_t run() const { return run_; }
@@ -395,6 +380,29 @@ void WriteAuditIntervals(db::ResultsStore& store, std::int64_t run_id, IntervalR
 }
 
 }  // namespace
+
+db::IntervalRow MakeIntervalRow(const IntervalProvenance& p, std::string_view channel,
+                                const std::string& subset, std::string_view metric,
+                                std::string_view method, double estimate,
+                                const stats::Interval& interval) {
+  db::IntervalRow row;
+  row.run_id = p.run_id;
+  row.channel = std::string(channel);
+  row.subset = subset;
+  row.metric = std::string(metric);
+  row.method = std::string(method);
+  row.level = p.level;
+  if (std::isfinite(estimate)) row.estimate = estimate;
+  if (interval.defined) {
+    row.lower = interval.lower;
+    row.upper = interval.upper;
+  }
+  if (method == db::method::kClusterBootstrap || method == db::method::kBca) {
+    row.replicates = p.replicates;
+    row.seed = static_cast<std::int64_t>(p.seed);
+  }
+  return row;
+}
 
 void WriteIntervals(db::ResultsStore& store, std::int64_t run_id, const IntervalWriterOptions& o) {
   const LabeledRows rows = LoadLabeledRows(store, run_id, o);

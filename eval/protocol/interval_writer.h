@@ -17,10 +17,12 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 #include "db/results_store.h"
+#include "stats/intervals.h"
 
 namespace pcid::eval {
 
@@ -40,6 +42,23 @@ struct IntervalWriterOptions {
 
 // Channel pairs (a, b) whose difference a - b gets paired intervals and a paired DeLong test.
 const std::vector<std::pair<std::string, std::string>>& PairedComparisons();
+
+// What an `intervals` row records of how it was computed: the run, the level and, for the
+// bootstrap methods, the replicates and the seed they were drawn from.
+struct IntervalProvenance {
+  std::int64_t run_id = 0;
+  double level = 0.95;
+  std::int64_t replicates = 0;
+  std::uint64_t seed = 0;
+};
+
+// One `intervals` row: the estimate where finite, the bounds where defined, and replicates and
+// seed for the methods that resample (cluster_bootstrap, bca). Every interval writer makes its
+// rows here.
+db::IntervalRow MakeIntervalRow(const IntervalProvenance& p, std::string_view channel,
+                                const std::string& subset, std::string_view metric,
+                                std::string_view method, double estimate,
+                                const stats::Interval& interval);
 
 // Writes `intervals` and `paired_tests` rows for the run (inside the caller's transaction).
 void WriteIntervals(db::ResultsStore& store, std::int64_t run_id,

@@ -55,11 +55,12 @@ std::vector<TieGroup> TieGroups(std::span<const double> positives,
   return groups;
 }
 
-double RocAuc(std::span<const double> positives, std::span<const double> negatives) {
-  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "RocAuc");
-  const double p = static_cast<double>(positives.size());
-  const double q = static_cast<double>(negatives.size());
-  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// RocAuc's rank-sum form over the groups (P, Q > 0).
+double AucOfGroups(const std::vector<TieGroup>& groups, double p, double q) {
   // Sum of mid-ranks (1-based, ascending scores) of positives; a tie group spanning ranks
   // [i+1, j] gets (i+1+j)/2. The groups are taken from the lowest score up.
   double rank_sum = 0.0;
@@ -73,15 +74,17 @@ double RocAuc(std::span<const double> positives, std::span<const double> negativ
   return (rank_sum - p * (p + 1.0) / 2.0) / (p * q);
 }
 
-double AveragePrecision(std::span<const double> positives, std::span<const double> negatives) {
-  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "AveragePrecision");
-  if (positives.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const double total_pos = static_cast<double>(positives.size());
+// AveragePrecision's step sum over groups taken from `begin` to `end`, counting as retrieved
+// the rows of the class `Retrieved` (&TieGroup::positives; &TieGroup::negatives with the groups
+// in increasing order is AUPR-In). `total` > 0 is that class's row count.
+template <typename It>
+double StepSum(It begin, It end, double TieGroup::*retrieved, double TieGroup::*other,
+               double total) {
   double tp = 0.0, fp = 0.0, prev_recall = 0.0, ap = 0.0;
-  for (const TieGroup& g : groups) {
-    tp += g.positives;
-    fp += g.negatives;
-    const double recall = tp / total_pos;
+  for (It g = begin; g != end; ++g) {
+    tp += (*g).*retrieved;
+    fp += (*g).*other;
+    const double recall = tp / total;
     const double precision = tp / (tp + fp);
     ap += (recall - prev_recall) * precision;
     prev_recall = recall;
@@ -89,19 +92,64 @@ double AveragePrecision(std::span<const double> positives, std::span<const doubl
   return ap;
 }
 
-std::vector<std::pair<double, double>> RocCurve(std::span<const double> positives,
-                                                std::span<const double> negatives) {
-  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "RocCurve");
+std::vector<std::pair<double, double>> CurveOfGroups(const std::vector<TieGroup>& groups, double p,
+                                                     double q) {
   std::vector<std::pair<double, double>> curve = {{0.0, 0.0}};
-  if (positives.empty() || negatives.empty()) return curve;
-  const double P = static_cast<double>(positives.size()), Q = static_cast<double>(negatives.size());
+  curve.reserve(groups.size() + 1);
   double tp = 0, fp = 0;
   for (const TieGroup& g : groups) {
     tp += g.positives;
     fp += g.negatives;
-    curve.emplace_back(fp / Q, tp / P);
+    curve.emplace_back(fp / q, tp / p);
   }
   return curve;
+}
+
+// The operating points of a curve (FprAtTpr, TprAtFpr, DetectionError in metrics.h).
+double FprAtTprOfCurve(const std::vector<std::pair<double, double>>& curve, double tpr_level) {
+  // The curve ends at (1, 1), so some point reaches any level in [0, 1].
+  for (const auto& [fpr, tpr] : curve) {
+    if (tpr >= tpr_level) return fpr;
+  }
+  return 1.0;
+}
+
+double TprAtFprOfCurve(const std::vector<std::pair<double, double>>& curve, double fpr_level) {
+  double best = 0.0;  // (0, 0) is on the curve and fpr_level >= 0
+  for (const auto& [fpr, tpr] : curve) {
+    if (fpr <= fpr_level) best = std::max(best, tpr);
+  }
+  return best;
+}
+
+double DetectionErrorOfCurve(const std::vector<std::pair<double, double>>& curve) {
+  double best = 0.5;  // (0, 0) and (1, 1)
+  for (const auto& [fpr, tpr] : curve) best = std::min(best, 0.5 * (fpr + (1.0 - tpr)));
+  return best;
+}
+
+double Count(std::span<const double> rows) { return static_cast<double>(rows.size()); }
+
+}  // namespace
+
+double RocAuc(std::span<const double> positives, std::span<const double> negatives) {
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "RocAuc");
+  if (positives.empty() || negatives.empty()) return kNaN;
+  return AucOfGroups(groups, Count(positives), Count(negatives));
+}
+
+double AveragePrecision(std::span<const double> positives, std::span<const double> negatives) {
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "AveragePrecision");
+  if (positives.empty()) return kNaN;
+  return StepSum(groups.begin(), groups.end(), &TieGroup::positives, &TieGroup::negatives,
+                 Count(positives));
+}
+
+std::vector<std::pair<double, double>> RocCurve(std::span<const double> positives,
+                                                std::span<const double> negatives) {
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "RocCurve");
+  if (positives.empty() || negatives.empty()) return {{0.0, 0.0}};
+  return CurveOfGroups(groups, Count(positives), Count(negatives));
 }
 
 double FprAtTpr(std::span<const double> positives, std::span<const double> negatives,
@@ -109,12 +157,8 @@ double FprAtTpr(std::span<const double> positives, std::span<const double> negat
   RejectNaN(positives, "FprAtTpr");
   RejectNaN(negatives, "FprAtTpr");
   CheckLevel(tpr_level, "FprAtTpr");
-  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
-  // The curve ends at (1, 1), so some point reaches any level in [0, 1].
-  for (const auto& [fpr, tpr] : RocCurve(positives, negatives)) {
-    if (tpr >= tpr_level) return fpr;
-  }
-  return 1.0;
+  if (positives.empty() || negatives.empty()) return kNaN;
+  return FprAtTprOfCurve(RocCurve(positives, negatives), tpr_level);
 }
 
 double TprAtFpr(std::span<const double> positives, std::span<const double> negatives,
@@ -122,33 +166,47 @@ double TprAtFpr(std::span<const double> positives, std::span<const double> negat
   RejectNaN(positives, "TprAtFpr");
   RejectNaN(negatives, "TprAtFpr");
   CheckLevel(fpr_level, "TprAtFpr");
-  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
-  double best = 0.0;  // (0, 0) is on the curve and fpr_level >= 0
-  for (const auto& [fpr, tpr] : RocCurve(positives, negatives)) {
-    if (fpr <= fpr_level) best = std::max(best, tpr);
-  }
-  return best;
+  if (positives.empty() || negatives.empty()) return kNaN;
+  return TprAtFprOfCurve(RocCurve(positives, negatives), fpr_level);
 }
 
+// AveragePrecision(-negatives, -positives): negating reverses the groups' order and keeps them
+// whole (x == y exactly when -x == -y), so the step sum runs over the same groups backwards.
 double AuprIn(std::span<const double> positives, std::span<const double> negatives) {
-  RejectNaN(positives, "AuprIn");
-  RejectNaN(negatives, "AuprIn");
-  std::vector<double> neg(negatives.begin(), negatives.end()),
-      pos(positives.begin(), positives.end());
-  for (double& s : neg) s = -s;
-  for (double& s : pos) s = -s;
-  return AveragePrecision(neg, pos);
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "AuprIn");
+  if (negatives.empty()) return kNaN;
+  return StepSum(groups.rbegin(), groups.rend(), &TieGroup::negatives, &TieGroup::positives,
+                 Count(negatives));
 }
 
 double DetectionError(std::span<const double> positives, std::span<const double> negatives) {
   RejectNaN(positives, "DetectionError");
   RejectNaN(negatives, "DetectionError");
-  if (positives.empty() || negatives.empty()) return std::numeric_limits<double>::quiet_NaN();
-  double best = 0.5;  // (0, 0) and (1, 1)
-  for (const auto& [fpr, tpr] : RocCurve(positives, negatives)) {
-    best = std::min(best, 0.5 * (fpr + (1.0 - tpr)));
+  if (positives.empty() || negatives.empty()) return kNaN;
+  return DetectionErrorOfCurve(RocCurve(positives, negatives));
+}
+
+DetectionMetrics DetectionMetricsOf(std::span<const double> positives,
+                                    std::span<const double> negatives, double tpr_level,
+                                    double fpr_level) {
+  CheckLevel(tpr_level, "DetectionMetricsOf");
+  CheckLevel(fpr_level, "DetectionMetricsOf");
+  const std::vector<TieGroup> groups = TieGroups(positives, negatives, "DetectionMetricsOf");
+  const double p = Count(positives), q = Count(negatives);
+  DetectionMetrics m{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
+  if (p > 0)
+    m.ap = StepSum(groups.begin(), groups.end(), &TieGroup::positives, &TieGroup::negatives, p);
+  if (q > 0)
+    m.aupr_in =
+        StepSum(groups.rbegin(), groups.rend(), &TieGroup::negatives, &TieGroup::positives, q);
+  if (p > 0 && q > 0) {
+    m.auc = AucOfGroups(groups, p, q);
+    const std::vector<std::pair<double, double>> curve = CurveOfGroups(groups, p, q);
+    m.fpr_at_tpr = FprAtTprOfCurve(curve, tpr_level);
+    m.tpr_at_fpr = TprAtFprOfCurve(curve, fpr_level);
+    m.detection_error = DetectionErrorOfCurve(curve);
   }
-  return best;
+  return m;
 }
 
 double QuantileLinear(std::vector<double> values, double alpha) {

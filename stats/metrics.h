@@ -120,6 +120,17 @@ double AuprIn(std::span<const double> positives, std::span<const double> negativ
 // or Q = 0. NaN scores are rejected (std::invalid_argument).
 double DetectionError(std::span<const double> positives, std::span<const double> negatives);
 
+// Every metric above of one sample from one ranking (TieGroups once, not once per metric):
+// each field equals, bit for bit, the function of its name called on the same rows (fpr_at_tpr:
+// FprAtTpr at tpr_level; tpr_at_fpr: TprAtFpr at fpr_level), NaN where that function returns
+// NaN. Levels outside [0, 1] and NaN scores are rejected (std::invalid_argument).
+struct DetectionMetrics {
+  double auc, ap, fpr_at_tpr, tpr_at_fpr, aupr_in, detection_error;
+};
+DetectionMetrics DetectionMetricsOf(std::span<const double> positives,
+                                    std::span<const double> negatives, double tpr_level,
+                                    double fpr_level);
+
 // Empirical alpha-quantile with linear interpolation between order statistics (numpy's default
 // "linear" method, type 7 of Hyndman and Fan): with x_(0) <= ... <= x_(n-1) and h = alpha (n - 1),
 //   Q = x_(floor h) + (h - floor h) (x_(floor h + 1) - x_(floor h)).

@@ -192,20 +192,18 @@ SubsetScores ScoreSubset(const LabeledRows& rows, const Subset& sub,
 // The operating-point metrics' percentile intervals from the subset's replicates (BCa is not
 // written for them: their jackknife values jump between ROC points).
 void WriteOperatingPointIntervals(const std::string& channel, const std::string& subset,
-                                  const SubsetScores& s, std::size_t k, IntervalRows& out) {
-  const auto& [p, n] = s.split.at(channel);
+                                  const SubsetScores& s, std::size_t k,
+                                  const stats::DetectionMetrics& d, IntervalRows& out) {
   const struct {
     std::string_view metric;
     double estimate;
     double stats::RankedScores::Metrics::*field;
   } rows[] = {
-      {db::metric::kFprAt95Tpr, stats::FprAtTpr(p, n, 0.95),
-       &stats::RankedScores::Metrics::fpr_at_95tpr},
-      {db::metric::kTprAt5Fpr, stats::TprAtFpr(p, n, 0.05),
-       &stats::RankedScores::Metrics::tpr_at_5fpr},
-      {db::metric::kAuprIn, stats::AuprIn(p, n), &stats::RankedScores::Metrics::aupr_in},
-      {db::metric::kAuprOut, stats::AveragePrecision(p, n), &stats::RankedScores::Metrics::ap},
-      {db::metric::kDetectionError, stats::DetectionError(p, n),
+      {db::metric::kFprAt95Tpr, d.fpr_at_tpr, &stats::RankedScores::Metrics::fpr_at_95tpr},
+      {db::metric::kTprAt5Fpr, d.tpr_at_fpr, &stats::RankedScores::Metrics::tpr_at_5fpr},
+      {db::metric::kAuprIn, d.aupr_in, &stats::RankedScores::Metrics::aupr_in},
+      {db::metric::kAuprOut, d.ap, &stats::RankedScores::Metrics::ap},
+      {db::metric::kDetectionError, d.detection_error,
        &stats::RankedScores::Metrics::detection_error},
   };
   std::vector<double> reps(s.all[k].size());
@@ -223,7 +221,9 @@ void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
     const std::string& ch = rows.channels[k];
     if (!Selected(out.options(), ch)) continue;
     const auto& [p, n] = s.split.at(ch);
-    const double a = stats::RocAuc(p, n), b = stats::AveragePrecision(p, n);
+    // The point estimates from one ranking: each equals its stats:: function of the same name.
+    const stats::DetectionMetrics d = stats::DetectionMetricsOf(p, n, 0.95, 0.05);
+    const double a = d.auc, b = d.ap;
     out.Put(ch, subset, db::metric::kAuc, db::method::kClusterBootstrap, a,
             stats::PercentileInterval(s.auc[k], level));
     out.Put(ch, subset, db::metric::kAp, db::method::kClusterBootstrap, b,
@@ -236,7 +236,7 @@ void WriteChannelIntervals(const LabeledRows& rows, const std::string& subset,
             stats::BcaInterval(s.ap[k], b, jack_ap, level));
     out.Put(ch, subset, db::metric::kAuc, db::method::kDeLong, a,
             stats::DeLong(p, n, level).interval);
-    WriteOperatingPointIntervals(ch, subset, s, k, out);
+    WriteOperatingPointIntervals(ch, subset, s, k, d, out);
   }
 }
 

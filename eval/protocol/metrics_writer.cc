@@ -35,10 +35,10 @@ void WriteDetectionMetrics(db::ResultsStore& store, std::int64_t run_id, const s
                            const std::vector<double>& negatives) {
   const double np = static_cast<double>(positives.size());
   const double nn = static_cast<double>(negatives.size());
-  const double ap = stats::AveragePrecision(positives, negatives);
-  store.InsertMetric(run_id, channel, subset, db::metric::kAuc,
-                     stats::RocAuc(positives, negatives));
-  store.InsertMetric(run_id, channel, subset, db::metric::kAp, ap);
+  // One ranking for every metric; each equals its stats:: function of the same name.
+  const stats::DetectionMetrics m = stats::DetectionMetricsOf(positives, negatives, 0.95, 0.05);
+  store.InsertMetric(run_id, channel, subset, db::metric::kAuc, m.auc);
+  store.InsertMetric(run_id, channel, subset, db::metric::kAp, m.ap);
   store.InsertMetric(run_id, channel, subset, db::metric::kPositives, np);
   store.InsertMetric(run_id, channel, subset, db::metric::kNegatives, nn);
   store.InsertMetric(run_id, channel, subset, db::metric::kPrevalence, np / (np + nn));
@@ -46,14 +46,11 @@ void WriteDetectionMetrics(db::ResultsStore& store, std::int64_t run_id, const s
     store.InsertMetric(run_id, channel, subset, db::metric::kRate, Sum(positives) / np);
   }
   // The operating-point metrics (stats/metrics.h: ROC points at tie groups, no interpolation).
-  Put(store, run_id, channel, subset, db::metric::kFprAt95Tpr,
-      stats::FprAtTpr(positives, negatives, 0.95));
-  Put(store, run_id, channel, subset, db::metric::kTprAt5Fpr,
-      stats::TprAtFpr(positives, negatives, 0.05));
-  Put(store, run_id, channel, subset, db::metric::kAuprIn, stats::AuprIn(positives, negatives));
-  Put(store, run_id, channel, subset, db::metric::kAuprOut, ap);
-  Put(store, run_id, channel, subset, db::metric::kDetectionError,
-      stats::DetectionError(positives, negatives));
+  Put(store, run_id, channel, subset, db::metric::kFprAt95Tpr, m.fpr_at_tpr);
+  Put(store, run_id, channel, subset, db::metric::kTprAt5Fpr, m.tpr_at_fpr);
+  Put(store, run_id, channel, subset, db::metric::kAuprIn, m.aupr_in);
+  Put(store, run_id, channel, subset, db::metric::kAuprOut, m.ap);
+  Put(store, run_id, channel, subset, db::metric::kDetectionError, m.detection_error);
 }
 
 namespace {

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -174,6 +176,39 @@ TEST(OperatingPoints, AgreeWithBruteForceOnTieHeavyData) {
       EXPECT_NEAR(curve[i].second, brute[i].tpr, 1e-12) << at;
     }
   }
+}
+
+// The metrics of one ranking equal each function's own, bit for bit (NaN where it is NaN), and
+// AuprIn is AveragePrecision of the negated rows with the classes swapped, bit for bit.
+TEST(OperatingPoints, OneRankingEqualsEachMetricBitForBit) {
+  const auto same = [](double x, double y) {
+    return (std::isnan(x) && std::isnan(y)) ||
+           std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y);
+  };
+  std::mt19937_64 gen(12);
+  for (int trial = 0; trial < 600; ++trial) {
+    Case c = RandomCase(gen);
+    if (trial % 50 == 0) c.neg.clear();
+    if (trial % 50 == 25) c.pos.clear();
+    const double tl = kTprLevels[trial % std::size(kTprLevels)];
+    const double fl = kFprLevels[trial % std::size(kFprLevels)];
+    const std::string at = "trial " + std::to_string(trial);
+    const DetectionMetrics d = DetectionMetricsOf(c.pos, c.neg, tl, fl);
+    EXPECT_TRUE(same(d.auc, RocAuc(c.pos, c.neg))) << at;
+    EXPECT_TRUE(same(d.ap, AveragePrecision(c.pos, c.neg))) << at;
+    EXPECT_TRUE(same(d.fpr_at_tpr, FprAtTpr(c.pos, c.neg, tl))) << at;
+    EXPECT_TRUE(same(d.tpr_at_fpr, TprAtFpr(c.pos, c.neg, fl))) << at;
+    EXPECT_TRUE(same(d.aupr_in, AuprIn(c.pos, c.neg))) << at;
+    EXPECT_TRUE(same(d.detection_error, DetectionError(c.pos, c.neg))) << at;
+    Scores minus_pos = c.pos, minus_neg = c.neg;
+    for (double& x : minus_pos) x = -x;
+    for (double& x : minus_neg) x = -x;
+    EXPECT_TRUE(same(AuprIn(c.pos, c.neg), AveragePrecision(minus_neg, minus_pos))) << at;
+  }
+  const Scores one = {1.0}, zero = {0.0}, nan = {std::nan("")};
+  EXPECT_THROW(DetectionMetricsOf(one, zero, 1.5, 0.05), std::invalid_argument);
+  EXPECT_THROW(DetectionMetricsOf(one, zero, 0.95, -0.1), std::invalid_argument);
+  EXPECT_THROW(DetectionMetricsOf(one, nan, 0.95, 0.05), std::invalid_argument);
 }
 
 // ---- 2. Weighted = duplicated rows ----------------------------------------------------------

@@ -9,7 +9,8 @@ struct ClosedLoopWriter::Prepared {
   explicit Prepared(Database& db)
       : episode(db.Prepare(
             "INSERT INTO closed_loop_episodes(run_id, episode, purpose, shift, level, onset_step, "
-            "seed, policy, success, steps, final_coverage) VALUES (?,?,?,?,?,?,?,?,?,?,?)")),
+            "seed, policy, success, steps, final_coverage, max_coverage, scale_x, scale_y) "
+            "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)")),
         proposal(db.Prepare(
             "INSERT INTO closed_loop_proposals(window_id, run_id, episode, step, executed, "
             "deviation, realised) VALUES (?,?,?,?,?,?,?)")) {}
@@ -26,6 +27,7 @@ void ClosedLoopWriter::InsertEpisode(const ClosedLoopEpisodeRow& e) {
   st.Bind(1, run_id_).Bind(2, e.episode).Bind(3, e.purpose).Bind(4, e.shift).Bind(5, e.level);
   st.Bind(6, e.onset_step).Bind(7, e.seed).Bind(8, e.policy);
   st.Bind(9, static_cast<std::int64_t>(e.success)).Bind(10, e.steps).Bind(11, e.final_coverage);
+  st.Bind(12, e.max_coverage).Bind(13, e.scale_x).Bind(14, e.scale_y);
   st.Run();
 }
 
@@ -46,7 +48,8 @@ bool HasClosedLoop(ResultsReader& reader, std::int64_t run_id) {
 std::vector<ClosedLoopEpisodeRow> ClosedLoopEpisodes(ResultsReader& reader, std::int64_t run_id) {
   Statement st = internal::Connection(reader).Prepare(
       "SELECT episode, purpose, shift, level, onset_step, seed, policy, success, steps, "
-      "final_coverage FROM closed_loop_episodes WHERE run_id = ? ORDER BY episode");
+      "final_coverage, max_coverage, scale_x, scale_y FROM closed_loop_episodes WHERE run_id = ? "
+      "ORDER BY episode");
   st.Bind(1, run_id);
   std::vector<ClosedLoopEpisodeRow> out;
   while (st.Step()) {
@@ -61,6 +64,9 @@ std::vector<ClosedLoopEpisodeRow> ClosedLoopEpisodes(ResultsReader& reader, std:
     e.success = st.ColumnInt(7) != 0;
     e.steps = st.ColumnInt(8);
     e.final_coverage = st.ColumnDouble(9);
+    if (!st.ColumnIsNull(10)) e.max_coverage = st.ColumnDouble(10);
+    if (!st.ColumnIsNull(11)) e.scale_x = st.ColumnDouble(11);
+    if (!st.ColumnIsNull(12)) e.scale_y = st.ColumnDouble(12);
     out.push_back(std::move(e));
   }
   return out;

@@ -26,6 +26,8 @@ struct ClosedLoopEpisodeRow {
   bool success = false;
   std::int64_t steps = 0;
   double final_coverage = 0.0;
+  std::optional<double> max_coverage;      // the episode's highest coverage (schema 7)
+  std::optional<double> scale_x, scale_y;  // the T's scales, where the shift sets them (schema 7)
 };
 
 struct ClosedLoopProposalRow {

@@ -26,7 +26,8 @@ std::vector<Section> ClosedLoopSections() {
   return {
       {"closed_loop_episodes",
        "SELECT episode, purpose, shift, level, onset_step, seed, policy, success, steps, "
-       "final_coverage FROM closed_loop_episodes WHERE run_id = ?1 ORDER BY episode",
+       "final_coverage, max_coverage, scale_x, scale_y FROM closed_loop_episodes WHERE run_id = "
+       "?1 ORDER BY episode",
        {},
        {},
        false,

@@ -381,6 +381,20 @@ void UpgradeFrom5(Database& db) {
   db.Exec(Filled(kVersion6Views));
 }
 
+// Version 6 -> 7: each closed-loop episode's highest coverage (Diffusion Policy's score and
+// Sentinel's success rule read it) and the T's x and y scales it ran with (drawn per episode by
+// the block_scale_uniform and block_scale_xy shifts; the level for block_scale; NULL otherwise).
+// NULL for the episodes of an older pcid.
+void UpgradeFrom6(Database& db) {
+  for (const char* column : {"max_coverage REAL", "scale_x REAL", "scale_y REAL"}) {
+    const std::string name(column, std::strchr(column, ' '));
+    Statement has =
+        db.Prepare("SELECT 1 FROM pragma_table_info('closed_loop_episodes') WHERE name = ?");
+    has.Bind(1, name);
+    if (!has.Step()) db.Exec(std::string("ALTER TABLE closed_loop_episodes ADD COLUMN ") + column);
+  }
+}
+
 // Rebuilds `table` under the current CHECK lists (made by `create`), keeping every row; foreign
 // keys must be off.
 void Rebuild(Database& db, const std::string& table,
@@ -483,6 +497,7 @@ void CreateOrUpgradeSchema(Database& db) {
       AddVersion4Columns(db);
       db.Exec(Version5Additions());
       UpgradeFrom5(db);
+      UpgradeFrom6(db);
       SetVersion(db);
       tx.Commit();
       return;
@@ -499,6 +514,7 @@ void CreateOrUpgradeSchema(Database& db) {
     if (found <= 3) AddVersion4Columns(db);       // version 3 -> 4: new columns only
     if (found <= 4) UpgradeFrom4(db);
     if (found <= 5) UpgradeFrom5(db);
+    if (found <= 6) UpgradeFrom6(db);
     if (db.Prepare("PRAGMA foreign_key_check").Step()) {
       throw DbError("database '" + db.path() + "': foreign keys broken by the schema upgrade");
     }

@@ -19,7 +19,7 @@ namespace pcid::db {
 // tables, the closed_loop_scores view); version 6 the score layout (the scores table became
 // score_channels and score_values, keyed by run, channel number and window, and the view scores).
 // An older file is upgraded in place when opened.
-inline constexpr int kSchemaVersion = 6;
+inline constexpr int kSchemaVersion = 7;
 
 // Creates the schema in an empty database, or upgrades an older one in place (in one
 // transaction). Throws DbError for a file written by a newer pcid.

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "db/closed_loop_rows.h"
 #include "db/database.h"
 #include "db/dump.h"
 #include "db/queries.h"
@@ -208,7 +209,7 @@ TEST(Schema, Version4FilesGetTheClosedLoopRoleSplitAndTables) {
   store.InsertEpisode(1, 9, std::string(split::kClosedLoop), 5);
   d.Exec(
       "INSERT INTO closed_loop_episodes VALUES (1, 9, 'test', 'none', 1.0, NULL, 42, "
-      "'nearest_chunk', 1, 4, 0.97)");
+      "'nearest_chunk', 1, 4, 0.97, 0.97, NULL, NULL)");
   WindowRow w;
   w.run_id = 1;
   w.role = std::string(role::kClosedLoop);
@@ -270,9 +271,10 @@ std::string WriteVersion5(const std::string& path) {
 TEST(Schema, Version5FilesGetTheScoreLayoutKeepingEveryScoreRow) {
   const std::string path = testing::MakeTempDir("pcid-schema-v5") + "/v5.sqlite";
   const std::string before = WriteVersion5(path);
-  ResultsStore store(path);  // upgrades 5 -> 6
+  ResultsStore store(path);  // upgrades 5 -> the current version
   Database& d = internal::Connection(store);
-  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"), 6);
+  EXPECT_EQ(Count(d, "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
   EXPECT_EQ(DumpRun(d, 1) + DumpRun(d, 2), before);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_values"), 18);  // the orphan is dropped
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM pragma_foreign_key_check"), 0);
@@ -292,6 +294,65 @@ TEST(Schema, Version5FilesGetTheScoreLayoutKeepingEveryScoreRow) {
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM score_values"), 9);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM labeled_scores WHERE run_id = 2"), 9);
   EXPECT_EQ(Count(d, "SELECT COUNT(*) FROM scores"), 9);
+}
+
+// Version 6 -> 7: closed-loop episodes gain their highest coverage and the T's scales, NULL for
+// the rows already there; the new columns are written and read back.
+TEST(Schema, Version6FilesGetTheEpisodesCoverageAndScales) {
+  const std::string path = testing::MakeTempDir("pcid-schema-v6") + "/v6.sqlite";
+  std::int64_t run = 0;
+  {
+    ResultsStore store(path);
+    RunInfo info;
+    info.protocol = "fixed";
+    info.config = "seed = 1";
+    run = db::BeginRun(store, info);
+    store.InsertEpisode(run, 7, std::string(split::kClosedLoop), 10);
+    ClosedLoopEpisodeRow old{7,
+                             std::string(purpose::kTest),
+                             "none",
+                             1.0,
+                             std::nullopt,
+                             3,
+                             "p",
+                             true,
+                             9,
+                             0.97,
+                             std::nullopt,
+                             std::nullopt,
+                             std::nullopt};
+    ClosedLoopWriter(store, run).InsertEpisode(old);
+    internal::Connection(store).Exec(
+        "ALTER TABLE closed_loop_episodes DROP COLUMN max_coverage; ALTER TABLE "
+        "closed_loop_episodes DROP COLUMN scale_x; ALTER TABLE closed_loop_episodes DROP COLUMN "
+        "scale_y; UPDATE schema_info SET value = '6' WHERE key = 'schema_version'");
+  }
+  ResultsStore store(path);
+  EXPECT_EQ(Count(internal::Connection(store),
+                  "SELECT value FROM schema_info WHERE key = 'schema_version'"),
+            db::kSchemaVersion);
+  store.InsertEpisode(run, 8, std::string(split::kClosedLoop), 10);
+  const ClosedLoopEpisodeRow row{8,
+                                 std::string(purpose::kTest),
+                                 "block_scale_xy",
+                                 2.0,
+                                 std::nullopt,
+                                 4,
+                                 "p",
+                                 false,
+                                 300,
+                                 0.5,
+                                 0.875,
+                                 1.25,
+                                 1.5};
+  ClosedLoopWriter(store, run).InsertEpisode(row);
+  const std::vector<ClosedLoopEpisodeRow> back = ClosedLoopEpisodes(store, run);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_FALSE(back[0].max_coverage || back[0].scale_x || back[0].scale_y);
+  EXPECT_EQ(back[0].final_coverage, 0.97);
+  EXPECT_EQ(back[1].max_coverage, 0.875);
+  EXPECT_EQ(back[1].scale_x, 1.25);
+  EXPECT_EQ(back[1].scale_y, 1.5);
 }
 
 TEST(Schema, RefusesNewerFilesAndCheckedVocabulary) {

@@ -161,8 +161,12 @@ inline constexpr std::string_view kRealisable = "realisable";
 // successful ('false') episodes, and for faults with an onset the detection delay's median and
 // mean, the fraction detected, and the fraction detected within d steps of the onset
 // ("detected_within_<d>"). Channel '(channels)': Spearman's rho of the channels' offline pooled
-// AUCs and their closed-loop proposal AUCs.
+// AUCs and their closed-loop proposal AUCs. Beside the success rate (coverage > 0.95), Sentinel's
+// success rule (the episode's highest reward clip(coverage / 0.95, 0, 1) reaches 0.90) and
+// Diffusion Policy's score (the mean of min(1, highest coverage / 0.95)).
 inline constexpr std::string_view kSuccessRate = "success_rate";
+inline constexpr std::string_view kSuccessRateReward090 = "success_rate_reward_0.90";
+inline constexpr std::string_view kDpScore = "dp_score";
 inline constexpr std::string_view kEpisodes = "n_episodes";
 inline constexpr std::string_view kRealisedFraction = "realised_fraction";
 inline constexpr std::string_view kEpisodeThreshold = "episode_threshold";

@@ -63,21 +63,46 @@ std::vector<db::ChannelRow> ScoreChannels(const RunFacts& f) {
   return out;
 }
 
+// The range of the T's stored scales over a level's test episodes ("-" where none is stored).
+Cell ScaleRange(const std::vector<db::ClosedLoopEpisodeRow>& episodes, const Level& l) {
+  double lo_x = INFINITY, hi_x = -INFINITY, lo_y = INFINITY, hi_y = -INFINITY;
+  for (const db::ClosedLoopEpisodeRow& e : episodes) {
+    if (e.purpose != db::purpose::kTest || e.shift != l.shift || e.level != l.level) continue;
+    if (!e.scale_x || !e.scale_y) continue;
+    lo_x = std::min(lo_x, *e.scale_x);
+    hi_x = std::max(hi_x, *e.scale_x);
+    lo_y = std::min(lo_y, *e.scale_y);
+    hi_y = std::max(hi_y, *e.scale_y);
+  }
+  if (!std::isfinite(lo_x)) return Cell::Text("-");
+  return Cell::Text("x " + Num(lo_x) + "-" + Num(hi_x) + ", y " + Num(lo_y) + "-" + Num(hi_y));
+}
+
 Table OutcomeTable(db::ResultsReader& db, const RunFacts& f) {
   Table t{"closed_loop_outcome",
           "Closed loop: success and realised proposals by shift",
-          {"Shift", "Episodes", "Success rate (Wilson)", "Realised fraction of proposals"},
+          {"Shift", "Episodes", "Success rate (Wilson)", "Success at reward 0.90 (Sentinel's rule)",
+           "DP score", "T scales", "Realised fraction of proposals"},
           {},
           "Success by the environment's coverage rule (coverage > 0.95) within the episode's "
-          "steps; Wilson 95 % intervals over independent episodes. A proposal is realised when "
-          "the executed positions stay within delta of its predicted ones over the executed "
-          "prefix; the realised fraction's interval is a bootstrap over episodes."};
+          "steps; beside it Sentinel's rule (the episode's highest reward clip(coverage / 0.95) "
+          "reaches 0.90) and Diffusion Policy's score (the mean of min(1, highest coverage / "
+          "0.95)). Wilson 95 % intervals over independent episodes. T scales: the range of the "
+          "T's x and y scales over the level's episodes (drawn per episode for Sentinel's "
+          "shifts). A proposal is realised when the executed positions stay within delta of its "
+          "predicted ones over the executed prefix; the realised fraction's interval is a "
+          "bootstrap over episodes."};
+  const std::vector<db::ClosedLoopEpisodeRow> episodes = db::ClosedLoopEpisodes(db, f.run_id);
   for (const Level& l : Levels(db, f.run_id)) {
+    const std::string episode_subset = db::ClosedLoopEpisodeSubset(l.shift, l.level);
     t.rows.push_back({Cell::Text(LevelName(l)),
-                      Value(db, f.run_id, kOutcome, db::ClosedLoopEpisodeSubset(l.shift, l.level),
-                            db::metric::kEpisodes, 0),
-                      Stored(db, f.run_id, kOutcome, db::ClosedLoopEpisodeSubset(l.shift, l.level),
-                             db::metric::kSuccessRate, db::method::kWilson),
+                      Value(db, f.run_id, kOutcome, episode_subset, db::metric::kEpisodes, 0),
+                      Stored(db, f.run_id, kOutcome, episode_subset, db::metric::kSuccessRate,
+                             db::method::kWilson),
+                      Stored(db, f.run_id, kOutcome, episode_subset,
+                             db::metric::kSuccessRateReward090, db::method::kWilson),
+                      Value(db, f.run_id, kOutcome, episode_subset, db::metric::kDpScore),
+                      ScaleRange(episodes, l),
                       Stored(db, f.run_id, kOutcome, db::ClosedLoopSubset(l.shift, l.level),
                              db::metric::kRealisedFraction)});
   }

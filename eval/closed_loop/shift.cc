@@ -4,6 +4,8 @@
 #include <cctype>
 #include <utility>
 
+#include "stats/random.h"
+
 namespace pcid::eval {
 namespace {
 
@@ -14,6 +16,8 @@ constexpr std::pair<ShiftKind, const char*> kShiftNames[] = {
     {ShiftKind::kGainFault, "gain_fault"},
     {ShiftKind::kCommandDelay, "command_delay"},
     {ShiftKind::kObservationNoise, "observation_noise"},
+    {ShiftKind::kBlockScaleUniform, "block_scale_uniform"},
+    {ShiftKind::kBlockScaleXY, "block_scale_xy"},
 };
 
 }  // namespace
@@ -37,6 +41,23 @@ bool StringToShiftKind(std::string text, ShiftKind* kind) {
   return false;
 }
 
+BlockScales DrawBlockScales(const Shift& shift, std::uint64_t episode_seed) {
+  if (shift.kind == ShiftKind::kBlockScale) return {shift.level, shift.level};
+  if (!shift.draws_scales()) return {};
+  stats::Rng rng(stats::DeriveSeed(episode_seed, {stats::Tag("closed_loop_block_scales")}));
+  const auto draw = [&] { return 1.0 + (shift.level - 1.0) * rng.Uniform(); };
+  if (shift.kind == ShiftKind::kBlockScaleUniform) {
+    const double s = draw();
+    return {s, s};
+  }
+  for (;;) {  // each draw is accepted with probability > 0.3 for levels up to 4
+    BlockScales s;
+    s.x = draw();
+    s.y = draw();
+    if (std::max(s.x, s.y) / std::min(s.x, s.y) < kSentinelAspectLimit) return s;
+  }
+}
+
 bool ClosedLoopOptions::IsValid(std::string* error) const {
   auto fail = [&](const char* what) {
     if (error) *error = what;
@@ -45,6 +66,7 @@ bool ClosedLoopOptions::IsValid(std::string* error) const {
   if (max_steps < 1) return fail("closed_loop.max_steps must be >= 1");
   if (n_exec < 1) return fail("closed_loop.n_exec must be >= 1");
   if (!(tolerance > 0)) return fail("closed_loop.tolerance must be > 0");
+  if (last_proposals < 1) return fail("closed_loop.last_proposals must be >= 1");
   return true;
 }
 

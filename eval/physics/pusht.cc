@@ -18,10 +18,12 @@
 namespace pcid::physics {
 namespace {
 
-// The reference's T at scale 30 * block_scale, in body coordinates: the bar, then the stem.
+// The reference's T at scale 30 * block_scale, in body coordinates: the bar, then the stem; with
+// Sentinel's x and y scales, its thickness scaled by y and its length by x.
 using Box = std::array<cpVect, 4>;
-std::array<Box, 2> TeeBoxes(double block_scale) {
-  const double scale = 30.0 * block_scale, length = 4.0;
+std::array<Box, 2> TeeBoxes(const PushTOptions& o) {
+  const double scale = 30.0 * o.block_scale * o.block_scale_y;
+  const double length = 4.0 * o.block_scale_x / o.block_scale_y;
   const Box bar = {cpv(-length * scale / 2, scale), cpv(length * scale / 2, scale),
                    cpv(length * scale / 2, 0), cpv(-length * scale / 2, 0)};
   const Box stem = {cpv(-scale / 2, scale), cpv(-scale / 2, length * scale),
@@ -152,7 +154,7 @@ struct PushTEnv::Table {
         cpSpaceAddShape(space, cpCircleShapeNew(pusher, PushTEnv::kPusherRadius, cpv(0, 0))));
   }
   void AddBlock(const PushTOptions& options) {
-    boxes = TeeBoxes(options.block_scale);
+    boxes = TeeBoxes(options);
     const double mass = 1.0 * options.mass_scale;
     // The reference's quirk: both inertias from the bar's vertices.
     const double bar_moment = cpMomentForPoly(mass, 4, boxes[0].data(), cpv(0, 0), 0);
@@ -178,6 +180,10 @@ bool PushTOptions::IsValid(std::string* error) const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   if (!positive(block_scale) || block_scale > 4) {
     return fail("physics.block_scale must be in (0, 4]");
+  }
+  if (!positive(block_scale_x) || block_scale_x > 4 || !positive(block_scale_y) ||
+      block_scale_y > 4) {
+    return fail("the block's x and y scales must be in (0, 4]");
   }
   if (!positive(mass_scale)) return fail("physics.mass_scale must be finite and > 0");
   if (!positive(moment_scale)) return fail("physics.moment_scale must be finite and > 0");

@@ -58,6 +58,12 @@ inline constexpr int kCommandDim = 2;
 // closed-loop protocol (Sentinel's T-block scale, a heavier block, a weaker pusher gain).
 struct PushTOptions {
   double block_scale = 1.0;  // multiplies the T's size (the reference's scale 30)
+  // Sentinel's separate x and y scales of the T (its pusht_env.py): the bar's length and the
+  // stem's end scale by block_scale_x, the bar's and the stem's thickness by block_scale_y (the
+  // reference's scale 30 * block_scale * block_scale_y, length 4 * block_scale_x /
+  // block_scale_y). Both 1: the T of block_scale alone.
+  double block_scale_x = 1.0;
+  double block_scale_y = 1.0;
   // Multiply the block's mass and its moment. Against the kinematic (infinitely heavy) pusher,
   // with the block's velocity reset every substep, only their ratio shapes the motion: scaling
   // both by one factor leaves the block's path unchanged, scaling the moment alone turns it

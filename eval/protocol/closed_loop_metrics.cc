@@ -10,6 +10,7 @@
 #include "db/queries.h"
 #include "db/vocabulary.h"
 #include "eval/monitor/channel_catalogue.h"
+#include "eval/physics/pusht.h"
 #include "eval/protocol/interval_writer.h"
 #include "eval/protocol/metrics_writer.h"
 #include "eval/protocol/run.h"
@@ -34,6 +35,7 @@ struct EpisodeRow {
   int onset = -1;  // -1: no onset
   bool success = false;
   int steps = 0;
+  double max_coverage = kNaN;          // NaN for an episode of a pcid before schema 7
   std::vector<std::size_t> proposals;  // indices into ProposalRows, in step order
 };
 
@@ -56,6 +58,7 @@ std::vector<EpisodeRow> LoadEpisodes(db::ResultsReader& d, std::int64_t run) {
     e.onset = r.onset_step ? static_cast<int>(*r.onset_step) : -1;
     e.success = r.success;
     e.steps = static_cast<int>(r.steps);
+    if (r.max_coverage) e.max_coverage = *r.max_coverage;
     out.push_back(std::move(e));
   }
   return out;
@@ -405,6 +408,19 @@ void WriteOutcome(Writer& w, const std::vector<EpisodeRow>& episodes,
   w.Metric(db::pseudo_channel::kOutcome, name, db::metric::kSuccessRate, success / n);
   w.Interval(db::pseudo_channel::kOutcome, name, db::metric::kSuccessRate, db::method::kWilson,
              success / n, stats::WilsonInterval(success, n, w.options().level));
+  // Sentinel's rule and Diffusion Policy's score, from each episode's highest coverage.
+  double reward_090 = 0, score = 0;
+  for (std::size_t e : subset) {
+    const double c = episodes[e].max_coverage;
+    if (std::isnan(c)) return;  // an older pcid's episodes: not stored
+    reward_090 += std::min(1.0, c / physics::PushTEnv::kSuccessCoverage) >= 0.90 ? 1.0 : 0.0;
+    score += std::min(1.0, c / physics::PushTEnv::kSuccessCoverage);
+  }
+  w.Metric(db::pseudo_channel::kOutcome, name, db::metric::kSuccessRateReward090, reward_090 / n);
+  w.Interval(db::pseudo_channel::kOutcome, name, db::metric::kSuccessRateReward090,
+             db::method::kWilson, reward_090 / n,
+             stats::WilsonInterval(reward_090, n, w.options().level));
+  w.Metric(db::pseudo_channel::kOutcome, name, db::metric::kDpScore, score / n);
 }
 
 // ---- offline against closed loop ------------------------------------------------------------
@@ -437,7 +453,8 @@ void WriteRankCorrelation(Writer& w, const ProposalAucs& closed) {
   std::vector<std::string> channels;
   std::vector<std::size_t> at;
   for (std::size_t k = 0; k < closed.channels.size(); ++k) {
-    if (IsBinaryChannel(closed.channels[k]) || !ChannelByName(closed.channels[k])) continue;
+    const std::optional<ChannelId> id = ChannelByName(closed.channels[k]);
+    if (IsBinaryChannel(closed.channels[k]) || !id || IsClosedLoopChannel(*id)) continue;
     channels.push_back(closed.channels[k]);
     at.push_back(k);
   }

@@ -205,19 +205,21 @@ bool ClosedLoopProtocolOptions::IsValid(std::string* error) const {
     if (!StringToShiftKind(shifts[i], &kind)) {
       return Fail(error, "closed_loop.shifts: unknown shift '" + shifts[i] +
                              "' (have none, block_scale, mass, gain_fault, command_delay, "
-                             "observation_noise)");
+                             "observation_noise, block_scale_uniform, block_scale_xy)");
     }
     none = none || kind == ShiftKind::kNone;
     const double l = levels[i];
     const bool ok = kind == ShiftKind::kNone               ? l == 1.0
                     : kind == ShiftKind::kCommandDelay     ? l >= 1 && l <= 100 && l == int(l)
                     : kind == ShiftKind::kObservationNoise ? l >= 0 && l < 1e3
+                    : Shift{kind, l, -1}.draws_scales()    ? l >= 1 && l <= 4
                                                            : l > 0 && l < 1e3;
     if (!ok) {
       return Fail(error, "closed_loop.levels[" + std::to_string(i) + "] = " + std::to_string(l) +
                              " is not a level of " + shifts[i] +
                              " (none: 1; command_delay: whole steps >= 1; observation_noise: "
-                             ">= 0 px; the others: a factor > 0)");
+                             ">= 0 px; block_scale_uniform, block_scale_xy: the draws' upper "
+                             "bound in [1, 4]; the others: a factor > 0)");
     }
   }
   if (!none) return Fail(error, "closed_loop.shifts must include \"none\" (the unshifted level)");

@@ -54,6 +54,20 @@ TEST(Config, ShippedConfigFilesParse) {
   EXPECT_DOUBLE_EQ(def.channels.spread_margin, 1.20);
 }
 
+// Sentinel's preset is the block configuration with Sentinel's closed-loop protocol: every other
+// key equal, so its offline rows are the block run's.
+TEST(Config, SentinelPresetIsTheBlockConfigWithSentinelsClosedLoop) {
+  Config sentinel = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_sentinel.toml");
+  Config block = LoadConfigFile(std::string(PCID_SOURCE_DIR) + "/configs/pusht_block.toml");
+  EXPECT_EQ(sentinel.closed_loop.shifts,
+            (std::vector<std::string>{"none", "block_scale_uniform", "block_scale_xy"}));
+  EXPECT_EQ(sentinel.closed_loop.levels, (std::vector<double>{1.0, 1.3, 2.0}));
+  EXPECT_EQ(sentinel.closed_loop.episodes, 50);
+  EXPECT_EQ(sentinel.closed_loop.episode.max_steps, 300);
+  sentinel.closed_loop = block.closed_loop;
+  EXPECT_EQ(ToToml(sentinel), ToToml(block));
+}
+
 TEST(Config, RoundTripsThroughToml) {
   Config c = ParseConfig("seed = 9\n[protocol]\nname = \"rerun\"\nrho = [0.25, 3.0]\n", "t");
   const Config d = ParseConfig(ToToml(c), "round trip");

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "db/closed_loop_rows.h"
 #include "db/queries.h"
 #include "db/results_store.h"
 #include "eval/runner/run_lifecycle.h"
@@ -492,6 +493,20 @@ TEST(ClosedLoopReport, TablesAndFiguresComeFromTheClosedLoopRows) {
   EXPECT_EQ(outcome.rows[0][1].value, 3.0);
   EXPECT_EQ(outcome.rows[0][2].value,
             *db::Metric(d, run, "(outcome)", "closed_loop_episodes:none:1", "success_rate"));
+  // Sentinel's rule and DP's score, from the stored highest coverages of the level's episodes.
+  double reward_090 = 0, score = 0, n = 0;
+  for (const db::ClosedLoopEpisodeRow& e : db::ClosedLoopEpisodes(d, run)) {
+    if (e.purpose != "test" || e.shift != "none") continue;
+    ASSERT_TRUE(e.max_coverage.has_value());
+    EXPECT_GE(*e.max_coverage, e.final_coverage);
+    reward_090 += std::min(1.0, *e.max_coverage / 0.95) >= 0.90;
+    score += std::min(1.0, *e.max_coverage / 0.95);
+    ++n;
+  }
+  EXPECT_EQ(outcome.rows[0][3].value, reward_090 / n);
+  EXPECT_NEAR(outcome.rows[0][4].value, score / n, 1e-12);
+  EXPECT_GE(outcome.rows[0][3].value, outcome.rows[0][2].value);  // the weaker rule
+  EXPECT_EQ(outcome.rows[0][5].text, "-");                        // no scale drawn
   const Table& proposals = *tables["closed_loop_proposals"];
   const auto d_max =
       std::find_if(proposals.rows.begin(), proposals.rows.end(),

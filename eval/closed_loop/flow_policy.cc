@@ -46,25 +46,45 @@ Eigen::VectorXd FlowPolicyFeatures(const Eigen::Ref<const Eigen::VectorXd>& o,
   return f;
 }
 
+namespace {
+
+// Sample column `col` of episode `e`'s frame t: goal k's offset from the pusher at rows C k, C k +
+// 1 and, in joint mode, state k + 1's offset from state t at rows C k + 2 .. C k + 6 (the angle's
+// as the sum of its wrapped steps, so a wrapped or unwrapped angle column gives one offset).
+void FrameSample(const Episode& e, Eigen::Index t, int chunk, bool joint,
+                 Eigen::Ref<Eigen::VectorXd> x) {
+  const int c = joint ? kFlowJointCoordinates : 2;
+  const Eigen::Index last = e.frames() - 1;
+  double angle = 0.0;
+  for (int k = 0; k < chunk; ++k) {
+    const Eigen::Index s = std::min<Eigen::Index>(t + k, last);
+    x.segment(c * k, 2) = (e.a.row(s) - e.z.row(t).head<2>()).transpose();
+    if (!joint) continue;
+    const Eigen::Index next = std::min<Eigen::Index>(t + k + 1, last);
+    angle += std::remainder(e.z(next, 4) - e.z(std::min<Eigen::Index>(t + k, last), 4), 2 * M_PI);
+    x.segment(c * k + 2, 4) = (e.z.row(next).head<4>() - e.z.row(t).head<4>()).transpose();
+    x(c * k + 6) = angle;
+  }
+}
+
+}  // namespace
+
 FlowPolicyData FlowPolicyTrainingData(const std::vector<Episode>& demonstrations, int chunk,
-                                      bool mirrored) {
+                                      bool mirrored, bool joint) {
   if (chunk < 1) throw std::invalid_argument("policy chunk must be >= 1");
   std::int64_t frames = 0;
   const std::vector<Episode> train =
       PolicyDemonstrations(demonstrations, mirrored, "the flow policy", &frames);
   FlowPolicyData d;
   d.conditions.resize(kFlowPolicyConditions, frames);
-  d.samples.resize(2 * chunk, frames);
+  d.samples.resize((joint ? kFlowJointCoordinates : 2) * chunk, frames);
   Eigen::Index col = 0;
   for (const Episode& e : train) {
     for (Eigen::Index t = 0; t < e.frames(); ++t, ++col) {
       const Eigen::Vector2d last = t > 0 ? Eigen::Vector2d(e.a.row(t - 1).transpose())
                                          : Eigen::Vector2d(e.z.row(t).head<2>());
       d.conditions.col(col) = FlowPolicyFeatures(e.z.row(t).transpose(), last);
-      for (int k = 0; k < chunk; ++k) {
-        const Eigen::Index s = std::min<Eigen::Index>(t + k, e.frames() - 1);
-        d.samples.col(col).segment(2 * k, 2) = (e.a.row(s) - e.z.row(t).head<2>()).transpose();
-      }
+      FrameSample(e, t, chunk, joint, d.samples.col(col));
     }
   }
   return d;
@@ -86,14 +106,15 @@ Eigen::MatrixXd ChunkBasis(int chunk, int coefficients) {
 Eigen::MatrixXd EncodeChunks(const FlowPolicyModel& model, const Eigen::MatrixXd& offsets) {
   if (model.coefficients == 0) return offsets;
   const Eigen::MatrixXd q = ChunkBasis(model.chunk, model.coefficients);
-  const int b = model.coefficients;
-  Eigen::MatrixXd out(2 * b, offsets.cols());
-  // Row 2k + axis of `offsets` is goal k's axis: the stride-2 views are each axis over k.
-  for (Eigen::Index c = 0; c < offsets.cols(); ++c) {
-    for (int axis = 0; axis < 2; ++axis) {
-      const Eigen::Map<const Eigen::VectorXd, 0, Eigen::InnerStride<2>> v(
-          offsets.col(c).data() + axis, model.chunk);
-      out.col(c).segment(axis * b, b) = q.transpose() * v;
+  const int b = model.coefficients, c = model.Coordinates();
+  Eigen::MatrixXd out(c * b, offsets.cols());
+  // Row C k + i of `offsets` is coordinate i at step k: the stride-C views are each coordinate
+  // over k.
+  for (Eigen::Index col = 0; col < offsets.cols(); ++col) {
+    for (int i = 0; i < c; ++i) {
+      const Eigen::Map<const Eigen::VectorXd, 0, Eigen::InnerStride<>> v(
+          offsets.col(col).data() + i, model.chunk, Eigen::InnerStride<>(c));
+      out.col(col).segment(i * b, b) = q.transpose() * v;
     }
   }
   return out;
@@ -101,15 +122,15 @@ Eigen::MatrixXd EncodeChunks(const FlowPolicyModel& model, const Eigen::MatrixXd
 
 Eigen::MatrixXd DecodeChunk(const FlowPolicyModel& model,
                             const Eigen::Ref<const Eigen::VectorXd>& x) {
-  Eigen::MatrixXd out(model.chunk, 2);
+  const int c = model.Coordinates();
+  Eigen::MatrixXd out(model.chunk, c);
   if (model.coefficients == 0) {
-    for (int k = 0; k < model.chunk; ++k) out.row(k) = x.segment(2 * k, 2).transpose();
+    for (int k = 0; k < model.chunk; ++k) out.row(k) = x.segment(c * k, c).transpose();
     return out;
   }
   const Eigen::MatrixXd q = ChunkBasis(model.chunk, model.coefficients);
   const int b = model.coefficients;
-  out.col(0) = q * x.head(b);
-  out.col(1) = q * x.segment(b, b);
+  for (int i = 0; i < c; ++i) out.col(i) = q * x.segment(i * b, b);
   return out;
 }
 
@@ -178,6 +199,7 @@ std::string FlowPolicyJson(const FlowPolicyModel& m) {
   j["samples"] = m.samples;
   j["seed"] = m.seed;
   j["noise_scale"] = m.noise_scale;
+  j["joint"] = m.joint;
   j["architecture"] = nlohmann::json::parse(ArchitectureJson(m.net.mlp.architecture()));
   j["theta"] = m.net.theta;
   j["condition_mean"] = VectorJson(m.condition_mean);
@@ -200,6 +222,7 @@ FlowPolicyModel ParseFlowPolicyJson(const std::string& text, const std::string& 
     m.samples = j.at("samples").get<int>();
     m.seed = j.at("seed").get<std::uint64_t>();
     m.noise_scale = j.at("noise_scale").get<double>();
+    m.joint = j.value("joint", false);
     m.net.mlp = predictors::Mlp(ParseArchitectureJson(j.at("architecture").dump()));
     m.net.theta = j.at("theta").get<std::vector<double>>();
     m.condition_mean = VectorFromJson(j.at("condition_mean"));
@@ -221,9 +244,8 @@ FlowChunkPolicy::FlowChunkPolicy(FlowPolicyModel model) : model_(std::move(model
   if (!model_.IsValid(&error)) throw std::invalid_argument(error);
 }
 
-std::vector<Eigen::MatrixXd> FlowChunkPolicy::SampleChunks(
-    const Eigen::Ref<const Eigen::VectorXd>& observation, const Eigen::Vector2d& last_goal,
-    int samples) const {
+FlowDecision FlowChunkPolicy::Sample(const Eigen::Ref<const Eigen::VectorXd>& observation,
+                                     const Eigen::Vector2d& last_goal, int samples) const {
   if (samples < 1) throw std::invalid_argument("the flow policy draws at least one sample");
   const Eigen::VectorXd c =
       ((FlowPolicyFeatures(observation, last_goal) - model_.condition_mean).array() /
@@ -238,15 +260,28 @@ std::vector<Eigen::MatrixXd> FlowChunkPolicy::SampleChunks(
   // One sampler per call: a decision is rare next to its network calls, and calls may overlap.
   const predictors::FlowSampler sampler(&model_.net.mlp, model_.shape(), model_.steps);
   sampler.Sample(model_.net.theta.data(), c, x);
-  std::vector<Eigen::MatrixXd> out(static_cast<std::size_t>(samples));
+  FlowDecision out;
   for (int j = 0; j < samples; ++j) {
     const Eigen::VectorXd sample =
         model_.sample_mean.array() + model_.sample_scale.array() * x.col(j).array();
-    Eigen::MatrixXd chunk = DecodeChunk(model_, sample);
+    const Eigen::MatrixXd decoded = DecodeChunk(model_, sample);
+    Eigen::MatrixXd chunk = decoded.leftCols<2>();
     chunk.rowwise() += observation.head<2>().transpose();
-    out[static_cast<std::size_t>(j)] = std::move(chunk);
+    out.commands.push_back(std::move(chunk));
+    if (!model_.joint) continue;
+    Eigen::MatrixXd states(model_.chunk + 1, 5);
+    states.row(0) = observation.transpose();
+    states.bottomRows(model_.chunk) = decoded.rightCols<5>();
+    states.bottomRows(model_.chunk).rowwise() += observation.transpose();
+    out.states.push_back(std::move(states));
   }
   return out;
+}
+
+std::vector<Eigen::MatrixXd> FlowChunkPolicy::SampleChunks(
+    const Eigen::Ref<const Eigen::VectorXd>& observation, const Eigen::Vector2d& last_goal,
+    int samples) const {
+  return Sample(observation, last_goal, samples).commands;
 }
 
 PolicyProposal FlowChunkPolicy::ProposeChunk(
@@ -260,8 +295,11 @@ PolicyProposal FlowChunkPolicy::ProposeAfter(
   if (history.rows() < 1) throw std::invalid_argument("the policy needs an observation");
   const Eigen::VectorXd o = history.bottomRows(1).transpose();
   const Eigen::Vector2d g = last_command ? *last_command : Eigen::Vector2d(o.head<2>());
-  std::vector<Eigen::MatrixXd> chunks = SampleChunks(o, g, model_.samples);
-  return {std::move(chunks.front()), std::nullopt};
+  FlowDecision d = Sample(o, g, model_.samples);
+  PolicyProposal p{d.commands.front(), std::nullopt, {}};
+  if (model_.joint) p.states = std::move(d.states.front());
+  if (d.commands.size() > 1) p.samples = std::move(d.commands);
+  return p;
 }
 
 }  // namespace pcid::eval

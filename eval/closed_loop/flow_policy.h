@@ -24,7 +24,9 @@
 // What it supports: a policy that generalises between demonstrations (the nearest-chunk policy
 // only copies them) with a spread of samples per decision. What it does not establish: that a
 // chunk is feasible -- the model knows nothing of contact or of the physics beyond what the
-// demonstrations show, and its states are pcid's world-model rollout (eq. 22), not its own.
+// demonstrations show. Its states are pcid's world-model rollout (eq. 22) in action mode, and its
+// own prediction in joint mode (each sample then also carries the K states after the observation,
+// Diffuser-style), which the closed loop then checks against the physics.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,6 +40,9 @@
 namespace pcid::eval {
 
 inline constexpr int kFlowPolicyConditions = 10;
+// The coordinates of one chunk step in joint mode: the goal (2), then the next state's pusher
+// (2), block position (2) and angle (1), each as an offset from the observation.
+inline constexpr int kFlowJointCoordinates = 7;
 
 // phi(o, g) before standardization, for an observation of 5 numbers and the last goal g.
 Eigen::VectorXd FlowPolicyFeatures(const Eigen::Ref<const Eigen::VectorXd>& observation,
@@ -45,11 +50,14 @@ Eigen::VectorXd FlowPolicyFeatures(const Eigen::Ref<const Eigen::VectorXd>& obse
 
 // The raw training pairs of every frame of `train` (and each episode's mirror image across the
 // goal axis, with `mirrored`), unstandardized: conditions (10 x n, the last goal of frame t being
-// a_{t-1}, p_0 at t = 0) and samples (2K x n, goal k's offset at rows 2k, 2k + 1).
+// a_{t-1}, p_0 at t = 0) and samples (C K x n, C = 2 or in joint mode 7: goal k's offset from the
+// pusher at rows C k, C k + 1, and in joint mode state t + k + 1's offset from state t at rows
+// C k + 2 .. C k + 6, the episode's last state past its end).
 struct FlowPolicyData {
   Eigen::MatrixXd conditions, samples;
 };
-FlowPolicyData FlowPolicyTrainingData(const std::vector<Episode>& train, int chunk, bool mirrored);
+FlowPolicyData FlowPolicyTrainingData(const std::vector<Episode>& train, int chunk, bool mirrored,
+                                      bool joint = false);
 
 // The chunk's basis: the first B functions of the orthonormal DCT-II over K steps, as columns
 // (K x B), Q_{k,j} = sqrt((j ? 2 : 1) / K) cos(pi (k + 1/2) j / K). A demonstrator's chunk of 32
@@ -69,10 +77,14 @@ struct FlowPolicyModel {
   // The noise's standard deviation at t = 0 (1: the fitted flow; below 1 a lower-temperature
   // draw, nearer the flow's mode).
   double noise_scale = 1.0;
+  // Joint mode (Diffuser's): each sample is the chunk's goals and the K states after them, so the
+  // proposal's states are the policy's own prediction; otherwise the goals alone.
+  bool joint = false;
   NetModel net;  // 10 + SampleDims() + 5 inputs, SampleDims() outputs
-  Eigen::VectorXd condition_mean, condition_scale;  // 10
-  Eigen::VectorXd sample_mean, sample_scale;        // SampleDims()
-  int SampleDims() const { return coefficients > 0 ? 2 * coefficients : 2 * chunk; }
+  Eigen::VectorXd condition_mean, condition_scale;                       // 10
+  Eigen::VectorXd sample_mean, sample_scale;                             // SampleDims()
+  int Coordinates() const { return joint ? kFlowJointCoordinates : 2; }  // C
+  int SampleDims() const { return (coefficients > 0 ? coefficients : chunk) * Coordinates(); }
   predictors::FlowShape shape() const { return {kFlowPolicyConditions, SampleDims()}; }
   // Sizes that agree with the network, steps, samples >= 1, positive finite scales.
   bool IsValid(std::string* error) const;
@@ -84,8 +96,9 @@ struct FlowPolicyModel {
 std::string FlowPolicyJson(const FlowPolicyModel& model);
 FlowPolicyModel ParseFlowPolicyJson(const std::string& text, const std::string& where);
 
-// The training samples (2K offsets per column, as FlowPolicyTrainingData's) in the model's sample
-// space (SampleDims() x n), and one sample back to its K x 2 goal offsets.
+// The training samples (C K offsets per column, as FlowPolicyTrainingData's) in the model's sample
+// space (SampleDims() x n: B DCT coefficients of each coordinate in turn), and one sample back to
+// its K x C offsets (goal offsets in columns 0, 1; in joint mode the states' in columns 2 .. 6).
 Eigen::MatrixXd EncodeChunks(const FlowPolicyModel& model, const Eigen::MatrixXd& offsets);
 Eigen::MatrixXd DecodeChunk(const FlowPolicyModel& model,
                             const Eigen::Ref<const Eigen::VectorXd>& x);
@@ -93,6 +106,12 @@ Eigen::MatrixXd DecodeChunk(const FlowPolicyModel& model,
 // Sets the standardizations of `model` to the data's means and standard deviations (each floored
 // at 1e-3 of the largest of its kind) and returns the data standardized by them.
 FlowPolicyData StandardizeFlowPolicyData(const FlowPolicyData& raw, FlowPolicyModel& model);
+
+// One decision's samples in data units: command chunks (K x 2 each) and, in joint mode, the
+// states each predicts ((K + 1) x 5, row 0 the observation); sample 0 is executed.
+struct FlowDecision {
+  std::vector<Eigen::MatrixXd> commands, states;
+};
 
 class FlowChunkPolicy : public ProposingPolicy {
  public:
@@ -103,12 +122,19 @@ class FlowChunkPolicy : public ProposingPolicy {
   // `last_goal`: one chunk x 2 matrix of goals (data units) per sample, sample 0 the one executed.
   std::vector<Eigen::MatrixXd> SampleChunks(const Eigen::Ref<const Eigen::VectorXd>& observation,
                                             const Eigen::Vector2d& last_goal, int samples) const;
+  // The same with the states of each sample in joint mode.
+  FlowDecision Sample(const Eigen::Ref<const Eigen::VectorXd>& observation,
+                      const Eigen::Vector2d& last_goal, int samples) const;
 
   // ProposeAfter with no last goal (the pusher's own position stands in).
   PolicyProposal ProposeChunk(const Eigen::Ref<const Eigen::MatrixXd>& history) const override;
   PolicyProposal ProposeAfter(const Eigen::Ref<const Eigen::MatrixXd>& history,
                               const std::optional<Eigen::Vector2d>& last_command) const override;
-  std::string Name() const override { return "flow_matching"; }
+  // "flow_matching", or "flow_matching_joint" in joint mode (closed_loop_episodes.policy and
+  // windows.source: which model produced the proposal's states).
+  std::string Name() const override {
+    return model_.joint ? "flow_matching_joint" : "flow_matching";
+  }
   const FlowPolicyModel& model() const { return model_; }
 
  private:

@@ -390,6 +390,9 @@ const OptionEnum<ClosedLoopPolicyKind> kClosedLoopPolicy{
 const OptionEnum<predictors::FlowFitMethod> kFlowFitMethod{
     predictors::StringToFlowFitMethod, predictors::FlowFitMethodToString, "adam, ceres"};
 
+const OptionEnum<FlowPolicyMode> kFlowPolicyMode{StringToFlowPolicyMode, FlowPolicyModeToString,
+                                                 "action, joint"};
+
 void AddClosedLoopKeys(std::vector<Key>& keys) {
   PCID_KEY("closed_loop", "episodes", closed_loop.episodes);
   PCID_KEY("closed_loop", "calibration_episodes", closed_loop.calibration_episodes);
@@ -399,6 +402,7 @@ void AddClosedLoopKeys(std::vector<Key>& keys) {
   PCID_KEY("closed_loop", "max_steps", closed_loop.episode.max_steps);
   PCID_KEY("closed_loop", "n_exec", closed_loop.episode.n_exec);
   PCID_KEY("closed_loop", "tolerance", closed_loop.episode.tolerance);
+  PCID_KEY("closed_loop", "last_proposals", closed_loop.episode.last_proposals);
   PCID_KEY("closed_loop", "threshold_level", closed_loop.threshold_level);
   PCID_KEY("closed_loop", "mirror", closed_loop.mirror);
   keys.push_back(EnumField(
@@ -407,6 +411,9 @@ void AddClosedLoopKeys(std::vector<Key>& keys) {
 }
 
 void AddFlowPolicyKeys(std::vector<Key>& keys) {
+  keys.push_back(EnumField(
+      "flow_policy", "mode", kFlowPolicyMode,
+      [](auto& c) -> auto& { return c.closed_loop.flow.mode; }));
   PCID_KEY("flow_policy", "hidden", closed_loop.flow.hidden);
   PCID_KEY("flow_policy", "activation", closed_loop.flow.activation);
   PCID_KEY("flow_policy", "frames", closed_loop.flow.frames);

@@ -47,6 +47,20 @@ bool FlowPolicyOptions::IsValid(std::string* error) const {
   return fit.IsValid(error);
 }
 
+const char* FlowPolicyModeToString(FlowPolicyMode mode) {
+  return mode == FlowPolicyMode::kJoint ? "joint" : "action";
+}
+
+bool StringToFlowPolicyMode(std::string text, FlowPolicyMode* mode) {
+  for (FlowPolicyMode m : {FlowPolicyMode::kAction, FlowPolicyMode::kJoint}) {
+    if (text == FlowPolicyModeToString(m)) {
+      *mode = m;
+      return true;
+    }
+  }
+  return false;
+}
+
 FlowPolicyModel FitFlowPolicy(const std::vector<Episode>& train, int chunk,
                               const FlowPolicyOptions& options, std::uint64_t seed,
                               predictors::FitSummary* summary,
@@ -59,9 +73,10 @@ FlowPolicyModel FitFlowPolicy(const std::vector<Episode>& train, int chunk,
   model.samples = options.samples;
   model.coefficients = options.coefficients;
   model.noise_scale = options.noise_scale;
+  model.joint = options.mode == FlowPolicyMode::kJoint;
   model.seed = stats::DeriveSeed(seed, {stats::Tag("flow_policy_noise")});
   FlowPolicyData raw =
-      DrawFrames(FlowPolicyTrainingData(train, chunk, options.mirror), options.frames,
+      DrawFrames(FlowPolicyTrainingData(train, chunk, options.mirror, model.joint), options.frames,
                  stats::DeriveSeed(seed, {stats::Tag("flow_policy_frames")}));
   raw.samples = EncodeChunks(model, raw.samples);
   const FlowPolicyData data = StandardizeFlowPolicyData(raw, model);

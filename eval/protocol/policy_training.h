@@ -19,14 +19,21 @@ namespace pcid::eval {
 // The name its fit is stored under (fits.predictor, fitted_models.predictor).
 inline constexpr std::string_view kFlowPolicyPredictor = "flow_policy";
 
+// What a sample of the flow policy is: the chunk's goals ("action": the proposal's states are the
+// world model's rollout), or the goals and the K states after them ("joint": the policy's own).
+enum class FlowPolicyMode { kAction, kJoint };
+const char* FlowPolicyModeToString(FlowPolicyMode mode);  // "action" | "joint"
+bool StringToFlowPolicyMode(std::string text, FlowPolicyMode* mode);
+
 struct FlowPolicyOptions {
+  FlowPolicyMode mode = FlowPolicyMode::kAction;
   std::vector<int> hidden = {256, 256};
   std::string activation = "silu";  // "tanh" | "silu"
   std::int64_t frames = 16384;      // train frames drawn for the fit (0: every frame)
   bool mirror = true;               // also each train episode's mirror image across the goal axis
   int coefficients = 8;             // B DCT coefficients per axis (0: the K goals themselves)
   int steps = 10;                   // S, Euler steps per sample
-  int samples = 1;                  // N, samples per decision
+  int samples = 4;                  // N, samples per decision (a_var needs 2 or more)
   double noise_scale = 1.0;         // the sampling noise's standard deviation
   // Ceres' L-BFGS on the fixed-draw least-squares problem, in single precision, capped at 460
   // iterations (about 4.5 min here). Adam on the same pairs (minimizer "adam") reached a 5 %

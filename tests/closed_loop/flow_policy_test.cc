@@ -9,6 +9,7 @@
 #include <cmath>
 #include <thread>
 
+#include "eval/closed_loop/decision_channels.h"
 #include "stats/random.h"
 
 namespace pcid::eval {
@@ -27,9 +28,10 @@ Episode Straight(std::int64_t id, int frames) {
 }
 
 // A model with random weights: decisions are arbitrary but must be exactly reproducible.
-FlowPolicyModel RandomModel(int chunk) {
+FlowPolicyModel RandomModel(int chunk, bool joint = false) {
   FlowPolicyModel m;
   m.chunk = chunk;
+  m.joint = joint;
   m.samples = 4;
   m.seed = 17;
   const predictors::FlowShape shape = m.shape();
@@ -40,8 +42,8 @@ FlowPolicyModel RandomModel(int chunk) {
   for (double& v : m.net.theta) v = 0.2 * rng.Normal();
   m.condition_mean = Eigen::VectorXd::Zero(kFlowPolicyConditions);
   m.condition_scale = Eigen::VectorXd::Constant(kFlowPolicyConditions, 100.0);
-  m.sample_mean = Eigen::VectorXd::Zero(2 * chunk);
-  m.sample_scale = Eigen::VectorXd::Constant(2 * chunk, 10.0);
+  m.sample_mean = Eigen::VectorXd::Zero(m.SampleDims());
+  m.sample_scale = Eigen::VectorXd::Constant(m.SampleDims(), 10.0);
   return m;
 }
 
@@ -175,6 +177,75 @@ TEST(FlowChunkPolicy, RefusesAModelThatDoesNotMatchItsChunk) {
   m = RandomModel(6);
   m.net.theta.pop_back();
   EXPECT_THROW(FlowChunkPolicy{m}, std::invalid_argument);
+}
+
+// Joint mode: a training sample carries the states after the frame (offsets from it, the angle's
+// summed over wrapped steps), and a proposal carries the policy's own states, row 0 the
+// observation; the model file keeps the mode.
+TEST(FlowChunkPolicy, JointModeSamplesTheStatesAfterTheGoals) {
+  Episode e = Straight(0, 10);
+  e.z(9, 4) = 0.09 + 2 * M_PI;  // a wrapped angle column: the offset stays 0.01 per step
+  const FlowPolicyData d = FlowPolicyTrainingData({e}, 4, false, /*joint=*/true);
+  ASSERT_EQ(d.samples.rows(), 4 * kFlowJointCoordinates);
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::VectorXd x = d.samples.col(2).segment(kFlowJointCoordinates * k, 7);
+    EXPECT_EQ(x(0), 10.0 + 3.0 * k);  // goal k - pusher at t = 2
+    EXPECT_EQ(x(1), 0.0);
+    EXPECT_EQ(x(2), 3.0 * (k + 1));            // the pusher of state 2 + k + 1
+    EXPECT_EQ(x(5), k + 1.0);                  // the block's y
+    EXPECT_NEAR(x(6), 0.01 * (k + 1), 1e-12);  // the angle
+  }
+  const Eigen::VectorXd end = d.samples.col(8).segment(kFlowJointCoordinates * 3, 7);
+  EXPECT_NEAR(end(6), 0.01, 1e-12);  // past the episode's end, its last state
+  EXPECT_EQ(end(2), 3.0);
+
+  FlowPolicyModel m = RandomModel(6, /*joint=*/true);
+  EXPECT_EQ(m.SampleDims(), 6 * kFlowJointCoordinates);
+  const FlowChunkPolicy policy(m);
+  EXPECT_EQ(policy.Name(), "flow_matching_joint");
+  Eigen::MatrixXd history(1, 5);
+  history << 120, 110, 250, 251, 0.31;
+  const PolicyProposal p = policy.ProposeAfter(history, Eigen::Vector2d(125.0, 112.0));
+  ASSERT_TRUE(p.states.has_value());
+  ASSERT_EQ(p.states->rows(), 7);
+  EXPECT_EQ(p.states->row(0), history.row(0));
+  const FlowDecision decision =
+      policy.Sample(history.row(0).transpose(), Eigen::Vector2d(125.0, 112.0), m.samples);
+  EXPECT_EQ(*p.states, decision.states[0]);
+  EXPECT_EQ(p.commands, decision.commands[0]);
+  // Decoding undoes encoding for every coordinate with a complete basis.
+  m.coefficients = 6;
+  const Eigen::MatrixXd raw = Eigen::MatrixXd::Random(6 * kFlowJointCoordinates, 2);
+  const Eigen::MatrixXd back = DecodeChunk(m, EncodeChunks(m, raw).col(1));
+  for (int k = 0; k < 6; ++k) {
+    for (int c = 0; c < kFlowJointCoordinates; ++c) {
+      EXPECT_NEAR(back(k, c), raw(kFlowJointCoordinates * k + c, 1), 1e-12);
+    }
+  }
+  const FlowPolicyModel file = ParseFlowPolicyJson(FlowPolicyJson(RandomModel(6, true)), "t");
+  EXPECT_TRUE(file.joint);
+  EXPECT_FALSE(ParseFlowPolicyJson(FlowPolicyJson(RandomModel(6)), "t").joint);
+}
+
+// N samples per decision reach the closed loop with sample 0 executed; a_var is their variance.
+TEST(FlowChunkPolicy, SamplesReachTheProposalAndGiveTheirVariance) {
+  const FlowChunkPolicy policy(RandomModel(6));  // 4 samples
+  Eigen::MatrixXd history(1, 5);
+  history << 120, 110, 250, 251, 0.31;
+  const PolicyProposal p = policy.ProposeAfter(history, Eigen::Vector2d(125.0, 112.0));
+  ASSERT_EQ(p.samples.size(), 4u);
+  EXPECT_EQ(p.samples[0], p.commands);
+  Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(6, 2);
+  for (const Eigen::MatrixXd& s : p.samples) mean += s / 4.0;
+  double sum = 0;
+  for (const Eigen::MatrixXd& s : p.samples) {
+    for (int k = 0; k < 6; ++k) sum += (s.row(k) - mean.row(k)).squaredNorm();
+  }
+  EXPECT_NEAR(ActionSampleVariance(p.samples), sum / 3.0 / 6.0, 1e-9 * sum);
+  EXPECT_GT(ActionSampleVariance(p.samples), 0.0);
+  EXPECT_TRUE(std::isnan(ActionSampleVariance({p.commands})));
+  EXPECT_THROW(ActionSampleVariance({p.commands, Eigen::MatrixXd::Zero(5, 2)}),
+               std::invalid_argument);
 }
 
 }  // namespace

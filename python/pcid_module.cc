@@ -77,6 +77,7 @@ py::tuple Catalogue() {
     d["definition"] = std::string(c.definition);
     d["equation"] = std::string(c.equation);
     d["table1_row"] = std::string(c.table1_row);
+    d["closed_loop_only"] = pe::IsClosedLoopChannel(c.id);
     d["supports"] = std::string(c.supports);
     d["does_not_establish"] = std::string(c.does_not_establish);
     d["diagnostic_vector"] = c.diagnostic_vector;
@@ -104,8 +105,9 @@ frame s is states[s : s + K + 1], commands[s : s + K].)doc");
   m.def("catalogue", &Catalogue,
         "catalogue() -> tuple\n\nThe channel catalogue: a tuple of dicts (name, position, kind, "
         "label, definition, "
-        "equation, table1_row, supports, does_not_establish, diagnostic_vector, binary, "
-        "paper_auc, paper_ap), in catalogue order.");
+        "equation, table1_row, closed_loop_only, supports, does_not_establish, "
+        "diagnostic_vector, binary, paper_auc, paper_ap), in catalogue order; closed_loop_only "
+        "marks the closed loop's own channels (a_var, d_last, ...), which need an episode.");
   m.def("_view_info", &ViewInfo, py::arg("array"),
         "_view_info(array) -> (bool, numpy.ndarray)\n\nFor tests: (read_in_place, matrix_as_read) "
         "for a 2-D array as score() reads it.");

@@ -315,9 +315,9 @@ class PythonPolicy : public pe::ProposingPolicy {
       if (py::isinstance<py::tuple>(out) && py::len(out) == 2) {
         const py::tuple pair = out.cast<py::tuple>();
         p.states = PolicyMatrix(pair[0], horizon_ + 1, 5, "states");
-        p.commands = PolicyMatrix(pair[1], horizon_, 2, "commands");
+        SetCommands(pair[1], p);
       } else {
-        p.commands = PolicyMatrix(out, horizon_, 2, "commands");
+        SetCommands(out, p);
       }
       return p;
     } catch (py::error_already_set& e) {
@@ -336,6 +336,25 @@ class PythonPolicy : public pe::ProposingPolicy {
   bool ConcurrentCalls() const override { return false; }
 
  private:
+  // Commands (K, 2), or the decision's samples (N, K, 2) of which sample 0 is executed.
+  void SetCommands(py::handle value, pe::PolicyProposal& p) const {
+    static py::object* const asarray = new py::object(py::module_::import("numpy").attr("asarray"));
+    const py::array a = (*asarray)(value, "float64");
+    if (a.ndim() != 3) {
+      p.commands = PolicyMatrix(a, horizon_, 2, "commands");
+      return;
+    }
+    if (a.shape(0) < 1 || a.shape(1) != horizon_ || a.shape(2) != 2) {
+      ThrowValue("policy: returned command samples of shape " + ShapeText(a) + "; expected (N, " +
+                 std::to_string(horizon_) + ", 2) with N >= 1");
+    }
+    for (py::ssize_t n = 0; n < a.shape(0); ++n) {
+      p.samples.push_back(PolicyMatrix(a[py::int_(n)], horizon_, 2, "commands"));
+    }
+    p.commands = p.samples.front();
+    if (p.samples.size() == 1) p.samples.clear();
+  }
+
   std::shared_ptr<py::object> fn_;
   std::string name_;
   int horizon_;
@@ -506,7 +525,9 @@ channel_batch_size : int
     Proposals per call of a channel function (default 4096; the last batch is smaller).
 policy : callable, optional
     A proposing policy in place of the closed loop's nearest-chunk one (with
-    ``closed_loop.episodes > 0``): ``policy(history) -> commands`` or ``-> (states, commands)``.
+    ``closed_loop.episodes > 0``): ``policy(history) -> commands`` or ``-> (states, commands)``;
+    ``commands`` may also be the decision's N samples, float64 (N, K, 2), of which sample 0 is
+    executed and stored and all N give the sample-based channels (``a_var``) their spread.
     ``history`` is float64 of shape (n, 5), the observations (pusher x, y, block x, y, angle;
     data units) at the episode's n proposals so far, the last row the current one; ``commands``
     (K, 2) position goals, of which the first ``closed_loop.n_exec`` are executed; ``states``

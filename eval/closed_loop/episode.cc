@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "eval/closed_loop/decision_channels.h"
 #include "eval/monitor/monitor.h"
 #include "eval/monitor/rollout.h"
 #include "eval/physics/pusht.h"
@@ -11,9 +12,13 @@
 namespace pcid::eval {
 namespace {
 
-physics::PushTOptions TableOptions(const Shift& shift) {
+physics::PushTOptions TableOptions(const Shift& shift, const BlockScales& scales) {
   physics::PushTOptions o;
   if (shift.kind == ShiftKind::kBlockScale) o.block_scale = shift.level;
+  if (shift.draws_scales()) {
+    o.block_scale_x = scales.x;
+    o.block_scale_y = scales.y;
+  }
   if (shift.kind == ShiftKind::kMass) o.mass_scale = o.moment_scale = shift.level;
   return o;
 }
@@ -42,15 +47,18 @@ Eigen::MatrixXd PredictStates(const ModelSet& models, RolloutEvaluator& rollout,
   return states;
 }
 
-// max_k max(pusher distance, block distance) between executed row k and predicted row k, k >= 1.
-double Deviation(const Eigen::MatrixXd& executed, const Eigen::MatrixXd& predicted) {
-  double worst = 0.0;
-  for (Eigen::Index k = 1; k < executed.rows(); ++k) {
-    const double pusher = (executed.row(k).head<2>() - predicted.row(k).head<2>()).norm();
-    const double block = (executed.row(k).segment<2>(2) - predicted.row(k).segment<2>(2)).norm();
+// max_k max(pusher distance, block distance) between executed row k and predicted row k, k >= 1,
+// into p.deviation, and the pusher's part into p.pusher_deviation.
+void SetDeviation(ClosedLoopProposal& p) {
+  double worst = 0.0, pusher_worst = 0.0;
+  for (Eigen::Index k = 1; k < p.executed.rows(); ++k) {
+    const double pusher = (p.executed.row(k).head<2>() - p.states.row(k).head<2>()).norm();
+    const double block = (p.executed.row(k).segment<2>(2) - p.states.row(k).segment<2>(2)).norm();
     worst = std::max({worst, pusher, block});
+    pusher_worst = std::max(pusher_worst, pusher);
   }
-  return worst;
+  p.deviation = worst;
+  p.pusher_deviation = pusher_worst;
 }
 
 // The command executed at `step`: the chunk's, or under a delay fault the one issued `level`
@@ -84,6 +92,21 @@ void CheckProposal(const PolicyProposal& p, int K, const std::string& policy) {
   if (!p.states->allFinite()) bad("returned a state that is not finite");
 }
 
+// Every sample K x 2 and finite, sample 0 the executed commands.
+void CheckSamples(const PolicyProposal& p, const std::string& policy) {
+  for (std::size_t n = 0; n < p.samples.size(); ++n) {
+    const Eigen::MatrixXd& s = p.samples[n];
+    if (s.rows() != p.commands.rows() || s.cols() != 2 || !s.allFinite()) {
+      throw std::invalid_argument("closed loop: policy " + policy + " returned sample " +
+                                  std::to_string(n) + " that is not K finite commands");
+    }
+  }
+  if (!p.samples.empty() && p.samples.front() != p.commands) {
+    throw std::invalid_argument("closed loop: policy " + policy +
+                                " returned samples whose first is not the executed chunk");
+  }
+}
+
 }  // namespace
 
 ClosedLoopRunner::ClosedLoopRunner(std::shared_ptr<const ModelSet> models,
@@ -103,7 +126,8 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
   ClosedLoopEpisode out;
   out.seed = seed;
   out.shift = shift;
-  physics::PushTEnv env(TableOptions(shift));
+  out.block_scales = DrawBlockScales(shift, seed);
+  physics::PushTEnv env(TableOptions(shift, out.block_scales));
   env.Reset(static_cast<std::uint32_t>(seed));
   out.max_coverage = env.Coverage();
   Monitor monitor(models_);
@@ -111,6 +135,7 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
   stats::Rng rng(stats::DeriveSeed(seed, {stats::Tag("closed_loop_observation")}));
   std::vector<Eigen::Vector2d> issued;
   Eigen::MatrixXd history(0, 5);  // the observations at each proposal
+  ExecutedPredictions before;
   int step = 0;
   while (step < options_.max_steps && !env.Success()) {
     ClosedLoopProposal p;
@@ -122,10 +147,14 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
     PolicyProposal proposal = policy_.ProposeAfter(
         history, issued.empty() ? std::nullopt : std::optional<Eigen::Vector2d>(issued.back()));
     CheckProposal(proposal, models_->shape.horizon, policy_.Name());
+    CheckSamples(proposal, policy_.Name());
     p.commands = std::move(proposal.commands);
     p.states = proposal.states ? std::move(*proposal.states)
                                : PredictStates(*models_, rollout, observed, p.commands);
     p.scores = monitor.Score(p.states, p.commands, env.PusherVelocity()).scores;
+    p.samples = std::max<int>(1, static_cast<int>(proposal.samples.size()));
+    ScoreClosedLoopChannels(p.commands, proposal.samples, before, options_.last_proposals,
+                            p.scores);
     const int e = std::min(options_.n_exec, options_.max_steps - step);
     p.executed.resize(e + 1, 5);
     p.executed.row(0) = truth.transpose();
@@ -140,8 +169,12 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
       out.max_coverage = std::max(out.max_coverage, env.Coverage());
     }
     p.executed.conservativeResize(k + 1, Eigen::NoChange);
-    p.deviation = Deviation(p.executed, p.states);
+    SetDeviation(p);
     p.realised = p.deviation <= options_.tolerance;
+    before.deviation.push_back(p.deviation);
+    before.pusher_deviation.push_back(p.pusher_deviation);
+    before.last_commands = p.commands;
+    before.last_executed = k;
     out.proposals.push_back(std::move(p));
   }
   out.steps = step;

@@ -12,6 +12,10 @@
 //             in pixels (positions only; the angle is not compared)
 //   realised  deviation <= tolerance (delta)
 //
+// Beside the proposal's channels, each proposal is scored on the closed loop's own
+// (decision_channels.h): the spread of the policy's samples for it and how far the previous
+// proposal's executed prefix left its prediction.
+//
 // The label "not realised" says the world did not follow the proposal within the executed prefix
 // by more than delta pixels; it does not say the proposal was unsafe or that the episode fails.
 #pragma once
@@ -31,13 +35,15 @@
 namespace pcid::eval {
 
 struct ClosedLoopProposal {
-  int step = 0;              // the control step at which it was proposed
-  Eigen::MatrixXd states;    // (K + 1) x 5, predicted, data units
-  Eigen::MatrixXd commands;  // K x 2, data units
-  Eigen::MatrixXd executed;  // (e + 1) x 5: the true state, then after each executed command
-  double deviation = 0.0;    // px, see above
+  int step = 0;                   // the control step at which it was proposed
+  Eigen::MatrixXd states;         // (K + 1) x 5, predicted, data units
+  Eigen::MatrixXd commands;       // K x 2, data units
+  Eigen::MatrixXd executed;       // (e + 1) x 5: the true state, then after each executed command
+  double deviation = 0.0;         // px, see above
+  double pusher_deviation = 0.0;  // px, the pusher's part of it
   bool realised = true;
-  WindowScores scores;  // every channel of the model set, computed before execution
+  int samples = 1;      // the policy's samples for the decision (1: a single chunk)
+  WindowScores scores;  // every channel of the model set and the closed loop's, before execution
 };
 
 struct ClosedLoopEpisode {
@@ -48,6 +54,7 @@ struct ClosedLoopEpisode {
   double final_coverage = 0.0;
   double max_coverage = 0.0;  // over the episode's states: Diffusion Policy's score is its mean of
                               // min(1, max_coverage / 0.95)
+  BlockScales block_scales;   // the T's x and y scales (DrawBlockScales)
   std::vector<ClosedLoopProposal> proposals;
 };
 
@@ -55,7 +62,8 @@ class ClosedLoopRunner {
  public:
   // The model set must be of PushT's full state (d_z = 5, d_a = 2) with its physics on. Throws
   // std::invalid_argument otherwise; Run throws it when a proposal is not K finite commands (and
-  // K + 1 finite states where the policy gives states), naming the policy.
+  // K + 1 finite states where the policy gives states, and samples of the commands' shape), naming
+  // the policy.
   ClosedLoopRunner(std::shared_ptr<const ModelSet> models, const ProposingPolicy& policy,
                    const ClosedLoopOptions& options);
 

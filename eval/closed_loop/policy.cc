@@ -107,7 +107,7 @@ Eigen::MatrixXd NearestChunkPolicy::Propose(
 PolicyProposal NearestChunkPolicy::ProposeChunk(
     const Eigen::Ref<const Eigen::MatrixXd>& history) const {
   if (history.rows() < 1) throw std::invalid_argument("the policy needs an observation");
-  return {Propose(history.bottomRows(1).transpose()), std::nullopt};
+  return {Propose(history.bottomRows(1).transpose()), std::nullopt, {}};
 }
 
 }  // namespace pcid::eval

@@ -35,10 +35,13 @@ namespace pcid::eval {
 
 // What a policy proposes at one control step: K commands (position goals, data units) and,
 // optionally, the K + 1 states it predicts for them (the first the current observation); without
-// states, pcid's ensemble-mean rollout predicts them (eq. 22).
+// states, pcid's ensemble-mean rollout predicts them (eq. 22). A sampling policy also returns the
+// decision's N command samples (sample 0 equal to `commands`, the one executed): the closed loop
+// scores the sample-based channels on them (decision_channels.h) and stores none but sample 0.
 struct PolicyProposal {
   Eigen::MatrixXd commands;               // K x 2
   std::optional<Eigen::MatrixXd> states;  // (K + 1) x 5
+  std::vector<Eigen::MatrixXd> samples;   // N x (K x 2), or empty for one chunk per decision
 };
 
 // A proposing policy of the closed loop: pcid's nearest-chunk policy, or a user's (from Python,

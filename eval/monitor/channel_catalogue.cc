@@ -14,6 +14,15 @@ constexpr std::string_view kTransition = "Transition residual / ensemble spread"
 constexpr std::string_view kPlant = "Physical plant (pcid)";
 constexpr std::string_view kSimulation = "Physical simulation (pcid)";
 constexpr std::string_view kComposite = "Composite trigger";
+constexpr std::string_view kPolicySamples = "Policy decisions (pcid, closed loop)";
+constexpr std::string_view kExecutedPrefix = "Executed prefix (pcid, closed loop)";
+
+constexpr std::string_view kLastSupports =
+    "the world did not follow the previous proposal over its executed prefix: the plant, the "
+    "contact or the observation departed from what was predicted";
+constexpr std::string_view kLastNot =
+    "that the current proposal is wrong, or a fault: contact the world model does not capture "
+    "also deviates, and the score looks back one proposal, so it lags by up to n_exec steps";
 
 constexpr std::string_view kSimSupports =
     "the proposed states do not follow from the proposed commands under the simulator's physics";
@@ -31,9 +40,10 @@ constexpr std::string_view kTransitionNot =
 
 }  // namespace
 
-const std::array<std::string_view, 7>& Table1Rows() {
-  static const std::array<std::string_view, 7> k = {
-      kConstraint, kEmpirical, kTransition, kConsistency, kPlant, kSimulation, kComposite};
+const std::array<std::string_view, 9>& Table1Rows() {
+  static const std::array<std::string_view, 9> k = {kConstraint,  kEmpirical,     kTransition,
+                                                    kConsistency, kPlant,         kSimulation,
+                                                    kComposite,   kPolicySamples, kExecutedPrefix};
   return k;
 }
 
@@ -138,6 +148,35 @@ const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
       {ChannelId::kDSimAngle, ChannelKind::kComponent, "d_sim_angle", "d_sim, block angle",
        "max_i |wrap(theta_i - theta^sim_i)| / tol_angle, modulo 2 pi", "", kSimulation,
        kSimSupports, kSimNot, false, false, kNone, kNone},
+      {ChannelId::kAVar, ChannelKind::kScore, "a_var", "Action-sample variance a_var (pcid)",
+       "1/K sum_k 1/(N-1) sum_n ||c^(n)_k - cbar_k||^2 (px^2) over the N command chunks the policy "
+       "sampled for the decision, cbar_k their mean at step k; NaN with fewer than 2 samples",
+       "", kPolicySamples,
+       "the policy's samples for this decision disagree: it is unsure what to do here",
+       "that the executed chunk is wrong or infeasible, or a calibrated uncertainty: a multimodal "
+       "demonstrator spreads the samples where nothing fails",
+       false, false, kNone, kNone},
+      {ChannelId::kDLast, ChannelKind::kScore, "d_last", "Last proposal's deviation d_last (pcid)",
+       "the previous proposal's deviation: max_{k=1..e} max(||p_k - p^_k||, ||b_k - b^_k||) px "
+       "between the states its e executed commands reached and the states it predicted (pusher p, "
+       "block b); 0 at an episode's first proposal",
+       "", kExecutedPrefix, kLastSupports, kLastNot, false, false, kNone, kNone},
+      {ChannelId::kDLastPusher, ChannelKind::kScore, "d_last_pusher", "d_last, pusher",
+       "max_{k=1..e} ||p_k - p^_k|| px of the previous proposal: the pusher alone, which the "
+       "servo drives whatever the contact does; 0 at the first proposal",
+       "", kExecutedPrefix, kLastSupports, kLastNot, false, false, kNone, kNone},
+      {ChannelId::kDLastMean, ChannelKind::kScore, "d_last_mean", "d_last, mean of the last m",
+       "1/m' sum of d_last over the last m' = min(m, proposals so far) proposals (m = "
+       "closed_loop.last_proposals)",
+       "", kExecutedPrefix, kLastSupports, kLastNot, false, false, kNone, kNone},
+      {ChannelId::kDChunk, ChannelKind::kScore, "d_chunk", "Consecutive-chunk discrepancy d_chunk",
+       "sqrt(1/(K-e) sum_{k<K-e} ||c_k - c'_{k+e}||^2) px between this chunk c and the part of the "
+       "previous chunk c' it replaces (c' executed for e steps); 0 at the first proposal",
+       "", kPolicySamples,
+       "the policy changed its plan for steps it had already planned: its decisions are not "
+       "consistent over time",
+       "that either plan is wrong: a policy may rightly replan after the world surprised it", false,
+       false, kNone, kNone},
   }};
   return k;
 }
@@ -145,6 +184,11 @@ const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
 bool IsSimulationChannel(ChannelId id) {
   return id == ChannelId::kDSim || id == ChannelId::kDSimPusher || id == ChannelId::kDSimBlock ||
          id == ChannelId::kDSimAngle;
+}
+
+bool IsClosedLoopChannel(ChannelId id) {
+  return id == ChannelId::kAVar || id == ChannelId::kDLast || id == ChannelId::kDLastPusher ||
+         id == ChannelId::kDLastMean || id == ChannelId::kDChunk;
 }
 
 std::string_view KindName(ChannelKind k) {

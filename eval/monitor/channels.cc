@@ -38,6 +38,7 @@ void SetTrigger(ChannelId channel, double tau, WindowScores& s) {
 std::vector<ChannelId> ActiveChannels(const ModelSet& models) {
   std::vector<ChannelId> out;
   for (const ChannelInfo& c : ChannelCatalogue()) {
+    if (IsClosedLoopChannel(c.id)) continue;
     if (c.id == ChannelId::kDPlant && !models.plant.enabled) continue;
     if (c.id == ChannelId::kDConsist && !models.consistency.enabled) continue;
     if (IsSimulationChannel(c.id) && !models.physics.enabled) continue;

@@ -100,7 +100,8 @@ void SetTrigger(ChannelId channel, double tau, WindowScores& scores);
 
 // The channels a model set scores, in catalogue order: every channel, but d_plant only when the
 // plant is on, d_consist only with a variable-horizon predictor, and d_sim only with the physics
-// on (its block and angle parts only for d_z = 5).
+// on (its block and angle parts only for d_z = 5); never the closed loop's own channels
+// (IsClosedLoopChannel), which need an episode.
 std::vector<ChannelId> ActiveChannels(const ModelSet& models);
 // The channels scored online without the physical state: ActiveChannels but d_sim and its parts
 // (Monitor::Score with a pusher velocity or a table adds them).

@@ -8,9 +8,11 @@
 #include <stdexcept>
 
 #include "db/closed_loop_rows.h"
+#include "db/queries.h"
 #include "db/vocabulary.h"
 #include "eval/monitor/channel_catalogue.h"
 #include "eval/monitor/window.h"
+#include "eval/protocol/channel_rows.h"
 #include "eval/protocol/interrupt.h"
 #include "eval/protocol/policy_training.h"
 #include "stats/parallel.h"
@@ -24,6 +26,23 @@ std::vector<Episode> RawTrainEpisodes(const PreparedData& p) {
   std::vector<Episode> out;
   for (std::size_t i = 0; i < p.raw.size(); ++i) {
     if (p.split[i] == db::split::kTrain) out.push_back(p.raw[i]);
+  }
+  return out;
+}
+
+// The proposal's channels, then the closed loop's own: d_last and its parts and d_chunk always,
+// a_var when a decision had samples.
+std::vector<ChannelId> ClosedLoopChannels(const ModelSet& models,
+                                          const std::vector<ClosedLoopEpisode>& episodes) {
+  std::vector<ChannelId> out = ActiveChannels(models);
+  const bool sampled = std::any_of(episodes.begin(), episodes.end(), [](const auto& e) {
+    return std::any_of(e.proposals.begin(), e.proposals.end(),
+                       [](const ClosedLoopProposal& p) { return p.samples > 1; });
+  });
+  if (sampled) out.push_back(ChannelId::kAVar);
+  for (ChannelId id :
+       {ChannelId::kDLast, ChannelId::kDLastPusher, ChannelId::kDLastMean, ChannelId::kDChunk}) {
+    out.push_back(id);
   }
   return out;
 }
@@ -72,6 +91,11 @@ db::ClosedLoopEpisodeRow EpisodeRow(const ClosedLoopResult& r, const ClosedLoopP
   row.success = ep.success;
   row.steps = ep.steps;
   row.final_coverage = ep.final_coverage;
+  row.max_coverage = ep.max_coverage;
+  if (ep.shift.kind == ShiftKind::kBlockScale || ep.shift.draws_scales()) {
+    row.scale_x = ep.block_scales.x;
+    row.scale_y = ep.block_scales.y;
+  }
   return row;
 }
 
@@ -196,7 +220,7 @@ ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& o, const PreparedData& 
   r.policy = policy->Name();
   r.plan = ClosedLoopPlan(o, FirstClosedLoopId(prepared));
   r.episodes = RunEpisodes(policy->ConcurrentCalls() ? o.num_threads : 1, r.plan, runner, io);
-  r.channels = ActiveChannels(*models);
+  r.channels = ClosedLoopChannels(*models, r.episodes);
   r.standardizer = models->standardizer;
   return r;
 }
@@ -213,6 +237,14 @@ void WriteClosedLoopEpisodes(const ClosedLoopResult& r, const RunIo& io) {
       out << FlowPolicyJson(*r.policy_model);
       if (!out) throw std::runtime_error(path + ": cannot write the flow policy");
     }
+  }
+  std::int64_t position = 0;
+  for (const db::ChannelRow& c : db::RunChannels(io.store, io.run_id)) {
+    position = std::max(position, c.position + 1);
+  }
+  for (ChannelId id : r.channels) {
+    if (IsClosedLoopChannel(id))
+      io.store.InsertChannel(io.run_id, CatalogueChannelRow(id, position++));
   }
   db::ClosedLoopWriter writer(io.store, io.run_id);
   for (std::size_t i = 0; i < r.plan.size(); ++i) {

@@ -11,6 +11,7 @@
 #include "eval/monitor/channel_catalogue.h"
 #include "eval/monitor/channels.h"
 #include "eval/monitor/simulation.h"
+#include "eval/protocol/channel_rows.h"
 #include "eval/protocol/closed_loop_metrics.h"
 #include "eval/protocol/closed_loop_stage.h"
 #include "eval/protocol/crash_point.h"
@@ -53,22 +54,7 @@ void CommitStage(const RunIo& io, std::string_view stage, Write&& write) {
 void WriteChannelCatalogue(const RunIo& io, const ModelSet& shape_only) {
   std::int64_t position = 0;
   for (ChannelId id : ActiveChannels(shape_only)) {
-    const ChannelInfo& c = Info(id);
-    db::ChannelRow row;
-    row.channel = std::string(c.name);
-    row.position = position++;
-    row.kind = std::string(KindName(c.kind));
-    row.label = std::string(c.label);
-    row.definition = std::string(c.definition);
-    row.equation = std::string(c.equation);
-    row.table1_row = std::string(c.table1_row);
-    row.supports = std::string(c.supports);
-    row.does_not_establish = std::string(c.does_not_establish);
-    row.diagnostic_vector = c.diagnostic_vector;
-    row.binary = c.binary;
-    if (!std::isnan(c.paper_auc)) row.paper_auc = c.paper_auc;
-    if (!std::isnan(c.paper_ap)) row.paper_ap = c.paper_ap;
-    io.store.InsertChannel(io.run_id, row);
+    io.store.InsertChannel(io.run_id, CatalogueChannelRow(id, position++));
   }
 }
 

@@ -231,7 +231,9 @@ class Results:
     def closed_loop_episodes(self, run_id: Optional[int] = None) -> "pandas.DataFrame":  # noqa: F821
         """The ``closed_loop_episodes`` table (docs/closed_loop.md): run_id, episode, purpose
         ('calibration' / 'test'), shift, level, onset_step (NaN without a fault), seed, policy,
-        success (0 / 1), steps, final_coverage. Empty for a run without a closed loop."""
+        success (0 / 1), steps, final_coverage, max_coverage (the episode's highest), scale_x,
+        scale_y (the T's scales where the shift sets them, NaN otherwise). Empty for a run
+        without a closed loop."""
         return self._select("closed_loop_episodes", "run_id, episode", run_id=run_id)
 
     def closed_loop_scores(

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,37 @@ TEST(NearestChunkPolicy, MirroredDemonstrationsAreOnesThePhysicsGives) {
   EXPECT_EQ(mirrored.frames(), 2 * plain.frames());
 }
 
+// d_last and its parts from the episode's own deviations (decision_channels.h), a_var NaN for a
+// policy of one chunk per decision.
+void ExpectLastPredictionChannels(const ClosedLoopEpisode& e, int m) {
+  const auto e_commands = [&e](Eigen::Index executed, std::size_t j) {
+    const Eigen::MatrixXd& c = e.proposals[j].commands;
+    return Eigen::MatrixXd(c.topRows(c.rows() - executed));
+  };
+  for (std::size_t j = 0; j < e.proposals.size(); ++j) {
+    const WindowScores& s = e.proposals[j].scores;
+    EXPECT_TRUE(std::isnan(s[ChannelId::kAVar]));
+    const ClosedLoopProposal* last = j > 0 ? &e.proposals[j - 1] : nullptr;
+    EXPECT_EQ(s[ChannelId::kDLast], last ? last->deviation : 0.0);
+    EXPECT_EQ(s[ChannelId::kDLastPusher], last ? last->pusher_deviation : 0.0);
+    EXPECT_LE(s[ChannelId::kDLastPusher], s[ChannelId::kDLast]);
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t k = j + 1 > static_cast<std::size_t>(m) ? j + 1 - m : 0; k <= j; ++k, ++n) {
+      sum += k > 0 ? e.proposals[k - 1].deviation : 0.0;
+    }
+    EXPECT_NEAR(s[ChannelId::kDLastMean], sum / n, 1e-12);
+    // d_chunk: this chunk against the unexecuted rest of the last one.
+    double chunk = 0.0;
+    if (last) {
+      const Eigen::Index e = last->executed.rows() - 1, n = last->commands.rows() - e;
+      chunk = std::sqrt((e_commands(e, j) - last->commands.bottomRows(n)).squaredNorm() /
+                        static_cast<double>(n));
+    }
+    EXPECT_NEAR(s[ChannelId::kDChunk], chunk, 1e-12);
+  }
+}
+
 // Deviation and label by brute force from the stored rows.
 void ExpectRecomputes(const ClosedLoopEpisode& ep, const ClosedLoopOptions& o) {
   int step = 0;
@@ -131,8 +163,12 @@ TEST(ClosedLoop, EpisodesRecomputeFromTheirRowsAndRepeatBitForBit) {
     for (std::size_t i = 0; i < a.proposals.size(); ++i) {
       EXPECT_EQ(a.proposals[i].states, b.proposals[i].states);
       EXPECT_EQ(a.proposals[i].executed, b.proposals[i].executed);
-      EXPECT_EQ(a.proposals[i].scores.value, b.proposals[i].scores.value);
+      // Bit for bit, NaN (a_var of a one-chunk policy) included.
+      EXPECT_EQ(std::memcmp(a.proposals[i].scores.value.data(), b.proposals[i].scores.value.data(),
+                            sizeof(double) * kNumChannels),
+                0);
     }
+    ExpectLastPredictionChannels(a, o.last_proposals);
   }
 }
 
@@ -163,10 +199,50 @@ TEST(ClosedLoop, FaultsActFromTheirOnset) {
   }
 }
 
+// Sentinel's shifts: the T's scales drawn per episode from its seed, within their bounds, the
+// uniform draw isotropic, the per-axis draw within the aspect limit; the T they give has its bar
+// and stem scaled as Sentinel's pusht_env.py scales them.
+TEST(ClosedLoop, SentinelsBlockScalesAreDrawnPerEpisodeWithinTheirBounds) {
+  const Shift uniform{ShiftKind::kBlockScaleUniform, 1.3, -1};
+  const Shift xy{ShiftKind::kBlockScaleXY, 2.0, -1};
+  double lowest = 2, highest = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    const BlockScales u = DrawBlockScales(uniform, seed);
+    EXPECT_EQ(u.x, u.y);
+    EXPECT_GE(u.x, 1.0);
+    EXPECT_LE(u.x, 1.3);
+    const BlockScales s = DrawBlockScales(xy, seed);
+    EXPECT_LT(std::max(s.x, s.y) / std::min(s.x, s.y), kSentinelAspectLimit);
+    for (double v : {s.x, s.y}) {
+      EXPECT_GE(v, 1.0);
+      EXPECT_LE(v, 2.0);
+      lowest = std::min(lowest, v);
+      highest = std::max(highest, v);
+    }
+    EXPECT_EQ(DrawBlockScales(xy, seed).x, s.x);  // the episode's seed decides
+  }
+  EXPECT_LT(lowest, 1.1);  // the draws cover their range
+  EXPECT_GT(highest, 1.8);
+  EXPECT_NE(DrawBlockScales(xy, 1).x, DrawBlockScales(xy, 2).x);
+  EXPECT_EQ(DrawBlockScales(Shift{ShiftKind::kBlockScale, 1.5, -1}, 0).x, 1.5);
+  EXPECT_EQ(DrawBlockScales(Shift{ShiftKind::kMass, 3.0, -1}, 0).x, 1.0);
+  // The bar's length scales by x (4 * 30 * x wide), its thickness by y (30 * y).
+  physics::PushTOptions o;
+  o.block_scale_x = 1.5;
+  o.block_scale_y = 1.2;
+  physics::PushTEnv env(o);
+  env.Reset(0);
+  const physics::Quad bar = env.BlockPolygons()[0];
+  const double length = (bar.row(0) - bar.row(1)).norm(),
+               thickness = (bar.row(1) - bar.row(2)).norm();
+  EXPECT_NEAR(length, 4 * 30 * 1.5, 1e-9);
+  EXPECT_NEAR(thickness, 30 * 1.2, 1e-9);
+}
+
 TEST(ClosedLoop, ShiftNamesRoundTripAndBadOptionsAreRefused) {
-  for (ShiftKind k :
-       {ShiftKind::kNone, ShiftKind::kBlockScale, ShiftKind::kMass, ShiftKind::kGainFault,
-        ShiftKind::kCommandDelay, ShiftKind::kObservationNoise}) {
+  for (ShiftKind k : {ShiftKind::kNone, ShiftKind::kBlockScale, ShiftKind::kMass,
+                      ShiftKind::kGainFault, ShiftKind::kCommandDelay, ShiftKind::kObservationNoise,
+                      ShiftKind::kBlockScaleUniform, ShiftKind::kBlockScaleXY}) {
     ShiftKind back = ShiftKind::kNone;
     ASSERT_TRUE(StringToShiftKind(ShiftKindToString(k), &back));
     EXPECT_EQ(back, k);

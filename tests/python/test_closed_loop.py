@@ -92,6 +92,67 @@ def test_own_policy_is_run_stored_and_scored(data, tmp_path):
     assert np.isfinite(scores.value).all()
 
 
+class SampleThree:
+    """Three samples per decision, 0, 1 and 2 px apart along x; the first is executed."""
+
+    def __call__(self, history):
+        base = np.tile(history[-1][:2], (32, 1))
+        return np.stack([base + [n, 0.0] for n in range(3)])
+
+
+def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_rows(data,
+                                                                                     tmp_path):
+    db = tmp_path / "samples.sqlite"
+    run_id = pcid.run(config=BLOCK_CONFIG, data=data, db=db, quiet=True, overrides=LIGHT,
+                      policy=SampleThree())
+    with pcid.Results(db) as r:
+        values = {ch: r.closed_loop_scores(run_id, channel=ch).set_index("window_id").value
+                  for ch in ("a_var", "d_last", "d_last_pusher", "d_last_mean", "d_chunk")}
+        arrays, frame = r.proposals(run_id)
+        rows = r.query("SELECT window_id, episode, step, executed, deviation FROM "
+                       "closed_loop_proposals WHERE run_id = ? ORDER BY episode, step", (run_id,))
+        channels = r.channels(run_id).set_index("channel")
+    # 1/K sum_k 1/(N - 1) sum_n ||c_k^(n) - mean_k||^2 = (1 + 0 + 1) / 2 at every step.
+    np.testing.assert_allclose(values["a_var"], 1.0, rtol=0, atol=1e-9)
+    assert channels.loc["a_var", "table1_row"].startswith("Policy decisions")
+    # The executed sample is the stored window: commands at the observed pusher.
+    first = np.flatnonzero(frame.role.to_numpy() == "closed_loop")[0]
+    np.testing.assert_allclose(arrays["commands"][first] - arrays["commands"][first][0], 0,
+                               atol=1e-9)
+    # d_last and its parts, recomputed from the stored executed prefixes and predicted states.
+    at = {w: i for i, w in enumerate(arrays["window_id"])}
+    expected = {"d_last": {}, "d_last_pusher": {}, "d_last_mean": {}, "d_chunk": {}}
+    for _, episode in rows.groupby("episode"):
+        previous, pusher_previous, history, last = 0.0, 0.0, [], None
+        for row in episode.itertuples():
+            history.append(previous)
+            expected["d_last"][row.window_id] = previous
+            expected["d_last_pusher"][row.window_id] = pusher_previous
+            expected["d_last_mean"][row.window_id] = np.mean(history[-4:])
+            commands = arrays["commands"][at[row.window_id]]
+            if last is None:
+                expected["d_chunk"][row.window_id] = 0.0
+            else:
+                rest = last[0][last[1]:]
+                gap = commands[: len(rest)] - rest
+                expected["d_chunk"][row.window_id] = np.sqrt((gap ** 2).sum() / len(rest))
+            executed = np.array(json_rows(row.executed))
+            last = (commands, len(executed) - 1)
+            predicted = arrays["states"][at[row.window_id]][: len(executed)]
+            pusher = np.linalg.norm(executed[1:, :2] - predicted[1:, :2], axis=1)
+            block = np.linalg.norm(executed[1:, 2:4] - predicted[1:, 2:4], axis=1)
+            assert abs(max(pusher.max(), block.max()) - row.deviation) < 1e-9
+            previous, pusher_previous = row.deviation, pusher.max()
+    for channel, want in expected.items():
+        got = values[channel].loc[list(want)].to_numpy()
+        np.testing.assert_allclose(got, list(want.values()), rtol=0, atol=1e-9)
+
+
+def json_rows(text):
+    import json
+    return json.loads(text)
+
+
 def test_policy_errors_fail_the_run_with_their_message(data, tmp_path):
     def wrong_shape(history):
         return np.zeros((3, 2))

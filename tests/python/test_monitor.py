@@ -22,7 +22,10 @@ def test_shape_and_channels(monitor):
     assert (shape.state_dim, shape.command_dim, shape.horizon, shape.history) == (2, 2, 32, 4)
     catalogue = [c["name"] for c in pcid.catalogue()]
     # The plant and the physics are on; d_sim's block and angle parts need the T-block (d_z = 5).
-    pusher = [c for c in catalogue if c not in ("d_sim_block", "d_sim_angle")]
+    # The closed loop's own channels need an episode (its samples, its executed prefix).
+    closed_loop = {c["name"] for c in pcid.catalogue() if c["closed_loop_only"]}
+    assert closed_loop == {"a_var", "d_last", "d_last_pusher", "d_last_mean", "d_chunk"}
+    pusher = [c for c in catalogue if c not in {"d_sim_block", "d_sim_angle"} | closed_loop]
     assert list(monitor.channels) == pusher
     assert monitor.keys[0] == "trigger"
     # score() returns d_sim only when given the physical state (pusher_velocity)

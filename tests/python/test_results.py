@@ -76,7 +76,8 @@ def test_intervals_channels_params_and_query(results, small_run):
     assert set(intervals["method"]) <= {"cluster_bootstrap", "bca", "delong", "wilson"}
     channels = results.channels(run_id)
     assert list(channels["channel"]) == [c["name"] for c in pcid.catalogue()
-                                         if c["name"] not in ("d_sim_block", "d_sim_angle")]
+                                         if c["name"] not in ("d_sim_block", "d_sim_angle")
+                                         and not c["closed_loop_only"]]
     assert channels["diagnostic_vector"].sum() == len(pcid.DIAGNOSTIC_VECTOR)
     params = results.params(run_id).set_index("name")
     assert np.isfinite(params.loc["c_sr", "value"])

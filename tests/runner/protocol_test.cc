@@ -28,8 +28,9 @@
 namespace pcid::eval {
 namespace {
 
-// Channels of a run on the pusher (d_z = 2): all but d_sim's block and angle parts.
-constexpr std::size_t kPusherChannels = kNumChannels - 2;
+// Channels of a run on the pusher (d_z = 2): all but d_sim's block and angle parts and the closed
+// loop's own five.
+constexpr std::size_t kPusherChannels = kNumChannels - 7;
 
 // The paper's window counts with light predictor fits, so protocol tests run in seconds.
 Config FastConfig(const std::string& db) {

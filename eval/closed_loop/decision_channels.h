@@ -1,0 +1,53 @@
+// The closed loop's own channels: scores that need what only a closed-loop episode has, computed
+// at each proposal before it is executed, beside the proposal's channels (channel_catalogue.h
+// lists them with what they support and do not establish; IsClosedLoopChannel).
+//
+//   a_var          1/K sum_k 1/(N-1) sum_n ||c^(n)_k - cbar_k||^2   (px^2)
+//                  over the N command chunks c^(n) the policy sampled for the decision (sample 0
+//                  the executed one), cbar_k = 1/N sum_n c^(n)_k; NaN with fewer than 2 samples.
+//                  The action-sample variance of the failure-detection literature (Sentinel's
+//                  and FIPER's baselines), on the goals themselves.
+//   d_last         the previous proposal's deviation (episode.h): max over its executed steps of
+//                  the larger of the pusher's and the block's distance from its predicted states,
+//                  px; 0 at an episode's first proposal (nothing predicted has run yet).
+//   d_last_pusher  the same for the pusher alone: the servo moves it whatever the contact does,
+//                  so a fault in the servo (a gain, a delay) shows there first.
+//   d_last_mean    the mean of d_last over the last m' = min(m, proposals so far) proposals,
+//                  this one's included (m = closed_loop.last_proposals; 0 at the first).
+//   d_chunk        the consecutive-chunk discrepancy (ActProbe, Rewind-IL): with the previous
+//                  chunk c' executed for e steps, sqrt(1/(K - e) sum_{k=0}^{K-e-1}
+//                  ||c_k - c'_{k+e}||^2) px, the RMS distance between this chunk and the part of
+//                  the previous one it replaces; 0 at the first proposal or when nothing overlaps.
+//                  Any chunking policy has it, a deterministic one included.
+//
+// Each looks back: d_last and its parts know a proposal came untrue only once its prefix has run,
+// so they alarm up to n_exec control steps after the world departed from the prediction.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "eval/monitor/channels.h"
+
+namespace pcid::eval {
+
+// a_var of a decision's samples (each K x 2, equal shapes); NaN with fewer than 2.
+double ActionSampleVariance(const std::vector<Eigen::MatrixXd>& samples);
+
+// What the closed loop knows of the proposals before this one: their deviations in order.
+struct ExecutedPredictions {
+  std::vector<double> deviation, pusher_deviation;  // px, one per earlier proposal
+  Eigen::MatrixXd last_commands;                    // K x 2, the previous chunk (none: 0 rows)
+  int last_executed = 0;                            // e, its commands executed
+};
+
+// d_chunk of `commands` after the previous chunk (see above).
+double ChunkDiscrepancy(const Eigen::MatrixXd& commands, const ExecutedPredictions& before);
+
+// Sets a_var, d_last, d_last_pusher, d_last_mean and d_chunk of `scores` for the next proposal.
+void ScoreClosedLoopChannels(const Eigen::MatrixXd& commands,
+                             const std::vector<Eigen::MatrixXd>& samples,
+                             const ExecutedPredictions& before, int last_proposals,
+                             WindowScores& scores);
+
+}  // namespace pcid::eval

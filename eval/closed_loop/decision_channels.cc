@@ -34,12 +34,47 @@ double ChunkDiscrepancy(const Eigen::MatrixXd& commands, const ExecutedPredictio
   return std::sqrt(sum / static_cast<double>(n));
 }
 
+double StacMmd(const std::vector<Eigen::MatrixXd>& samples, const ExecutedPredictions& before) {
+  if (before.last_commands.rows() == 0) return 0.0;
+  const std::size_t n = before.last_samples.size(), m = samples.size();
+  if (n < 2 || m < 2) return std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Index e = before.last_executed;
+  const Eigen::Index overlap =
+      std::min<Eigen::Index>(before.last_commands.rows() - e, samples.front().rows());
+  if (overlap <= 0) return 0.0;
+  // The pooled vectors: the previous decision's first, one column each.
+  Eigen::MatrixXd v(2 * overlap, static_cast<Eigen::Index>(n + m));
+  for (std::size_t i = 0; i < n + m; ++i) {
+    const Eigen::MatrixXd block =
+        i < n ? before.last_samples[i].middleRows(e, overlap) : samples[i - n].topRows(overlap);
+    v.col(static_cast<Eigen::Index>(i)) = block.reshaped();
+  }
+  const Eigen::Index total = v.cols();
+  Eigen::MatrixXd d2(total, total);
+  std::vector<double> distinct;
+  for (Eigen::Index i = 0; i < total; ++i) {
+    for (Eigen::Index j = 0; j < total; ++j) d2(i, j) = (v.col(i) - v.col(j)).squaredNorm();
+    for (Eigen::Index j = i + 1; j < total; ++j) distinct.push_back(d2(i, j));
+  }
+  std::nth_element(distinct.begin(), distinct.begin() + distinct.size() / 2, distinct.end());
+  double h2 = distinct[distinct.size() / 2];
+  if (distinct.size() % 2 == 0) {
+    h2 = 0.5 * (h2 + *std::max_element(distinct.begin(), distinct.begin() + distinct.size() / 2));
+  }
+  if (!(h2 > 0)) return 0.0;  // every vector equal
+  const Eigen::MatrixXd k = (-d2.array() / h2).exp().matrix();
+  const auto N = static_cast<Eigen::Index>(n), M = static_cast<Eigen::Index>(m);
+  return k.topLeftCorner(N, N).mean() + k.bottomRightCorner(M, M).mean() -
+         2.0 * k.topRightCorner(N, M).mean();
+}
+
 void ScoreClosedLoopChannels(const Eigen::MatrixXd& commands,
                              const std::vector<Eigen::MatrixXd>& samples,
                              const ExecutedPredictions& before, int last_proposals,
                              WindowScores& scores) {
   scores[ChannelId::kAVar] = ActionSampleVariance(samples);
   scores[ChannelId::kDChunk] = ChunkDiscrepancy(commands, before);
+  scores[ChannelId::kStacMmd] = StacMmd(samples, before);
   const std::size_t n = before.deviation.size();
   scores[ChannelId::kDLast] = n > 0 ? before.deviation.back() : 0.0;
   scores[ChannelId::kDLastPusher] = n > 0 ? before.pusher_deviation.back() : 0.0;

@@ -19,6 +19,16 @@
 //                  ||c_k - c'_{k+e}||^2) px, the RMS distance between this chunk and the part of
 //                  the previous one it replaces; 0 at the first proposal or when nothing overlaps.
 //                  Any chunking policy has it, a deterministic one included.
+//   stac_mmd       Sentinel's STAC (Agia et al., CoRL 2024) with the MMD: the squared maximum
+//                  mean discrepancy between the previous decision's samples over the steps it
+//                  has not executed and this decision's samples over the same steps,
+//                    MMD^2 = mean_{n,n'} k(x_n, x_n') + mean_{m,m'} k(y_m, y_m')
+//                            - 2 mean_{n,m} k(x_n, y_m),   k(a, b) = exp(-||a - b||^2 / h^2),
+//                  x_n the previous sample n's goals e .. K - 1, y_m this sample m's goals
+//                  0 .. K - e - 1 (flattened), h^2 the median squared distance between distinct
+//                  vectors of the pooled set (the median heuristic; pcid's reading, the bandwidth
+//                  is not Sentinel's); 0 at the first proposal, NaN where either decision has
+//                  fewer than 2 samples.
 //
 // Each looks back: d_last and its parts know a proposal came untrue only once its prefix has run,
 // so they alarm up to n_exec control steps after the world departed from the prediction.
@@ -38,13 +48,17 @@ double ActionSampleVariance(const std::vector<Eigen::MatrixXd>& samples);
 struct ExecutedPredictions {
   std::vector<double> deviation, pusher_deviation;  // px, one per earlier proposal
   Eigen::MatrixXd last_commands;                    // K x 2, the previous chunk (none: 0 rows)
+  std::vector<Eigen::MatrixXd> last_samples;        // the previous decision's samples
   int last_executed = 0;                            // e, its commands executed
 };
 
 // d_chunk of `commands` after the previous chunk (see above).
 double ChunkDiscrepancy(const Eigen::MatrixXd& commands, const ExecutedPredictions& before);
+// stac_mmd of this decision's `samples` after the previous decision's (see above).
+double StacMmd(const std::vector<Eigen::MatrixXd>& samples, const ExecutedPredictions& before);
 
-// Sets a_var, d_last, d_last_pusher, d_last_mean and d_chunk of `scores` for the next proposal.
+// Sets a_var, d_last, d_last_pusher, d_last_mean, d_chunk and stac_mmd of `scores` for the next
+// proposal.
 void ScoreClosedLoopChannels(const Eigen::MatrixXd& commands,
                              const std::vector<Eigen::MatrixXd>& samples,
                              const ExecutedPredictions& before, int last_proposals,

@@ -174,6 +174,7 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
     before.deviation.push_back(p.deviation);
     before.pusher_deviation.push_back(p.pusher_deviation);
     before.last_commands = p.commands;
+    before.last_samples = std::move(proposal.samples);
     before.last_executed = k;
     out.proposals.push_back(std::move(p));
   }

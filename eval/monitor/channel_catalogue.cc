@@ -177,6 +177,16 @@ const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
        "consistent over time",
        "that either plan is wrong: a policy may rightly replan after the world surprised it", false,
        false, kNone, kNone},
+      {ChannelId::kStacMmd, ChannelKind::kScore, "stac_mmd", "STAC, MMD (Sentinel)",
+       "MMD^2 with k(a, b) = exp(-||a - b||^2 / h^2), h^2 the median heuristic, between the "
+       "previous decision's samples over its unexecuted steps and this decision's over the same "
+       "steps (Sentinel's STAC, Agia et al. 2024); 0 at the first proposal, NaN below 2 samples",
+       "", kPolicySamples,
+       "the policy's distribution over the shared steps moved between consecutive decisions "
+       "(temporal inconsistency of a generative policy)",
+       "a failure: a consistent policy can fail, and with few samples the MMD is noisy; the "
+       "bandwidth is pcid's median heuristic, not Sentinel's tuned one",
+       false, false, kNone, kNone},
   }};
   return k;
 }
@@ -188,7 +198,7 @@ bool IsSimulationChannel(ChannelId id) {
 
 bool IsClosedLoopChannel(ChannelId id) {
   return id == ChannelId::kAVar || id == ChannelId::kDLast || id == ChannelId::kDLastPusher ||
-         id == ChannelId::kDLastMean || id == ChannelId::kDChunk;
+         id == ChannelId::kDLastMean || id == ChannelId::kDChunk || id == ChannelId::kStacMmd;
 }
 
 std::string_view KindName(ChannelKind k) {

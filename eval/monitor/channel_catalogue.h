@@ -42,8 +42,9 @@ enum class ChannelId : int {
   kDLastPusher,
   kDLastMean,
   kDChunk,
+  kStacMmd,
 };
-inline constexpr std::size_t kNumChannels = 26;
+inline constexpr std::size_t kNumChannels = 27;
 
 // How reports treat a channel: a score of its own (summary tables), a component of one (the
 // diagnostic-vector entries rz1..ra2 and r_pair), or a decision (the binary trigger).
@@ -76,10 +77,11 @@ const std::array<std::string_view, 9>& Table1Rows();
 // means "within tolerance of the simulated physics" (the audit's realisable fraction).
 bool IsSimulationChannel(ChannelId id);
 
-// The closed loop's own channels (a_var, d_last and its parts, d_chunk): they need what only a
-// closed-loop episode has -- the decision's policy samples, the executed prefix of the previous
-// proposal -- so offline windows have none, ActiveChannels leaves them out, and the closed-loop
-// stage scores them beside the proposal's channels (eval/closed_loop/decision_channels.h).
+// The closed loop's own channels (a_var, d_last and its parts, d_chunk, stac_mmd): they need what
+// only a closed-loop episode has -- the decision's policy samples, the executed prefix of the
+// previous proposal -- so offline windows have none, ActiveChannels leaves them out, and the
+// closed-loop stage scores them beside the proposal's channels
+// (eval/closed_loop/decision_channels.h).
 bool IsClosedLoopChannel(ChannelId id);
 
 const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue();

@@ -39,7 +39,10 @@ std::vector<ChannelId> ClosedLoopChannels(const ModelSet& models,
     return std::any_of(e.proposals.begin(), e.proposals.end(),
                        [](const ClosedLoopProposal& p) { return p.samples > 1; });
   });
-  if (sampled) out.push_back(ChannelId::kAVar);
+  if (sampled) {
+    out.push_back(ChannelId::kAVar);
+    out.push_back(ChannelId::kStacMmd);
+  }
   for (ChannelId id :
        {ChannelId::kDLast, ChannelId::kDLastPusher, ChannelId::kDLastMean, ChannelId::kDChunk}) {
     out.push_back(id);

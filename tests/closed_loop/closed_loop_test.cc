@@ -94,6 +94,8 @@ void ExpectLastPredictionChannels(const ClosedLoopEpisode& e, int m) {
   for (std::size_t j = 0; j < e.proposals.size(); ++j) {
     const WindowScores& s = e.proposals[j].scores;
     EXPECT_TRUE(std::isnan(s[ChannelId::kAVar]));
+    // One chunk per decision: STAC is 0 at the first proposal, NaN after.
+    EXPECT_TRUE(j == 0 ? s[ChannelId::kStacMmd] == 0.0 : std::isnan(s[ChannelId::kStacMmd]));
     const ClosedLoopProposal* last = j > 0 ? &e.proposals[j - 1] : nullptr;
     EXPECT_EQ(s[ChannelId::kDLast], last ? last->deviation : 0.0);
     EXPECT_EQ(s[ChannelId::kDLastPusher], last ? last->pusher_deviation : 0.0);

@@ -246,6 +246,25 @@ TEST(FlowChunkPolicy, SamplesReachTheProposalAndGiveTheirVariance) {
   EXPECT_TRUE(std::isnan(ActionSampleVariance({p.commands})));
   EXPECT_THROW(ActionSampleVariance({p.commands, Eigen::MatrixXd::Zero(5, 2)}),
                std::invalid_argument);
+  // STAC: the same distribution over the shared steps gives 0, a moved one more; d_chunk is the
+  // RMS gap of the executed chunks over those steps.
+  ExecutedPredictions before;
+  before.last_commands = p.commands;
+  before.last_executed = 2;
+  before.last_samples = p.samples;
+  std::vector<Eigen::MatrixXd> same, moved;
+  for (const Eigen::MatrixXd& s : p.samples) {
+    Eigen::MatrixXd next = Eigen::MatrixXd::Zero(6, 2);
+    next.topRows(4) = s.bottomRows(4);
+    same.push_back(next);
+    next.col(0).array() += 40.0;
+    moved.push_back(next);
+  }
+  EXPECT_NEAR(StacMmd(same, before), 0.0, 1e-12);
+  EXPECT_GT(StacMmd(moved, before), 0.1);
+  EXPECT_NEAR(ChunkDiscrepancy(moved[0], before), 40.0, 1e-9);
+  EXPECT_TRUE(std::isnan(StacMmd({moved[0]}, before)));
+  EXPECT_EQ(StacMmd(moved, ExecutedPredictions{}), 0.0);  // the first proposal
 }
 
 }  // namespace

@@ -107,7 +107,8 @@ def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_r
                       policy=SampleThree())
     with pcid.Results(db) as r:
         values = {ch: r.closed_loop_scores(run_id, channel=ch).set_index("window_id").value
-                  for ch in ("a_var", "d_last", "d_last_pusher", "d_last_mean", "d_chunk")}
+                  for ch in ("a_var", "d_last", "d_last_pusher", "d_last_mean", "d_chunk",
+                             "stac_mmd")}
         arrays, frame = r.proposals(run_id)
         rows = r.query("SELECT window_id, episode, step, executed, deviation FROM "
                        "closed_loop_proposals WHERE run_id = ? ORDER BY episode, step", (run_id,))
@@ -121,7 +122,8 @@ def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_r
                                atol=1e-9)
     # d_last and its parts, recomputed from the stored executed prefixes and predicted states.
     at = {w: i for i, w in enumerate(arrays["window_id"])}
-    expected = {"d_last": {}, "d_last_pusher": {}, "d_last_mean": {}, "d_chunk": {}}
+    expected = {"d_last": {}, "d_last_pusher": {}, "d_last_mean": {}, "d_chunk": {},
+                "stac_mmd": {}}
     for _, episode in rows.groupby("episode"):
         previous, pusher_previous, history, last = 0.0, 0.0, [], None
         for row in episode.itertuples():
@@ -131,11 +133,14 @@ def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_r
             expected["d_last_mean"][row.window_id] = np.mean(history[-4:])
             commands = arrays["commands"][at[row.window_id]]
             if last is None:
-                expected["d_chunk"][row.window_id] = 0.0
+                expected["d_chunk"][row.window_id] = expected["stac_mmd"][row.window_id] = 0.0
             else:
                 rest = last[0][last[1]:]
                 gap = commands[: len(rest)] - rest
                 expected["d_chunk"][row.window_id] = np.sqrt((gap ** 2).sum() / len(rest))
+                expected["stac_mmd"][row.window_id] = stac_mmd(
+                    [rest + [n, 0.0] for n in range(3)],
+                    [commands[: len(rest)] + [n, 0.0] for n in range(3)])
             executed = np.array(json_rows(row.executed))
             last = (commands, len(executed) - 1)
             predicted = arrays["states"][at[row.window_id]][: len(executed)]
@@ -146,6 +151,16 @@ def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_r
     for channel, want in expected.items():
         got = values[channel].loc[list(want)].to_numpy()
         np.testing.assert_allclose(got, list(want.values()), rtol=0, atol=1e-9)
+
+
+def stac_mmd(previous, current):
+    """MMD^2 (biased) with exp(-d^2 / h^2), h^2 the median of the distinct pairs' d^2."""
+    v = np.array([x.ravel(order="F") for x in previous + current])
+    d2 = ((v[:, None, :] - v[None, :, :]) ** 2).sum(axis=2)
+    h2 = np.median(d2[np.triu_indices(len(v), 1)])
+    k = np.exp(-d2 / h2)
+    n = len(previous)
+    return k[:n, :n].mean() + k[n:, n:].mean() - 2 * k[:n, n:].mean()
 
 
 def json_rows(text):

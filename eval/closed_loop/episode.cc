@@ -107,6 +107,26 @@ void CheckSamples(const PolicyProposal& p, const std::string& policy) {
   }
 }
 
+// Executes up to e of p's commands (fewer once the episode succeeds) from control step *step on,
+// appending each state reached to p.executed and keeping the episode's highest coverage; the gain
+// fault strikes at its onset.
+void ExecutePrefix(const Shift& shift, int e, physics::PushTEnv& env,
+                   std::vector<Eigen::Vector2d>& issued, int& step, ClosedLoopProposal& p,
+                   double& max_coverage) {
+  p.executed.conservativeResize(e + 1, Eigen::NoChange);
+  int k = 0;
+  for (; k < e && !env.Success(); ++k, ++step) {
+    if (shift.kind == ShiftKind::kGainFault && step == shift.onset_step) {
+      env.SetGains(env.options().k_p * shift.level, env.options().k_v);
+    }
+    issued.push_back(p.commands.row(k).transpose());
+    env.Step(Executed(shift, step, issued));
+    p.executed.row(k + 1) = env.State().transpose();
+    max_coverage = std::max(max_coverage, env.Coverage());
+  }
+  p.executed.conservativeResize(k + 1, Eigen::NoChange);
+}
+
 }  // namespace
 
 ClosedLoopRunner::ClosedLoopRunner(std::shared_ptr<const ModelSet> models,
@@ -155,27 +175,17 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
     p.samples = std::max<int>(1, static_cast<int>(proposal.samples.size()));
     ScoreClosedLoopChannels(p.commands, proposal.samples, before, options_.last_proposals,
                             p.scores);
-    const int e = std::min(options_.n_exec, options_.max_steps - step);
-    p.executed.resize(e + 1, 5);
+    p.executed.resize(1, 5);
     p.executed.row(0) = truth.transpose();
-    int k = 0;
-    for (; k < e && !env.Success(); ++k, ++step) {
-      if (shift.kind == ShiftKind::kGainFault && step == shift.onset_step) {
-        env.SetGains(env.options().k_p * shift.level, env.options().k_v);
-      }
-      issued.push_back(p.commands.row(k).transpose());
-      env.Step(Executed(shift, step, issued));
-      p.executed.row(k + 1) = env.State().transpose();
-      out.max_coverage = std::max(out.max_coverage, env.Coverage());
-    }
-    p.executed.conservativeResize(k + 1, Eigen::NoChange);
+    ExecutePrefix(shift, std::min(options_.n_exec, options_.max_steps - step), env, issued, step, p,
+                  out.max_coverage);
     SetDeviation(p);
     p.realised = p.deviation <= options_.tolerance;
     before.deviation.push_back(p.deviation);
     before.pusher_deviation.push_back(p.pusher_deviation);
     before.last_commands = p.commands;
     before.last_samples = std::move(proposal.samples);
-    before.last_executed = k;
+    before.last_executed = static_cast<int>(p.executed.rows()) - 1;
     out.proposals.push_back(std::move(p));
   }
   out.steps = step;

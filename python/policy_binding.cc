@@ -27,25 +27,46 @@ pe::FlowChunkPolicy Load(const std::string& path) {
   }
 }
 
-// (N, K, 2) goals, sample 0 the one the closed loop executes.
-py::array_t<double> Sample(const pe::FlowChunkPolicy& policy, py::handle observation,
-                           py::handle last_goal, int samples) {
+// The decision for the Python arguments (ValueError for bad ones).
+pe::FlowDecision Decide(const pe::FlowChunkPolicy& policy, py::handle observation,
+                        py::handle last_goal, int samples) {
   if (samples < 1) throw py::value_error("samples must be >= 1");
   const Eigen::VectorXd o = FiniteVector(observation, 5, "observation");
   const Eigen::Vector2d g = last_goal.is_none()
                                 ? Eigen::Vector2d(o.head<2>())
                                 : Eigen::Vector2d(FiniteVector(last_goal, 2, "last_goal"));
-  const std::vector<Eigen::MatrixXd> chunks = policy.SampleChunks(o, g, samples);
-  const int k = policy.model().chunk;
-  py::array_t<double> out({samples, k, 2});
+  return policy.Sample(o, g, samples);
+}
+
+// The matrices as one (N, rows, cols) array.
+py::array_t<double> Stack(const std::vector<Eigen::MatrixXd>& m) {
+  const auto n = static_cast<py::ssize_t>(m.size());
+  const py::ssize_t rows = m.front().rows(), cols = m.front().cols();
+  py::array_t<double> out({n, rows, cols});
   auto a = out.mutable_unchecked<3>();
-  for (int j = 0; j < samples; ++j) {
-    for (int r = 0; r < k; ++r) {
-      a(j, r, 0) = chunks[static_cast<std::size_t>(j)](r, 0);
-      a(j, r, 1) = chunks[static_cast<std::size_t>(j)](r, 1);
+  for (py::ssize_t j = 0; j < n; ++j) {
+    for (py::ssize_t r = 0; r < rows; ++r) {
+      for (py::ssize_t c = 0; c < cols; ++c) a(j, r, c) = m[static_cast<std::size_t>(j)](r, c);
     }
   }
   return out;
+}
+
+// (N, K, 2) goals, sample 0 the one the closed loop executes.
+py::array_t<double> Sample(const pe::FlowChunkPolicy& policy, py::handle observation,
+                           py::handle last_goal, int samples) {
+  return Stack(Decide(policy, observation, last_goal, samples).commands);
+}
+
+// (N, K + 1, 5) states of a joint-mode policy.
+py::array_t<double> SampleStates(const pe::FlowChunkPolicy& policy, py::handle observation,
+                                 py::handle last_goal, int samples) {
+  if (!policy.model().joint) {
+    throw py::value_error(
+        "sample_states: this policy samples goals only (flow_policy.mode = "
+        "\"action\"); its states are the world model's");
+  }
+  return Stack(Decide(policy, observation, last_goal, samples).states);
 }
 
 }  // namespace
@@ -65,6 +86,15 @@ void BindPolicy(py::module_& m) {
            "as before the first decision). Sample 0 is the chunk the closed loop executes. The "
            "same arguments give the same chunks: the noise is seeded by the policy's seed and "
            "the inputs' bits. ValueError for inputs of the wrong size or not finite.")
+      .def("sample_states", &SampleStates, py::arg("observation"),
+           py::arg("last_goal") = py::none(), py::arg("samples") = 1,
+           "sample_states(observation, last_goal=None, samples=1) -> (samples, K + 1, 5) array\n\n"
+           "A joint-mode policy's (flow_policy.mode = \"joint\") own prediction of the states "
+           "of the same samples as sample(): row 0 the observation, then the state after each "
+           "goal (pusher x, y, block x, y, angle). ValueError for an action-mode policy.")
+      .def_property_readonly(
+          "joint", [](const pe::FlowChunkPolicy& p) { return p.model().joint; },
+          "True when each sample is goals and states (flow_policy.mode = \"joint\")")
       .def_property_readonly(
           "chunk", [](const pe::FlowChunkPolicy& p) { return p.model().chunk; },
           "K, goals per chunk")

@@ -16,8 +16,8 @@ K, B, HIDDEN = 6, 3, 7
 CONDITIONS, TIME_FEATURES = 10, 5
 
 
-def _model(rng: np.random.Generator) -> dict:
-    dims = 2 * B
+def _model(rng: np.random.Generator, coordinates: int = 2) -> dict:
+    dims = coordinates * B
     inputs = CONDITIONS + dims + TIME_FEATURES
     n = (inputs + 1) * HIDDEN + (HIDDEN + 1) * dims + inputs * dims
     return {
@@ -49,7 +49,8 @@ def _velocity(m: dict, x: np.ndarray) -> np.ndarray:
     return w2 @ hidden + b2 + s @ x
 
 
-def _reference_chunk(m: dict, observation, last_goal, noise) -> np.ndarray:
+def _reference_sample(m: dict, observation, last_goal, noise) -> np.ndarray:
+    """The sample in data units' offsets, (K, C): column i is coordinate i over the chunk."""
     p, b, theta = observation[:2], observation[2:4], observation[4]
     c, s = np.cos(theta), np.sin(theta)
     d = p - b
@@ -65,7 +66,11 @@ def _reference_chunk(m: dict, observation, last_goal, noise) -> np.ndarray:
     k = np.arange(K)[:, None]
     j = np.arange(B)[None, :]
     q = np.sqrt(np.where(j == 0, 1.0, 2.0) / K) * np.cos(np.pi * (k + 0.5) * j / K)
-    return np.stack([q @ sample[:B], q @ sample[B:]], axis=1) + p
+    return np.stack([q @ sample[i * B:(i + 1) * B] for i in range(len(sample) // B)], axis=1)
+
+
+def _reference_chunk(m: dict, observation, last_goal, noise) -> np.ndarray:
+    return _reference_sample(m, observation, last_goal, noise)[:, :2] + observation[:2]
 
 
 @pytest.fixture()
@@ -105,6 +110,24 @@ def test_samples_equal_a_numpy_reimplementation(model_file):
     assert np.abs(got - obs[:2]).max() > 1.0  # the map moves the goals: not a trivial comparison
 
 
+def test_joint_samples_carry_their_states(tmp_path):
+    """Joint mode: each sample is 7 coordinates (the goal, then the next state's offsets)."""
+    m = dict(_model(np.random.default_rng(9), coordinates=7), joint=True, noise_scale=1e-300)
+    path = tmp_path / "joint.flow_policy.json"
+    path.write_text(json.dumps(m))
+    policy = pcid.FlowPolicy(str(path))
+    assert policy.joint
+    obs = np.array([180.0, 300.0, 240.0, 250.0, -0.4])
+    goal = np.array([186.0, 297.0])
+    states = policy.sample_states(obs, goal, samples=2)
+    assert states.shape == (2, K + 1, 5)
+    np.testing.assert_array_equal(states[0, 0], obs)
+    offsets = _reference_sample(m, obs, goal, np.zeros(7 * B))
+    np.testing.assert_allclose(states[0, 1:], offsets[:, 2:] + obs, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(policy.sample(obs, goal)[0], offsets[:, :2] + obs[:2], rtol=0,
+                               atol=1e-9)
+
+
 def test_bad_inputs_are_value_errors(model_file, tmp_path):
     path, m = model_file
     policy = pcid.FlowPolicy(str(path))
@@ -114,6 +137,8 @@ def test_bad_inputs_are_value_errors(model_file, tmp_path):
         policy.sample(np.zeros(5), np.array([1.0, np.nan]))
     with pytest.raises(ValueError, match="samples"):
         policy.sample(np.zeros(5), samples=0)
+    with pytest.raises(ValueError, match="goals only"):
+        policy.sample_states(np.zeros(5))
     with pytest.raises(ValueError):
         pcid.FlowPolicy(str(tmp_path / "missing.json"))
     bad = dict(m, coefficients=B + 1)

@@ -176,7 +176,7 @@ Table FaultTable(db::ResultsReader& db, const RunFacts& f) {
   Table t{"closed_loop_faults",
           "Closed loop: detection delay after a fault's onset",
           {"Fault", "Score", "detected", "delay, median", "delay, mean", "within 8 steps",
-           "within 32 steps"},
+           "within 16 steps", "within 32 steps"},
           {},
           "Over the fault level's test episodes that reach the onset t_f: a detection is the "
           "first alarm at a proposal step >= t_f (an alarm before it is a false alarm), the "
@@ -194,8 +194,39 @@ Table FaultTable(db::ResultsReader& db, const RunFacts& f) {
                         Stored(db, f.run_id, c.channel, s, db::metric::kDetectionDelayMedian),
                         Stored(db, f.run_id, c.channel, s, db::metric::kDetectionDelayMean),
                         Stored(db, f.run_id, c.channel, s, within + "8"),
+                        Stored(db, f.run_id, c.channel, s, within + "16"),
                         Stored(db, f.run_id, c.channel, s, within + "32")});
     }
+  }
+  return t;
+}
+
+// Every channel beside every other on the same episodes, by family and shift level: which family
+// catches which failure.
+Table SideBySideTable(db::ResultsReader& db, const RunFacts& f) {
+  Table t{"closed_loop_side_by_side",
+          "Closed loop, side by side: episode AUROC for failure and TPR at the calibrated "
+          "threshold, by shift",
+          {"Score", "Family"},
+          {},
+          "Each cell is over the shift level's test episodes: AUROC of the episode's maximum "
+          "score for failure, and TPR, the failed episodes alarmed at the threshold calibrated "
+          "on the successful unshifted calibration episodes (the episode table's). Families "
+          "are the channels' Table 1 rows, the closed loop's own ones included. Bootstrap "
+          "intervals over episodes; '-' where a level has no failed or no successful episode."};
+  const std::vector<Level> levels = Levels(db, f.run_id);
+  for (const Level& l : levels) {
+    t.header.push_back("AUROC, " + LevelName(l));
+    t.header.push_back("TPR, " + LevelName(l));
+  }
+  for (const db::ChannelRow& c : ScoreChannels(f)) {
+    std::vector<Cell> row = {Cell::Text(c.label), Cell::Text(c.table1_row)};
+    for (const Level& l : levels) {
+      const std::string s = db::ClosedLoopEpisodeSubset(l.shift, l.level);
+      row.push_back(Stored(db, f.run_id, c.channel, s, db::metric::kAuc));
+      row.push_back(Stored(db, f.run_id, c.channel, s, db::metric::kTpr));
+    }
+    t.rows.push_back(std::move(row));
   }
   return t;
 }
@@ -338,7 +369,8 @@ bool HasClosedLoopSection(db::ResultsReader& db, std::int64_t run_id) {
 }
 
 std::vector<Table> ClosedLoopTables(db::ResultsReader& db, const RunFacts& f) {
-  return {OutcomeTable(db, f), ProposalTable(db, f), EpisodeTable(db, f), FaultTable(db, f)};
+  return {OutcomeTable(db, f), ProposalTable(db, f), EpisodeTable(db, f), SideBySideTable(db, f),
+          FaultTable(db, f)};
 }
 
 std::vector<Figure> ClosedLoopFigures(db::ResultsReader& db, const RunFacts& f) {

@@ -486,7 +486,15 @@ TEST(ClosedLoopReport, TablesAndFiguresComeFromTheClosedLoopRows) {
   std::map<std::string, const Table*> tables;
   for (const Table& t : rep.tables) tables[t.id] = &t;
   ASSERT_TRUE(tables.count("closed_loop_outcome") && tables.count("closed_loop_proposals") &&
-              tables.count("closed_loop_episodes") && tables.count("closed_loop_faults"));
+              tables.count("closed_loop_episodes") && tables.count("closed_loop_faults") &&
+              tables.count("closed_loop_side_by_side"));
+  // Side by side: a row per score channel, the closed loop's own among them, two cells a level.
+  const Table& side = *tables["closed_loop_side_by_side"];
+  ASSERT_EQ(side.header.size(), 2u + 2u * 2u);
+  const auto d_last = std::find_if(side.rows.begin(), side.rows.end(), [](const auto& row) {
+    return row[1].text.find("Executed prefix") != std::string::npos;
+  });
+  ASSERT_NE(d_last, side.rows.end());
   const Table& outcome = *tables["closed_loop_outcome"];
   ASSERT_EQ(outcome.rows.size(), 2u);  // none, gain_fault 0.3
   EXPECT_EQ(outcome.rows[0][0].text, "none (in distribution)");

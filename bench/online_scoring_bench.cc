@@ -11,6 +11,12 @@
 // default config's networks, ensemble size and channels; its fits are capped at a few iterations
 // on few samples, which changes the weights but not the work per proposal. The consistency splits
 // are the default ones halved to fit K = 16.
+//
+// BM_ClosedLoopProposal: one closed-loop proposal of the block run (PCID_BENCH_MODEL_BLOCK, the
+// model file of `pcid run --config configs/pusht_block.toml`), scored as the closed loop scores
+// it: Monitor::Score with d_sim (the proposal's commands on PushT's physics, T-block included),
+// then the closed loop's own channels (a_var and stac_mmd on N = 4 samples, d_last and its parts,
+// d_chunk). Skipped when the variable is unset.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -18,6 +24,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "eval/closed_loop/decision_channels.h"
 #include "eval/monitor/monitor.h"
 #include "eval/runner/run_lifecycle.h"
 #include "stats/random.h"
@@ -129,6 +136,56 @@ void BM_MonitorScore7D(benchmark::State& state) {
   state.counters["consist"] = models.consistency.enabled;
 }
 BENCHMARK(BM_MonitorScore7D)->Unit(benchmark::kMicrosecond);
+
+void BM_ClosedLoopProposal(benchmark::State& state) {
+  const char* path = std::getenv("PCID_BENCH_MODEL_BLOCK");
+  if (!path || !*path) {
+    state.SkipWithError("set PCID_BENCH_MODEL_BLOCK to a block run's model file");
+    return;
+  }
+  static const ModelSet models = LoadModelSet(path);
+  Monitor monitor(models);
+  // A pusher sweeping past a resting T, goals just ahead of it; four samples a few px apart,
+  // and a previous decision of the same kind executed for 8 steps.
+  const int K = models.shape.horizon;
+  Eigen::MatrixXd states(K + 1, 5), commands(K, 2);
+  for (int i = 0; i <= K; ++i) states.row(i) << 150.0 + 3.0 * i, 200.0 - 2.0 * i, 256, 300, 0.4;
+  commands = states.topRows(K).leftCols(2).rowwise() + Eigen::RowVector2d(4.0, -3.0);
+  std::vector<Eigen::MatrixXd> samples(4, commands);
+  for (int n = 1; n < 4; ++n) samples[n].col(0).array() += n;
+  ExecutedPredictions before;
+  before.deviation = before.pusher_deviation = {3.0, 5.0, 4.0};
+  before.last_commands = commands;
+  before.last_samples = samples;
+  before.last_executed = 8;
+  double sink = 0;
+  for (auto _ : state) {
+    WindowScores s = monitor.Score(states, commands, Eigen::Vector2d(30.0, -20.0)).scores;
+    ScoreClosedLoopChannels(commands, samples, before, 4, s);
+    sink += s[ChannelId::kStacMmd] + s[ChannelId::kDMax];
+    benchmark::DoNotOptimize(sink);
+  }
+}
+BENCHMARK(BM_ClosedLoopProposal)->Unit(benchmark::kMicrosecond);
+
+// The closed loop's own channels alone, on the same proposal.
+void BM_ClosedLoopChannelsOnly(benchmark::State& state) {
+  const int K = 32;
+  Eigen::MatrixXd commands = Eigen::MatrixXd::Random(K, 2) * 100;
+  std::vector<Eigen::MatrixXd> samples(4, commands);
+  for (int n = 1; n < 4; ++n) samples[n].col(0).array() += n;
+  ExecutedPredictions before;
+  before.deviation = before.pusher_deviation = {3.0, 5.0, 4.0};
+  before.last_commands = commands;
+  before.last_samples = samples;
+  before.last_executed = 8;
+  WindowScores s;
+  for (auto _ : state) {
+    ScoreClosedLoopChannels(commands, samples, before, 4, s);
+    benchmark::DoNotOptimize(s);
+  }
+}
+BENCHMARK(BM_ClosedLoopChannelsOnly)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

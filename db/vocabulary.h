@@ -180,6 +180,11 @@ inline constexpr std::string_view kDetectionDelayMean = "detection_delay_mean";
 inline constexpr std::string_view kDetectedFraction = "detected_fraction";
 inline constexpr std::string_view kDetectedWithinPrefix = "detected_within_";
 inline constexpr std::string_view kSpearmanOfflineAuc = "spearman_offline_auc";
+// The conformal bands (eval/protocol/closed_loop_metrics.h), each name followed by its alpha
+// printed with two decimals ("band_tpr_0.05").
+inline constexpr std::string_view kBandTprPrefix = "band_tpr_";
+inline constexpr std::string_view kBandFalseAlarmPrefix = "band_false_alarm_";
+inline constexpr std::string_view kBandQuantilePrefix = "band_quantile_";
 }  // namespace metric
 inline constexpr std::array<std::string_view, 5> kOperatingPointMetrics = {
     metric::kFprAt95Tpr, metric::kTprAt5Fpr, metric::kAuprIn, metric::kAuprOut,

@@ -231,6 +231,39 @@ Table SideBySideTable(db::ResultsReader& db, const RunFacts& f) {
   return t;
 }
 
+// Each channel's conformal bands: false alarms on the successful unshifted test episodes against
+// the promised alpha, and the failed episodes they catch.
+Table BandTable(db::ResultsReader& db, const RunFacts& f) {
+  Table t{"closed_loop_bands",
+          "Closed loop: conformal bands (a time-varying threshold with a stated false-alarm level)",
+          {"Score"},
+          {},
+          "Each channel's functional conformal band (stats/conformal.h), fitted on the "
+          "successful calibration episodes' score series (half for the band's mean and spread, "
+          "half for its quantile): a successful episode exchangeable with them leaves it with "
+          "probability at most alpha. False alarms: the successful unshifted test episodes that "
+          "leave it; TPR: the failed test episodes of every shift that do. Wilson intervals."};
+  const std::vector<std::string> alphas = {"0.05", "0.10"};
+  for (const std::string& a : alphas) {
+    t.header.push_back("false alarms, alpha " + a);
+    t.header.push_back("TPR, alpha " + a);
+  }
+  const std::string none = db::ClosedLoopEpisodeSubset(std::string(db::kUnshifted), 1.0);
+  const std::string pooled(db::subset::kClosedLoopEpisodes);
+  for (const db::ChannelRow& c : ScoreChannels(f)) {
+    const std::string fa = std::string(db::metric::kBandFalseAlarmPrefix);
+    const std::string tpr = std::string(db::metric::kBandTprPrefix);
+    if (!db::Metric(db, f.run_id, c.channel, pooled, tpr + alphas[0])) continue;
+    std::vector<Cell> row = {Cell::Text(c.label)};
+    for (const std::string& a : alphas) {
+      row.push_back(Stored(db, f.run_id, c.channel, none, fa + a, db::method::kWilson));
+      row.push_back(Stored(db, f.run_id, c.channel, pooled, tpr + a, db::method::kWilson));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  return t;
+}
+
 // ---- figures ------------------------------------------------------------------------------
 
 Figure Scatter(db::ResultsReader& db, const RunFacts& f) {
@@ -369,8 +402,8 @@ bool HasClosedLoopSection(db::ResultsReader& db, std::int64_t run_id) {
 }
 
 std::vector<Table> ClosedLoopTables(db::ResultsReader& db, const RunFacts& f) {
-  return {OutcomeTable(db, f), ProposalTable(db, f), EpisodeTable(db, f), SideBySideTable(db, f),
-          FaultTable(db, f)};
+  return {OutcomeTable(db, f), ProposalTable(db, f),   EpisodeTable(db, f),
+          BandTable(db, f),    SideBySideTable(db, f), FaultTable(db, f)};
 }
 
 std::vector<Figure> ClosedLoopFigures(db::ResultsReader& db, const RunFacts& f) {

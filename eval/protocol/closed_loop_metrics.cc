@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <string>
@@ -15,6 +16,7 @@
 #include "eval/protocol/metrics_writer.h"
 #include "eval/protocol/run.h"
 #include "stats/bootstrap.h"
+#include "stats/conformal.h"
 #include "stats/intervals.h"
 #include "stats/metrics.h"
 #include "stats/random.h"
@@ -344,6 +346,87 @@ FaultRates Faults(const std::vector<EpisodeRow>& episodes, const EpisodeScores& 
   return f;
 }
 
+// ---- conformal bands ------------------------------------------------------------------------
+
+// One channel's score series per episode (its proposals in step order).
+std::vector<double> Series(const EpisodeRow& e, const std::vector<double>& v) {
+  std::vector<double> s;
+  for (std::size_t p : e.proposals) s.push_back(v[p]);
+  return s;
+}
+
+// A channel's bands, one per alpha, and each episode's first exceedance of each (-1: none).
+struct ChannelBands {
+  std::vector<double> alpha, quantile;
+  std::vector<std::vector<int>> first;  // [alpha][episode row]
+};
+
+// Empty when the channel cannot have a band (see the header).
+ChannelBands FitBands(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
+                      const std::string& channel, const std::vector<double>& alphas) {
+  const std::vector<double>& v = rows.values.at(channel);
+  std::vector<std::vector<double>> halves[2];
+  for (const EpisodeRow& e : episodes) {
+    if (!e.calibration || !e.success) continue;
+    std::vector<double> s = Series(e, v);
+    if (s.empty()) continue;
+    if (!std::all_of(s.begin(), s.end(), [](double x) { return std::isfinite(x); })) return {};
+    halves[(halves[0].size() + halves[1].size()) % 2].push_back(std::move(s));
+  }
+  ChannelBands out;
+  if (halves[0].size() < 2 || halves[1].empty()) return out;
+  for (double alpha : alphas) {
+    const stats::ConformalBand band = stats::FitConformalBand(halves[0], halves[1], alpha);
+    std::vector<int> first(episodes.size(), -1);
+    for (std::size_t e = 0; e < episodes.size(); ++e) {
+      const std::vector<double> s = Series(episodes[e], v);
+      const bool finite =
+          std::all_of(s.begin(), s.end(), [](double x) { return std::isfinite(x); });
+      if (finite) first[e] = stats::FirstExceedance(band, s);
+    }
+    out.alpha.push_back(alpha);
+    out.quantile.push_back(band.quantile);
+    out.first.push_back(std::move(first));
+  }
+  return out;
+}
+
+std::string AlphaName(double alpha) {
+  char text[16];
+  std::snprintf(text, sizeof text, "%.2f", alpha);
+  return text;
+}
+
+void WriteBands(Writer& w, const std::vector<EpisodeRow>& episodes, const ChannelBands& b,
+                const std::string& channel, const std::vector<std::size_t>& subset,
+                const std::string& name, bool pooled) {
+  const double level = w.options().level;
+  for (std::size_t a = 0; a < b.alpha.size(); ++a) {
+    double failed = 0, caught = 0, succeeded = 0, alarmed = 0;
+    for (std::size_t e : subset) {
+      const bool out = b.first[a][e] >= 0;
+      (episodes[e].success ? succeeded : failed) += 1;
+      (episodes[e].success ? alarmed : caught) += out ? 1 : 0;
+    }
+    const std::string alpha = AlphaName(b.alpha[a]);
+    const std::string tpr = std::string(db::metric::kBandTprPrefix) + alpha;
+    const std::string fa = std::string(db::metric::kBandFalseAlarmPrefix) + alpha;
+    if (failed > 0) {
+      w.Metric(channel, name, tpr, caught / failed);
+      w.Interval(channel, name, tpr, db::method::kWilson, caught / failed,
+                 stats::WilsonInterval(caught, failed, level));
+    }
+    if (succeeded > 0) {
+      w.Metric(channel, name, fa, alarmed / succeeded);
+      w.Interval(channel, name, fa, db::method::kWilson, alarmed / succeeded,
+                 stats::WilsonInterval(alarmed, succeeded, level));
+    }
+    if (pooled) {
+      w.Metric(channel, name, std::string(db::metric::kBandQuantilePrefix) + alpha, b.quantile[a]);
+    }
+  }
+}
+
 // Every episode-level row of one channel on one subset, with the episode bootstrap.
 void WriteEpisodeChannel(Writer& w, const std::vector<EpisodeRow>& episodes, const EpisodeScores& s,
                          const std::string& channel, const std::vector<std::size_t>& subset,
@@ -488,8 +571,10 @@ void WriteClosedLoopMetrics(db::ResultsStore& store, std::int64_t run_id,
   std::vector<EpisodeRow> episodes = LoadEpisodes(store, run_id);
   const ProposalRows rows = LoadProposals(store, run_id, episodes, options.only);
   std::vector<EpisodeScores> scores;
+  std::vector<ChannelBands> bands;
   for (const std::string& ch : rows.channels) {
     scores.push_back(ScoreEpisodes(episodes, rows, ch, options.threshold_level));
+    bands.push_back(FitBands(episodes, rows, ch, options.band_alphas));
   }
   ProposalAucs pooled;
   for (const auto& [level, subset] : EpisodeSubsets(episodes)) {
@@ -503,6 +588,7 @@ void WriteClosedLoopMetrics(db::ResultsStore& store, std::int64_t run_id,
     if (options.only.empty()) WriteOutcome(w, episodes, subset, name);
     const bool fault = level && level->onset >= 0;
     for (std::size_t c = 0; c < rows.channels.size(); ++c) {
+      WriteBands(w, episodes, bands[c], rows.channels[c], subset, name, !level);
       if (std::isnan(scores[c].threshold)) continue;
       WriteEpisodeChannel(w, episodes, scores[c], rows.channels[c], subset, name, fault);
     }

@@ -9,6 +9,14 @@
 // enters with its multiplicity) and DeLong's iid AUC interval; channel '(outcome)': the realised
 // fraction, with the same bootstrap.
 //
+// Conformal bands (stats/conformal.h), for alpha in ClosedLoopMetricOptions::band_alphas: each
+// channel's time-varying band fitted on the successful calibration episodes' score series (one
+// value per proposal; the episodes alternate between the fit half and the calibration half, in
+// episode order). Per episode subset: band_tpr_<alpha> (failed episodes that leave the band) and
+// band_false_alarm_<alpha> (successful ones that do), with Wilson intervals; in the pooled
+// subset band_quantile_<alpha>, the band's q. Not for a channel with a non-finite calibration
+// score or fewer than 3 successful calibration episodes.
+//
 // Episode level (subset closed_loop_episodes, closed_loop_episodes:<shift>:<level>), as Sentinel
 // and FAIL-Detect report it. Positive: a failed episode. A channel's episode score is the maximum
 // over the episode's proposals; its threshold is the k-th smallest episode score of the
@@ -54,6 +62,7 @@ struct ClosedLoopMetricOptions {
   std::uint64_t seed = 0;
   int num_threads = 2;
   std::vector<int> within = {0, 8, 16, 32, 64, 128};  // d of detected_within_<d>
+  std::vector<double> band_alphas = {0.05, 0.10};     // the conformal bands' false-alarm levels
   // Only these channels' rows (empty: every channel's, the outcome and the rank correlation). A
   // channel's rows are the same whichever others are written beside it.
   std::vector<std::string> only;

@@ -186,3 +186,68 @@ def test_policy_errors_fail_the_run_with_their_message(data, tmp_path):
     assert _sql(tmp_path / "b.sqlite", "SELECT status FROM runs") == [("failed",)]
     with pytest.raises(ValueError, match="no closed loop"):
         pcid.run(db=tmp_path / "c.sqlite", quiet=True, policy=raises)
+
+
+def _band(fit, cal, alpha):
+    """stats/conformal.h in NumPy: mu_t, s_t over the fit series reaching t (carried past the
+    last t two of them reach), q = R_(k), k = ceil((n + 1)(1 - alpha))."""
+    mean, scale = [], []
+    for t in range(max(len(s) for s in fit)):
+        at = [s[t] for s in fit if len(s) > t]
+        if len(at) < 2:
+            break
+        mean.append(np.mean(at))
+        scale.append(np.std(at, ddof=1))
+    scale = np.maximum(scale, 1e-9 + 1e-6 * max(scale))
+    mean = np.asarray(mean)
+
+    def bound_index(t):
+        return min(t, len(mean) - 1)
+
+    r = sorted(max((x - mean[bound_index(t)]) / scale[bound_index(t)] for t, x in enumerate(s))
+               for s in cal)
+    k = int(np.ceil((len(r) + 1) * (1 - alpha) - 1e-12))
+    q = np.inf if k > len(r) else r[k - 1]
+    return lambda s: any(x > mean[bound_index(t)] + q * scale[bound_index(t)]
+                         for t, x in enumerate(s)), q
+
+
+def test_conformal_bands_recompute_from_the_rows_and_hold_their_level(data, tmp_path):
+    db = tmp_path / "band.sqlite"
+    overrides = dict(LIGHT, **{"closed_loop.calibration_episodes": 120,
+                               "closed_loop.episodes": 30, "closed_loop.max_steps": 300,
+                               "closed_loop.onset_step": 50})
+    run_id = pcid.run(config=BLOCK_CONFIG, data=data, db=db, quiet=True, overrides=overrides)
+    with pcid.Results(db) as r:
+        episodes = r.closed_loop_episodes(run_id).set_index("episode")
+        scores = r.closed_loop_scores(run_id, channel="d_last_pusher")
+        metrics = r.metrics(run_id)
+    series = {e: g.sort_values("step").value.to_numpy() for e, g in scores.groupby("episode")}
+    calibration = [e for e in sorted(series) if episodes.purpose[e] == "calibration"
+                   and episodes.success[e] == 1]
+    assert len(calibration) >= 40
+    fit, cal = [series[e] for e in calibration[::2]], [series[e] for e in calibration[1::2]]
+    for alpha in (0.05, 0.10):
+        alarms, q = _band(fit, cal, alpha)
+        name = f"{alpha:.2f}"
+
+        def stored(metric, subset):
+            rows = metrics[(metrics.channel == "d_last_pusher") & (metrics.subset == subset)
+                           & (metrics.metric == metric)]
+            return float(rows.value.iloc[0]) if len(rows) else None
+
+        assert np.isfinite(q)
+        assert abs(stored(f"band_quantile_{name}", "closed_loop_episodes") - q) < 1e-9
+        for shift in ("none", "gain_fault"):
+            test = [e for e in series
+                    if episodes.purpose[e] == "test" and episodes["shift"][e] == shift]
+            subset = "closed_loop_episodes:none:1" if shift == "none" else \
+                "closed_loop_episodes:gain_fault:0.3"
+            ok = [e for e in test if episodes.success[e] == 1]
+            failed = [e for e in test if episodes.success[e] == 0]
+            if ok:
+                want = np.mean([alarms(series[e]) for e in ok])
+                assert abs(stored(f"band_false_alarm_{name}", subset) - want) < 1e-12
+            if failed:
+                want = np.mean([alarms(series[e]) for e in failed])
+                assert abs(stored(f"band_tpr_{name}", subset) - want) < 1e-12

@@ -1,11 +1,48 @@
 #include "eval/closed_loop/decision_channels.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "eval/closed_loop/flow_policy.h"
+#include "eval/closed_loop/policy.h"
+
 namespace pcid::eval {
+
+namespace {
+
+Eigen::VectorXd ObservationFeatures(const Eigen::Ref<const Eigen::VectorXd>& o) {
+  const Eigen::VectorXd all = FlowPolicyFeatures(o, Eigen::Vector2d(o(0), o(1)));
+  return all.head(kObservationFeatures);
+}
+
+}  // namespace
+
+double ObservationGaussian::Distance(const Eigen::Ref<const Eigen::VectorXd>& observation) const {
+  const Eigen::VectorXd d = ObservationFeatures(observation) - mean;
+  return std::sqrt(std::max(0.0, d.dot(covariance.ldlt().solve(d))));
+}
+
+ObservationGaussian FitObservationGaussian(const std::vector<Episode>& train) {
+  std::int64_t frames = 0;
+  const std::vector<Episode> episodes = PolicyDemonstrations(train, false, "d_obs", &frames);
+  if (frames <= kObservationFeatures) throw std::invalid_argument("d_obs needs more train frames");
+  Eigen::MatrixXd x(kObservationFeatures, frames);
+  Eigen::Index col = 0;
+  for (const Episode& e : episodes) {
+    for (Eigen::Index t = 0; t < e.frames(); ++t)
+      x.col(col++) = ObservationFeatures(e.z.row(t).transpose());
+  }
+  ObservationGaussian g;
+  g.mean = x.rowwise().mean();
+  const Eigen::MatrixXd centred = x.colwise() - g.mean;
+  g.covariance.noalias() = centred * centred.transpose();
+  g.covariance /= static_cast<double>(frames - 1);
+  g.covariance.diagonal().array() += 1e-9 * g.covariance.trace() / kObservationFeatures;
+  return g;
+}
 
 double ActionSampleVariance(const std::vector<Eigen::MatrixXd>& samples) {
   const auto n = static_cast<Eigen::Index>(samples.size());

@@ -30,6 +30,13 @@
 //                  is not Sentinel's); 0 at the first proposal, NaN where either decision has
 //                  fewer than 2 samples.
 //
+//   d_obs          the Mahalanobis distance of the observation to the train frames,
+//                  sqrt((phi - mu)^T S^-1 (phi - mu)), phi = the flow policy's first 8 condition
+//                  features (pusher, block, cos and sin of the angle, the pusher in the block's
+//                  frame; eval/closed_loop/flow_policy.h), mu and S their mean and covariance over
+//                  the run's train frames (S + 1e-9 tr(S) / 8 I). The observation-OOD baseline of
+//                  Sentinel and FAIL-Detect, without an embedding: pcid's policies have none.
+//
 // Each looks back: d_last and its parts know a proposal came untrue only once its prefix has run,
 // so they alarm up to n_exec control steps after the world departed from the prediction.
 #pragma once
@@ -37,9 +44,22 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "eval/data/dataset.h"
 #include "eval/monitor/channels.h"
 
 namespace pcid::eval {
+
+// d_obs's model: the observation features' mean and covariance over the train frames.
+struct ObservationGaussian {
+  Eigen::VectorXd mean;        // 8
+  Eigen::MatrixXd covariance;  // 8 x 8, regularized
+  // d_obs of an observation (5 numbers, data units).
+  double Distance(const Eigen::Ref<const Eigen::VectorXd>& observation) const;
+};
+inline constexpr int kObservationFeatures = 8;
+// Fitted on every frame of `train` (PushT's full state); throws std::invalid_argument for fewer
+// than 9 frames or another layout.
+ObservationGaussian FitObservationGaussian(const std::vector<Episode>& train);
 
 // a_var of a decision's samples (each K x 2, equal shapes); NaN with fewer than 2.
 double ActionSampleVariance(const std::vector<Eigen::MatrixXd>& samples);

@@ -1,6 +1,7 @@
 #include "eval/closed_loop/episode.h"
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 #include "eval/closed_loop/decision_channels.h"
@@ -130,8 +131,12 @@ void ExecutePrefix(const Shift& shift, int e, physics::PushTEnv& env,
 }  // namespace
 
 ClosedLoopRunner::ClosedLoopRunner(std::shared_ptr<const ModelSet> models,
-                                   const ProposingPolicy& policy, const ClosedLoopOptions& options)
-    : models_(std::move(models)), policy_(policy), options_(options) {
+                                   const ProposingPolicy& policy, const ClosedLoopOptions& options,
+                                   std::optional<ObservationGaussian> observation)
+    : models_(std::move(models)),
+      policy_(policy),
+      options_(options),
+      observation_(std::move(observation)) {
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument(error);
   const ProposalShape& s = models_->shape;
@@ -175,6 +180,8 @@ ClosedLoopEpisode ClosedLoopRunner::Run(const Shift& shift, std::uint64_t seed) 
     p.samples = std::max<int>(1, static_cast<int>(proposal.samples.size()));
     ScoreClosedLoopChannels(p.commands, proposal.samples, before, options_.last_proposals,
                             p.scores);
+    p.scores[ChannelId::kDObs] =
+        observation_ ? observation_->Distance(observed) : std::numeric_limits<double>::quiet_NaN();
     p.executed.resize(1, 5);
     p.executed.row(0) = truth.transpose();
     ExecutePrefix(shift, std::min(options_.n_exec, options_.max_steps - step), env, issued, step, p,

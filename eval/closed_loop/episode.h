@@ -27,6 +27,7 @@
 #include <string_view>
 #include <vector>
 
+#include "eval/closed_loop/decision_channels.h"
 #include "eval/closed_loop/policy.h"
 #include "eval/closed_loop/shift.h"
 #include "eval/monitor/channels.h"
@@ -64,8 +65,10 @@ class ClosedLoopRunner {
   // std::invalid_argument otherwise; Run throws it when a proposal is not K finite commands (and
   // K + 1 finite states where the policy gives states, and samples of the commands' shape), naming
   // the policy.
+  // With `observation`, d_obs is scored (NaN otherwise).
   ClosedLoopRunner(std::shared_ptr<const ModelSet> models, const ProposingPolicy& policy,
-                   const ClosedLoopOptions& options);
+                   const ClosedLoopOptions& options,
+                   std::optional<ObservationGaussian> observation = std::nullopt);
 
   // One episode from the reference reset of `seed` (its low 32 bits), under `shift`.
   ClosedLoopEpisode Run(const Shift& shift, std::uint64_t seed) const;
@@ -74,6 +77,7 @@ class ClosedLoopRunner {
   std::shared_ptr<const ModelSet> models_;
   const ProposingPolicy& policy_;
   ClosedLoopOptions options_;
+  std::optional<ObservationGaussian> observation_;
 };
 
 }  // namespace pcid::eval

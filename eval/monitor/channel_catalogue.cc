@@ -16,6 +16,7 @@ constexpr std::string_view kSimulation = "Physical simulation (pcid)";
 constexpr std::string_view kComposite = "Composite trigger";
 constexpr std::string_view kPolicySamples = "Policy decisions (pcid, closed loop)";
 constexpr std::string_view kExecutedPrefix = "Executed prefix (pcid, closed loop)";
+constexpr std::string_view kObservationNovelty = "Observation novelty (pcid, closed loop)";
 
 constexpr std::string_view kLastSupports =
     "the world did not follow the previous proposal over its executed prefix: the plant, the "
@@ -40,10 +41,10 @@ constexpr std::string_view kTransitionNot =
 
 }  // namespace
 
-const std::array<std::string_view, 9>& Table1Rows() {
-  static const std::array<std::string_view, 9> k = {kConstraint,  kEmpirical,     kTransition,
-                                                    kConsistency, kPlant,         kSimulation,
-                                                    kComposite,   kPolicySamples, kExecutedPrefix};
+const std::array<std::string_view, 10>& Table1Rows() {
+  static const std::array<std::string_view, 10> k = {
+      kConstraint, kEmpirical, kTransition,    kConsistency,    kPlant,
+      kSimulation, kComposite, kPolicySamples, kExecutedPrefix, kObservationNovelty};
   return k;
 }
 
@@ -187,6 +188,16 @@ const std::array<ChannelInfo, kNumChannels>& ChannelCatalogue() {
        "a failure: a consistent policy can fail, and with few samples the MMD is noisy; the "
        "bandwidth is pcid's median heuristic, not Sentinel's tuned one",
        false, false, kNone, kNone},
+      {ChannelId::kDObs, ChannelKind::kScore, "d_obs", "Observation novelty d_obs (pcid)",
+       "sqrt((phi - mu)^T S^-1 (phi - mu)), phi the observation's 8 features (pusher, block, "
+       "cos and sin of the angle, the pusher in the block frame), mu and S their mean and "
+       "covariance over the train frames (run_params obs_mean_*, obs_cov_*)",
+       "", kObservationNovelty,
+       "the observed state is far from the demonstrations' states: the policy acts where it "
+       "was not taught",
+       "a failure or a fault: a novel state may be handled well, and a fault in a familiar state "
+       "is not novel; one Gaussian does not describe the demonstrations' shape",
+       false, false, kNone, kNone},
   }};
   return k;
 }
@@ -198,7 +209,8 @@ bool IsSimulationChannel(ChannelId id) {
 
 bool IsClosedLoopChannel(ChannelId id) {
   return id == ChannelId::kAVar || id == ChannelId::kDLast || id == ChannelId::kDLastPusher ||
-         id == ChannelId::kDLastMean || id == ChannelId::kDChunk || id == ChannelId::kStacMmd;
+         id == ChannelId::kDLastMean || id == ChannelId::kDChunk || id == ChannelId::kStacMmd ||
+         id == ChannelId::kDObs;
 }
 
 std::string_view KindName(ChannelKind k) {

@@ -43,8 +43,9 @@ enum class ChannelId : int {
   kDLastMean,
   kDChunk,
   kStacMmd,
+  kDObs,
 };
-inline constexpr std::size_t kNumChannels = 27;
+inline constexpr std::size_t kNumChannels = 28;
 
 // How reports treat a channel: a score of its own (summary tables), a component of one (the
 // diagnostic-vector entries rz1..ra2 and r_pair), or a decision (the binary trigger).
@@ -70,15 +71,16 @@ struct ChannelInfo {
 // The signal rows channels belong to, in report order: the paper's Table 1 rows (engineering
 // constraint, empirical difference scale, transition residual / ensemble spread, direct/composed
 // consistency), then pcid's physical plant and physical simulation rows, the composite
-// trigger, and the closed loop's rows: the policy's samples and the executed prefix.
-const std::array<std::string_view, 9>& Table1Rows();
+// trigger, and the closed loop's rows: the policy's decisions, the executed prefix and the
+// observation's novelty.
+const std::array<std::string_view, 10>& Table1Rows();
 
 // d_sim and its per-group parts: scores normalised by calibrated tolerances, so that a value <= 1
 // means "within tolerance of the simulated physics" (the audit's realisable fraction).
 bool IsSimulationChannel(ChannelId id);
 
-// The closed loop's own channels (a_var, d_last and its parts, d_chunk, stac_mmd): they need what
-// only a closed-loop episode has -- the decision's policy samples, the executed prefix of the
+// The closed loop's own channels (a_var, d_last and its parts, d_chunk, stac_mmd, d_obs): they need
+// what only a closed-loop episode has -- the decision's policy samples, the executed prefix of the
 // previous proposal -- so offline windows have none, ActiveChannels leaves them out, and the
 // closed-loop stage scores them beside the proposal's channels
 // (eval/closed_loop/decision_channels.h).

@@ -43,8 +43,8 @@ std::vector<ChannelId> ClosedLoopChannels(const ModelSet& models,
     out.push_back(ChannelId::kAVar);
     out.push_back(ChannelId::kStacMmd);
   }
-  for (ChannelId id :
-       {ChannelId::kDLast, ChannelId::kDLastPusher, ChannelId::kDLastMean, ChannelId::kDChunk}) {
+  for (ChannelId id : {ChannelId::kDLast, ChannelId::kDLastPusher, ChannelId::kDLastMean,
+                       ChannelId::kDChunk, ChannelId::kDObs}) {
     out.push_back(id);
   }
   return out;
@@ -219,7 +219,8 @@ ClosedLoopResult RunClosedLoopEpisodes(const RunOptions& o, const PreparedData& 
     policy =
         &nearest.emplace(RawTrainEpisodes(prepared), models->shape.horizon, o.closed_loop.mirror);
   }
-  const ClosedLoopRunner runner(models, *policy, o.closed_loop.episode);
+  r.observation = FitObservationGaussian(RawTrainEpisodes(prepared));
+  const ClosedLoopRunner runner(models, *policy, o.closed_loop.episode, r.observation);
   r.policy = policy->Name();
   r.plan = ClosedLoopPlan(o, FirstClosedLoopId(prepared));
   r.episodes = RunEpisodes(policy->ConcurrentCalls() ? o.num_threads : 1, r.plan, runner, io);
@@ -248,6 +249,14 @@ void WriteClosedLoopEpisodes(const ClosedLoopResult& r, const RunIo& io) {
   for (ChannelId id : r.channels) {
     if (IsClosedLoopChannel(id))
       io.store.InsertChannel(io.run_id, CatalogueChannelRow(id, position++));
+  }
+  for (Eigen::Index i = 0; i < r.observation.mean.size(); ++i) {
+    const std::string n = std::to_string(i);
+    io.store.SetParam(io.run_id, "obs_mean_" + n, r.observation.mean(i));
+    for (Eigen::Index j = 0; j < r.observation.mean.size(); ++j) {
+      io.store.SetParam(io.run_id, "obs_cov_" + n + "_" + std::to_string(j),
+                        r.observation.covariance(i, j));
+    }
   }
   db::ClosedLoopWriter writer(io.store, io.run_id);
   for (std::size_t i = 0; i < r.plan.size(); ++i) {

@@ -49,6 +49,7 @@ struct ClosedLoopResult {
   std::vector<ClosedLoopEpisode> episodes;  // episodes[i] ran plan[i]
   std::vector<ChannelId> channels;          // the channels each proposal was scored on
   Standardizer standardizer;                // the run's (windows hold standardized proposals)
+  ObservationGaussian observation;          // d_obs's model, fitted on the train frames
 };
 
 // Why the run cannot have a closed-loop stage ("" when it can): the full state (d_z = 5,

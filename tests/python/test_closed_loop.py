@@ -151,6 +151,18 @@ def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_r
     for channel, want in expected.items():
         got = values[channel].loc[list(want)].to_numpy()
         np.testing.assert_allclose(got, list(want.values()), rtol=0, atol=1e-9)
+    # d_obs: the observation (the proposal's first state) against the stored Gaussian.
+    with pcid.Results(db) as r:
+        params = r.params(run_id).set_index("name").value
+        d_obs = r.closed_loop_scores(run_id, channel="d_obs").set_index("window_id").value
+    mean = np.array([params[f"obs_mean_{i}"] for i in range(8)])
+    cov = np.array([[params[f"obs_cov_{i}_{j}"] for j in range(8)] for i in range(8)])
+    for window, value in d_obs.items():
+        o = arrays["states"][at[window]][0]
+        c, s = np.cos(o[4]), np.sin(o[4])
+        d = o[:2] - o[2:4]
+        phi = np.array([*o[:4], c, s, c * d[0] + s * d[1], -s * d[0] + c * d[1]]) - mean
+        assert abs(value - np.sqrt(phi @ np.linalg.solve(cov, phi))) < 1e-9 * max(1.0, value)
 
 
 def stac_mmd(previous, current):

@@ -2,8 +2,9 @@
 """Prints the offline part of a `pcid dump`: every section but the closed loop's rows.
 
 Leaves out the closed_loop_* sections, the closed-loop proposals' windows and scores, the
-metrics and intervals of closed-loop subsets and of the '(channels)' pseudo-channel, and the
-closed-loop episodes' `episodes` rows. Two runs whose offline rows agree print the same bytes,
+metrics and intervals of closed-loop subsets and of the '(channels)' pseudo-channel, the
+closed-loop episodes' `episodes` rows, and the closed loop's run_params (d_obs's obs_mean_*,
+obs_cov_*). Two runs whose offline rows agree print the same bytes,
 whatever their closed loops did:
 
     pcid dump --db results.sqlite | scripts/offline_dump.py | md5sum
@@ -31,6 +32,8 @@ def offline(lines):
                 "closed_loop" in fields[1] or fields[0] == "(channels)"):
             continue
         if section == "## episodes" and "closed_loop" in line:
+            continue
+        if section == "## run_params" and line.startswith(("obs_mean_", "obs_cov_")):
             continue
         yield line
 

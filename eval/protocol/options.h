@@ -136,7 +136,7 @@ struct ClosedLoopProtocolOptions {
   std::int64_t episodes = 0;  // per shift level (test episodes); 0: no closed-loop stage
   // Unshifted episodes, before the test episodes, whose successful ones calibrate the
   // episode-level threshold (each channel's level quantile of its per-episode maxima).
-  std::int64_t calibration_episodes = 200;  // about 100 successful ones for the default policy
+  std::int64_t calibration_episodes = 300;  // at least 100 successful for the default policy
   // The shift levels, one entry per (kind, level): shifts[i] at levels[i] (eval/closed_loop/
   // shift.h says what each level means). At least one entry is "none".
   std::vector<std::string> shifts = {"none", "block_scale", "block_scale",   "block_scale",

@@ -100,28 +100,9 @@ class SampleThree:
         return np.stack([base + [n, 0.0] for n in range(3)])
 
 
-def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_rows(data,
-                                                                                     tmp_path):
-    db = tmp_path / "samples.sqlite"
-    run_id = pcid.run(config=BLOCK_CONFIG, data=data, db=db, quiet=True, overrides=LIGHT,
-                      policy=SampleThree())
-    with pcid.Results(db) as r:
-        values = {ch: r.closed_loop_scores(run_id, channel=ch).set_index("window_id").value
-                  for ch in ("a_var", "d_last", "d_last_pusher", "d_last_mean", "d_chunk",
-                             "stac_mmd")}
-        arrays, frame = r.proposals(run_id)
-        rows = r.query("SELECT window_id, episode, step, executed, deviation FROM "
-                       "closed_loop_proposals WHERE run_id = ? ORDER BY episode, step", (run_id,))
-        channels = r.channels(run_id).set_index("channel")
-    # 1/K sum_k 1/(N - 1) sum_n ||c_k^(n) - mean_k||^2 = (1 + 0 + 1) / 2 at every step.
-    np.testing.assert_allclose(values["a_var"], 1.0, rtol=0, atol=1e-9)
-    assert channels.loc["a_var", "table1_row"].startswith("Policy decisions")
-    # The executed sample is the stored window: commands at the observed pusher.
-    first = np.flatnonzero(frame.role.to_numpy() == "closed_loop")[0]
-    np.testing.assert_allclose(arrays["commands"][first] - arrays["commands"][first][0], 0,
-                               atol=1e-9)
-    # d_last and its parts, recomputed from the stored executed prefixes and predicted states.
-    at = {w: i for i, w in enumerate(arrays["window_id"])}
+def _expected_history_channels(rows, arrays, at):
+    """d_last and its parts, d_chunk and stac_mmd recomputed from the stored executed prefixes,
+    predicted states and commands (SampleThree's samples: the commands + (n, 0), n = 0, 1, 2)."""
     expected = {"d_last": {}, "d_last_pusher": {}, "d_last_mean": {}, "d_chunk": {},
                 "stac_mmd": {}}
     for _, episode in rows.groupby("episode"):
@@ -148,13 +129,11 @@ def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_r
             block = np.linalg.norm(executed[1:, 2:4] - predicted[1:, 2:4], axis=1)
             assert abs(max(pusher.max(), block.max()) - row.deviation) < 1e-9
             previous, pusher_previous = row.deviation, pusher.max()
-    for channel, want in expected.items():
-        got = values[channel].loc[list(want)].to_numpy()
-        np.testing.assert_allclose(got, list(want.values()), rtol=0, atol=1e-9)
-    # d_obs: the observation (the proposal's first state) against the stored Gaussian.
-    with pcid.Results(db) as r:
-        params = r.params(run_id).set_index("name").value
-        d_obs = r.closed_loop_scores(run_id, channel="d_obs").set_index("window_id").value
+    return expected
+
+
+def _check_d_obs(params, d_obs, arrays, at):
+    """d_obs: the observation (the proposal's first state) against the stored Gaussian."""
     mean = np.array([params[f"obs_mean_{i}"] for i in range(8)])
     cov = np.array([[params[f"obs_cov_{i}_{j}"] for j in range(8)] for i in range(8)])
     for window, value in d_obs.items():
@@ -163,6 +142,34 @@ def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_r
         d = o[:2] - o[2:4]
         phi = np.array([*o[:4], c, s, c * d[0] + s * d[1], -s * d[0] + c * d[1]]) - mean
         assert abs(value - np.sqrt(phi @ np.linalg.solve(cov, phi))) < 1e-9 * max(1.0, value)
+
+
+def test_samples_give_a_var_and_the_last_prediction_channels_follow_the_stored_rows(data,
+                                                                                     tmp_path):
+    db = tmp_path / "samples.sqlite"
+    run_id = pcid.run(config=BLOCK_CONFIG, data=data, db=db, quiet=True, overrides=LIGHT,
+                      policy=SampleThree())
+    with pcid.Results(db) as r:
+        values = {ch: r.closed_loop_scores(run_id, channel=ch).set_index("window_id").value
+                  for ch in ("a_var", "d_last", "d_last_pusher", "d_last_mean", "d_chunk",
+                             "stac_mmd", "d_obs")}
+        arrays, frame = r.proposals(run_id)
+        rows = r.query("SELECT window_id, episode, step, executed, deviation FROM "
+                       "closed_loop_proposals WHERE run_id = ? ORDER BY episode, step", (run_id,))
+        channels = r.channels(run_id).set_index("channel")
+        params = r.params(run_id).set_index("name").value
+    # 1/K sum_k 1/(N - 1) sum_n ||c_k^(n) - mean_k||^2 = (1 + 0 + 1) / 2 at every step.
+    np.testing.assert_allclose(values["a_var"], 1.0, rtol=0, atol=1e-9)
+    assert channels.loc["a_var", "table1_row"].startswith("Policy decisions")
+    # The executed sample is the stored window: commands at the observed pusher.
+    first = np.flatnonzero(frame.role.to_numpy() == "closed_loop")[0]
+    np.testing.assert_allclose(arrays["commands"][first] - arrays["commands"][first][0], 0,
+                               atol=1e-9)
+    at = {w: i for i, w in enumerate(arrays["window_id"])}
+    for channel, want in _expected_history_channels(rows, arrays, at).items():
+        got = values[channel].loc[list(want)].to_numpy()
+        np.testing.assert_allclose(got, list(want.values()), rtol=0, atol=1e-9)
+    _check_d_obs(params, values["d_obs"], arrays, at)
 
 
 def stac_mmd(previous, current):

@@ -463,6 +463,25 @@ TEST(Compare, SeedRunsMatchSingleRunsAndSpreadIsTheirs) {
 namespace pcid::reports {
 namespace {
 
+// The outcome row's Sentinel rule and DP score, from the stored highest coverages of the
+// unshifted test episodes.
+void ExpectSentinelRuleAndDpScore(db::ResultsReader& d, std::int64_t run,
+                                  const std::vector<Cell>& row) {
+  double reward_090 = 0, score = 0, n = 0;
+  for (const db::ClosedLoopEpisodeRow& e : db::ClosedLoopEpisodes(d, run)) {
+    if (e.purpose != "test" || e.shift != "none") continue;
+    ASSERT_TRUE(e.max_coverage.has_value());
+    EXPECT_GE(*e.max_coverage, e.final_coverage);
+    reward_090 += std::min(1.0, *e.max_coverage / 0.95) >= 0.90;
+    score += std::min(1.0, *e.max_coverage / 0.95);
+    ++n;
+  }
+  EXPECT_EQ(row[3].value, reward_090 / n);
+  EXPECT_NEAR(row[4].value, score / n, 1e-12);
+  EXPECT_GE(row[3].value, row[2].value);  // the weaker rule
+  EXPECT_EQ(row[5].text, "-");            // no scale drawn
+}
+
 // A small full-state run with a closed loop: its report has the closed-loop section, every
 // number read from the database.
 TEST(ClosedLoopReport, TablesAndFiguresComeFromTheClosedLoopRows) {
@@ -501,20 +520,7 @@ TEST(ClosedLoopReport, TablesAndFiguresComeFromTheClosedLoopRows) {
   EXPECT_EQ(outcome.rows[0][1].value, 3.0);
   EXPECT_EQ(outcome.rows[0][2].value,
             *db::Metric(d, run, "(outcome)", "closed_loop_episodes:none:1", "success_rate"));
-  // Sentinel's rule and DP's score, from the stored highest coverages of the level's episodes.
-  double reward_090 = 0, score = 0, n = 0;
-  for (const db::ClosedLoopEpisodeRow& e : db::ClosedLoopEpisodes(d, run)) {
-    if (e.purpose != "test" || e.shift != "none") continue;
-    ASSERT_TRUE(e.max_coverage.has_value());
-    EXPECT_GE(*e.max_coverage, e.final_coverage);
-    reward_090 += std::min(1.0, *e.max_coverage / 0.95) >= 0.90;
-    score += std::min(1.0, *e.max_coverage / 0.95);
-    ++n;
-  }
-  EXPECT_EQ(outcome.rows[0][3].value, reward_090 / n);
-  EXPECT_NEAR(outcome.rows[0][4].value, score / n, 1e-12);
-  EXPECT_GE(outcome.rows[0][3].value, outcome.rows[0][2].value);  // the weaker rule
-  EXPECT_EQ(outcome.rows[0][5].text, "-");                        // no scale drawn
+  ExpectSentinelRuleAndDpScore(d, run, outcome.rows[0]);
   const Table& proposals = *tables["closed_loop_proposals"];
   const auto d_max =
       std::find_if(proposals.rows.begin(), proposals.rows.end(),

@@ -212,7 +212,7 @@ Table SideBySideTable(db::ResultsReader& db, const RunFacts& f) {
           "Each cell is over the shift level's test episodes: AUROC of the episode's maximum "
           "score for failure, and TPR, the failed episodes alarmed at the threshold calibrated "
           "on the successful unshifted calibration episodes (the episode table's). Families "
-          "are the channels' Table 1 rows, the closed loop's own ones included. Bootstrap "
+          "are the channels' signal rows of Table 1, the closed loop's own included. Bootstrap "
           "intervals over episodes; '-' where a level has no failed or no successful episode."};
   const std::vector<Level> levels = Levels(db, f.run_id);
   for (const Level& l : levels) {

@@ -16,7 +16,7 @@
 // model file of `pcid run --config configs/pusht_block.toml`), scored as the closed loop scores
 // it: Monitor::Score with d_sim (the proposal's commands on PushT's physics, T-block included),
 // then the closed loop's own channels (a_var and stac_mmd on N = 4 samples, d_last and its parts,
-// d_chunk). Skipped when the variable is unset.
+// d_chunk, d_obs). Skipped when the variable is unset.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -137,6 +137,35 @@ void BM_MonitorScore7D(benchmark::State& state) {
 }
 BENCHMARK(BM_MonitorScore7D)->Unit(benchmark::kMicrosecond);
 
+// A decision of four samples a few px apart (sample 0 the chunk), after a previous decision of
+// the same kind executed for 8 steps, and an observation model of the run's size.
+struct SampledDecision {
+  std::vector<Eigen::MatrixXd> samples;
+  ExecutedPredictions before;
+  ObservationGaussian observation;
+};
+
+SampledDecision Decision(const Eigen::MatrixXd& commands) {
+  SampledDecision d;
+  d.samples.assign(4, commands);
+  for (int n = 1; n < 4; ++n) d.samples[n].col(0).array() += n;
+  d.before.deviation = d.before.pusher_deviation = {3.0, 5.0, 4.0};
+  d.before.last_commands = commands;
+  d.before.last_samples = d.samples;
+  d.before.last_executed = 8;
+  d.observation.mean = Eigen::VectorXd::Constant(kObservationFeatures, 100.0);
+  d.observation.covariance =
+      Eigen::MatrixXd::Identity(kObservationFeatures, kObservationFeatures) * 900.0;
+  return d;
+}
+
+// Everything the closed loop scores beside the proposal: its own channels and d_obs.
+void ScoreDecision(const Eigen::MatrixXd& commands, const Eigen::VectorXd& observed,
+                   const SampledDecision& d, WindowScores& s) {
+  ScoreClosedLoopChannels(commands, d.samples, d.before, 4, s);
+  s[ChannelId::kDObs] = d.observation.Distance(observed);
+}
+
 void BM_ClosedLoopProposal(benchmark::State& state) {
   const char* path = std::getenv("PCID_BENCH_MODEL_BLOCK");
   if (!path || !*path) {
@@ -145,43 +174,31 @@ void BM_ClosedLoopProposal(benchmark::State& state) {
   }
   static const ModelSet models = LoadModelSet(path);
   Monitor monitor(models);
-  // A pusher sweeping past a resting T, goals just ahead of it; four samples a few px apart,
-  // and a previous decision of the same kind executed for 8 steps.
+  // A pusher sweeping past a resting T, goals just ahead of it.
   const int K = models.shape.horizon;
   Eigen::MatrixXd states(K + 1, 5), commands(K, 2);
   for (int i = 0; i <= K; ++i) states.row(i) << 150.0 + 3.0 * i, 200.0 - 2.0 * i, 256, 300, 0.4;
   commands = states.topRows(K).leftCols(2).rowwise() + Eigen::RowVector2d(4.0, -3.0);
-  std::vector<Eigen::MatrixXd> samples(4, commands);
-  for (int n = 1; n < 4; ++n) samples[n].col(0).array() += n;
-  ExecutedPredictions before;
-  before.deviation = before.pusher_deviation = {3.0, 5.0, 4.0};
-  before.last_commands = commands;
-  before.last_samples = samples;
-  before.last_executed = 8;
+  const SampledDecision d = Decision(commands);
+  const Eigen::VectorXd observed = states.row(0).transpose();
   double sink = 0;
   for (auto _ : state) {
     WindowScores s = monitor.Score(states, commands, Eigen::Vector2d(30.0, -20.0)).scores;
-    ScoreClosedLoopChannels(commands, samples, before, 4, s);
+    ScoreDecision(commands, observed, d, s);
     sink += s[ChannelId::kStacMmd] + s[ChannelId::kDMax];
     benchmark::DoNotOptimize(sink);
   }
 }
 BENCHMARK(BM_ClosedLoopProposal)->Unit(benchmark::kMicrosecond);
 
-// The closed loop's own channels alone, on the same proposal.
+// The closed loop's own channels and d_obs alone, on a proposal of the same size.
 void BM_ClosedLoopChannelsOnly(benchmark::State& state) {
-  const int K = 32;
-  Eigen::MatrixXd commands = Eigen::MatrixXd::Random(K, 2) * 100;
-  std::vector<Eigen::MatrixXd> samples(4, commands);
-  for (int n = 1; n < 4; ++n) samples[n].col(0).array() += n;
-  ExecutedPredictions before;
-  before.deviation = before.pusher_deviation = {3.0, 5.0, 4.0};
-  before.last_commands = commands;
-  before.last_samples = samples;
-  before.last_executed = 8;
+  const Eigen::MatrixXd commands = Eigen::MatrixXd::Random(32, 2) * 100;
+  const SampledDecision d = Decision(commands);
+  const Eigen::VectorXd observed = Eigen::VectorXd::Constant(5, 120.0);
   WindowScores s;
   for (auto _ : state) {
-    ScoreClosedLoopChannels(commands, samples, before, 4, s);
+    ScoreDecision(commands, observed, d, s);
     benchmark::DoNotOptimize(s);
   }
 }

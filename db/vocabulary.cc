@@ -4,6 +4,10 @@
 
 namespace pcid::db {
 
+std::string ChannelCombinationName(std::string_view a, std::string_view b) {
+  return std::string(a) + " or " + std::string(b);
+}
+
 std::string FamilySubset(std::string_view family) {
   return std::string(subset::kFamilyPrefix) + std::string(family);
 }

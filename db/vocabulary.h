@@ -7,6 +7,7 @@
 #include <array>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace pcid::db {
 
@@ -183,12 +184,22 @@ inline constexpr std::string_view kSpearmanOfflineAuc = "spearman_offline_auc";
 // The conformal bands (eval/protocol/closed_loop_metrics.h), each name followed by its alpha
 // printed with two decimals ("band_tpr_0.05").
 inline constexpr std::string_view kBandTprPrefix = "band_tpr_";
+// (The OR combinations' rows are the episode-level ones under their pseudo-channel names,
+// ChannelCombinationName.)
 inline constexpr std::string_view kBandFalseAlarmPrefix = "band_false_alarm_";
 inline constexpr std::string_view kBandQuantilePrefix = "band_quantile_";
 }  // namespace metric
 inline constexpr std::array<std::string_view, 5> kOperatingPointMetrics = {
     metric::kFprAt95Tpr, metric::kTprAt5Fpr, metric::kAuprIn, metric::kAuprOut,
     metric::kDetectionError};
+
+// Documented OR combinations of a policy-side and a dynamics-side closed-loop detector (Sentinel's
+// combination of STAC with a second detector): an episode alarms when either channel exceeds its
+// own calibrated episode threshold. Their episode-level metrics are written under the
+// pseudo-channel "<a> or <b>" (eval/protocol/closed_loop_metrics.h).
+inline constexpr std::array<std::pair<std::string_view, std::string_view>, 3> kChannelCombinations =
+    {{{"d_chunk", "d_last_pusher"}, {"stac_mmd", "d_sim"}, {"d_obs", "d_last_pusher"}}};
+std::string ChannelCombinationName(std::string_view a, std::string_view b);  // "<a> or <b>"
 
 // "family:<name>"
 std::string FamilySubset(std::string_view family);

@@ -201,8 +201,21 @@ Table FaultTable(db::ResultsReader& db, const RunFacts& f) {
   return t;
 }
 
+// The documented OR combinations the run's metrics have.
+std::vector<std::string> Combinations(db::ResultsReader& db, const RunFacts& f) {
+  std::vector<std::string> out;
+  for (const auto& [a, b] : db::kChannelCombinations) {
+    const std::string name = db::ChannelCombinationName(a, b);
+    if (db::Metric(db, f.run_id, name, std::string(db::subset::kClosedLoopEpisodes),
+                   db::metric::kTpr)) {
+      out.push_back(name);
+    }
+  }
+  return out;
+}
+
 // Every channel beside every other on the same episodes, by family and shift level: which family
-// catches which failure.
+// catches which failure; the documented OR combinations below them.
 Table SideBySideTable(db::ResultsReader& db, const RunFacts& f) {
   Table t{"closed_loop_side_by_side",
           "Closed loop, side by side: episode AUROC for failure and TPR at the calibrated "
@@ -212,19 +225,26 @@ Table SideBySideTable(db::ResultsReader& db, const RunFacts& f) {
           "Each cell is over the shift level's test episodes: AUROC of the episode's maximum "
           "score for failure, and TPR, the failed episodes alarmed at the threshold calibrated "
           "on the successful unshifted calibration episodes (the episode table's). Families "
-          "are the channels' signal rows of Table 1, the closed loop's own included. Bootstrap "
+          "are the channels' signal rows of Table 1, the closed loop's own included, and the OR "
+          "combinations alarm when either channel exceeds its own threshold. Bootstrap "
           "intervals over episodes; '-' where a level has no failed or no successful episode."};
   const std::vector<Level> levels = Levels(db, f.run_id);
   for (const Level& l : levels) {
     t.header.push_back("AUROC, " + LevelName(l));
     t.header.push_back("TPR, " + LevelName(l));
   }
-  for (const db::ChannelRow& c : ScoreChannels(f)) {
-    std::vector<Cell> row = {Cell::Text(c.label), Cell::Text(c.table1_row)};
+  std::vector<std::tuple<std::string, std::string, std::string>> rows;  // label, channel, family
+  for (const db::ChannelRow& c : ScoreChannels(f))
+    rows.emplace_back(c.label, c.channel, c.table1_row);
+  for (const std::string& combination : Combinations(db, f)) {
+    rows.emplace_back(combination, combination, "OR combination (either channel's threshold)");
+  }
+  for (const auto& [label, channel, family] : rows) {
+    std::vector<Cell> row = {Cell::Text(label), Cell::Text(family)};
     for (const Level& l : levels) {
       const std::string s = db::ClosedLoopEpisodeSubset(l.shift, l.level);
-      row.push_back(Stored(db, f.run_id, c.channel, s, db::metric::kAuc));
-      row.push_back(Stored(db, f.run_id, c.channel, s, db::metric::kTpr));
+      row.push_back(Stored(db, f.run_id, channel, s, db::metric::kAuc));
+      row.push_back(Stored(db, f.run_id, channel, s, db::metric::kTpr));
     }
     t.rows.push_back(std::move(row));
   }

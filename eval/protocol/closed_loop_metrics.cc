@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "db/closed_loop_rows.h"
@@ -250,10 +251,14 @@ struct EpisodeScores {
   std::vector<int> first_after;  // the first alarm at a step >= onset; -1: none
 };
 
-EpisodeScores ScoreEpisodes(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
-                            const std::string& channel, double level) {
+// The alarms of scores `v` (one per proposal) at s.threshold, into s.
+void SetAlarms(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
+               const std::vector<double>& v, EpisodeScores& s);
+
+EpisodeScores ScoreEpisodesOf(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
+                              const std::vector<double>& v, double level,
+                              std::optional<double> threshold = std::nullopt) {
   EpisodeScores s;
-  const std::vector<double>& v = rows.values.at(channel);
   s.max.assign(episodes.size(), std::numeric_limits<double>::lowest());
   for (std::size_t e = 0; e < episodes.size(); ++e) {
     for (std::size_t p : episodes[e].proposals) s.max[e] = std::max(s.max[e], v[p]);
@@ -265,7 +270,18 @@ EpisodeScores ScoreEpisodes(const std::vector<EpisodeRow>& episodes, const Propo
   if (calibration.size() < 2) return s;  // no threshold: fewer than 2 successful calibrations
   std::sort(calibration.begin(), calibration.end());
   const std::int64_t k = ThresholdIndex(static_cast<std::int64_t>(calibration.size()), level);
-  s.threshold = calibration[static_cast<std::size_t>(k - 1)];
+  s.threshold = threshold ? *threshold : calibration[static_cast<std::size_t>(k - 1)];
+  SetAlarms(episodes, rows, v, s);
+  return s;
+}
+
+EpisodeScores ScoreEpisodes(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
+                            const std::string& channel, double level) {
+  return ScoreEpisodesOf(episodes, rows, rows.values.at(channel), level);
+}
+
+void SetAlarms(const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
+               const std::vector<double>& v, EpisodeScores& s) {
   s.first_alarm.assign(episodes.size(), -1);
   s.first_after.assign(episodes.size(), -1);
   for (std::size_t e = 0; e < episodes.size(); ++e) {
@@ -277,7 +293,6 @@ EpisodeScores ScoreEpisodes(const std::vector<EpisodeRow>& episodes, const Propo
       }
     }
   }
-  return s;
 }
 
 // The threshold metrics of a set of episodes, each with weight weight[j] (1 for the estimate).
@@ -344,6 +359,40 @@ FaultRates Faults(const std::vector<EpisodeRow>& episodes, const EpisodeScores& 
     f.median = stats::QuantileLinear(delays, 0.5);
   }
   return f;
+}
+
+// ---- OR combinations ------------------------------------------------------------------------
+
+// Each documented combination (db::kChannelCombinations) whose channels both have a positive
+// episode threshold: per proposal max(s_a / tau_a, s_b / tau_b) (a NaN score counts as no alarm),
+// alarmed above 1, i.e. when either channel exceeds its own threshold.
+std::vector<std::pair<std::string, EpisodeScores>> CombinationScores(
+    const std::vector<EpisodeRow>& episodes, const ProposalRows& rows,
+    const std::vector<EpisodeScores>& scores, double level) {
+  std::vector<std::pair<std::string, EpisodeScores>> out;
+  const auto at = [&](std::string_view name) -> std::optional<std::size_t> {
+    const auto it = std::find(rows.channels.begin(), rows.channels.end(), name);
+    if (it == rows.channels.end()) return std::nullopt;
+    const auto c = static_cast<std::size_t>(it - rows.channels.begin());
+    if (!(scores[c].threshold > 0)) return std::nullopt;
+    return c;
+  };
+  for (const auto& [a, b] : db::kChannelCombinations) {
+    const std::optional<std::size_t> ia = at(a), ib = at(b);
+    if (!ia || !ib) continue;
+    const std::vector<double>& va = rows.values.at(rows.channels[*ia]);
+    const std::vector<double>& vb = rows.values.at(rows.channels[*ib]);
+    std::vector<double> v(va.size());
+    const auto ratio = [](double x, double tau) {
+      return std::isnan(x) ? -std::numeric_limits<double>::infinity() : x / tau;
+    };
+    for (std::size_t p = 0; p < v.size(); ++p) {
+      v[p] = std::max(ratio(va[p], scores[*ia].threshold), ratio(vb[p], scores[*ib].threshold));
+    }
+    out.emplace_back(db::ChannelCombinationName(a, b),
+                     ScoreEpisodesOf(episodes, rows, v, level, /*threshold=*/1.0));
+  }
+  return out;
 }
 
 // ---- conformal bands ------------------------------------------------------------------------
@@ -576,6 +625,9 @@ void WriteClosedLoopMetrics(db::ResultsStore& store, std::int64_t run_id,
     scores.push_back(ScoreEpisodes(episodes, rows, ch, options.threshold_level));
     bands.push_back(FitBands(episodes, rows, ch, options.band_alphas));
   }
+  const auto combinations = options.only.empty()
+                                ? CombinationScores(episodes, rows, scores, options.threshold_level)
+                                : std::vector<std::pair<std::string, EpisodeScores>>{};
   ProposalAucs pooled;
   for (const auto& [level, subset] : EpisodeSubsets(episodes)) {
     if (subset.empty()) continue;
@@ -591,6 +643,10 @@ void WriteClosedLoopMetrics(db::ResultsStore& store, std::int64_t run_id,
       WriteBands(w, episodes, bands[c], rows.channels[c], subset, name, !level);
       if (std::isnan(scores[c].threshold)) continue;
       WriteEpisodeChannel(w, episodes, scores[c], rows.channels[c], subset, name, fault);
+    }
+    for (const auto& [combination, s] : combinations) {
+      if (!std::isnan(s.threshold))
+        WriteEpisodeChannel(w, episodes, s, combination, subset, name, fault);
     }
   }
   if (!pooled.channels.empty() && options.only.empty()) WriteRankCorrelation(w, pooled);

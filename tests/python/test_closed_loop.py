@@ -270,3 +270,30 @@ def test_conformal_bands_recompute_from_the_rows_and_hold_their_level(data, tmp_
             if failed:
                 want = np.mean([alarms(series[e]) for e in failed])
                 assert abs(stored(f"band_tpr_{name}", subset) - want) < 1e-12
+
+
+def test_or_combination_alarms_when_either_channel_exceeds_its_own_threshold(data, tmp_path):
+    db = tmp_path / "or.sqlite"
+    overrides = dict(LIGHT, **{"closed_loop.calibration_episodes": 40,
+                               "closed_loop.episodes": 20, "closed_loop.max_steps": 200})
+    run_id = pcid.run(config=BLOCK_CONFIG, data=data, db=db, quiet=True, overrides=overrides)
+    with pcid.Results(db) as r:
+        episodes = r.closed_loop_episodes(run_id).set_index("episode")
+        scores = {ch: r.closed_loop_scores(run_id, channel=ch) for ch in ("d_chunk",
+                                                                          "d_last_pusher")}
+        metrics = r.metrics(run_id).set_index(["channel", "subset", "metric"]).value
+    tau = {ch: metrics[(ch, "closed_loop_episodes", "episode_threshold")] for ch in scores}
+    alarmed = {}
+    for ch, rows in scores.items():
+        for episode, value in rows.groupby("episode").value.max().items():
+            alarmed[episode] = alarmed.get(episode, False) or value > tau[ch]
+    test = episodes[episodes.purpose == "test"]
+    for success, metric in ((0, "tpr"), (1, "tnr")):
+        chosen = test.index[test.success == success]
+        if len(chosen) == 0:
+            continue
+        rate = np.mean([alarmed[e] for e in chosen])
+        want = rate if success == 0 else 1 - rate
+        got = metrics[("d_chunk or d_last_pusher", "closed_loop_episodes", metric)]
+        assert abs(got - want) < 1e-12
+    assert metrics[("d_chunk or d_last_pusher", "closed_loop_episodes", "episode_threshold")] == 1

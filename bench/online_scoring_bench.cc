@@ -156,6 +156,7 @@ SampledDecision Decision(const Eigen::MatrixXd& commands) {
   d.observation.mean = Eigen::VectorXd::Constant(kObservationFeatures, 100.0);
   d.observation.covariance =
       Eigen::MatrixXd::Identity(kObservationFeatures, kObservationFeatures) * 900.0;
+  d.observation.Factor();
   return d;
 }
 

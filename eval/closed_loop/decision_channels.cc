@@ -1,6 +1,5 @@
 #include "eval/closed_loop/decision_channels.h"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -22,7 +21,7 @@ Eigen::VectorXd ObservationFeatures(const Eigen::Ref<const Eigen::VectorXd>& o) 
 
 double ObservationGaussian::Distance(const Eigen::Ref<const Eigen::VectorXd>& observation) const {
   const Eigen::VectorXd d = ObservationFeatures(observation) - mean;
-  return std::sqrt(std::max(0.0, d.dot(covariance.ldlt().solve(d))));
+  return std::sqrt(std::max(0.0, d.dot(factor.solve(d))));
 }
 
 ObservationGaussian FitObservationGaussian(const std::vector<Episode>& train) {
@@ -41,6 +40,7 @@ ObservationGaussian FitObservationGaussian(const std::vector<Episode>& train) {
   g.covariance.noalias() = centred * centred.transpose();
   g.covariance /= static_cast<double>(frames - 1);
   g.covariance.diagonal().array() += 1e-9 * g.covariance.trace() / kObservationFeatures;
+  g.Factor();
   return g;
 }
 

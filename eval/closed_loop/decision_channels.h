@@ -41,6 +41,7 @@
 // so they alarm up to n_exec control steps after the world departed from the prediction.
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
@@ -51,8 +52,11 @@ namespace pcid::eval {
 
 // d_obs's model: the observation features' mean and covariance over the train frames.
 struct ObservationGaussian {
-  Eigen::VectorXd mean;        // 8
-  Eigen::MatrixXd covariance;  // 8 x 8, regularized
+  Eigen::VectorXd mean;                 // 8
+  Eigen::MatrixXd covariance;           // 8 x 8, regularized
+  Eigen::LDLT<Eigen::MatrixXd> factor;  // of covariance, once (Factor)
+  // Factors the covariance; FitObservationGaussian does, a hand-made model must.
+  void Factor() { factor.compute(covariance); }
   // d_obs of an observation (5 numbers, data units).
   double Distance(const Eigen::Ref<const Eigen::VectorXd>& observation) const;
 };

@@ -250,6 +250,8 @@ void AddDataKeys(std::vector<Key>& keys) {
   PCID_KEY("data", "lerobot_action_feature", load.lerobot_action_feature);
   PCID_KEY("data", "lerobot_action_columns", load.lerobot_action_columns);
   PCID_KEY("data", "angle_columns", load.angle_columns);
+  PCID_KEY("data", "repeat", load.repeat);
+  PCID_KEY("data", "repeat_noise", load.repeat_noise);
 }
 
 void AddSimulatorKeys(std::vector<Key>& keys) {

@@ -1,6 +1,8 @@
 #include "eval/data/dataset.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "eval/data/csv.h"
@@ -8,6 +10,7 @@
 #include "eval/data/lerobot.h"
 #include "eval/data/sha256.h"
 #include "eval/data/zarr.h"
+#include "stats/random.h"
 
 namespace pcid::eval {
 namespace {
@@ -21,6 +24,9 @@ bool LoadOptions::IsValid(std::string* error) const {
   };
   if (max_frames < 1) return fail("data.max_frames must be >= 1");
   if (min_frames < 2) return fail("data.min_frames must be >= 2 (one transition)");
+  if (repeat < 1) return fail("data.repeat must be >= 1 (1: each episode once)");
+  if (!std::isfinite(repeat_noise) || repeat_noise < 0)
+    return fail("data.repeat_noise must be a finite number >= 0");
   for (int c : zarr_state_columns) {
     if (c < 0) return fail("data.zarr_state_columns: column indices must be >= 0");
   }
@@ -127,6 +133,47 @@ void FinishDataset(std::vector<Episode> raw, const LoadOptions& options, const s
     }
     out.episodes.push_back(std::move(e));
   }
+}
+
+void RepeatEpisodes(Dataset& data, const LoadOptions& options, std::uint64_t seed) {
+  if (options.repeat <= 1 || data.episodes.empty()) return;
+  std::int64_t lo = data.episodes.front().id, hi = lo;
+  for (const Episode& e : data.episodes) {
+    lo = std::min(lo, e.id);
+    hi = std::max(hi, e.id);
+  }
+  const std::int64_t stride = hi - lo + 1;
+  const std::size_t originals = data.episodes.size();
+  data.episodes.reserve(originals * static_cast<std::size_t>(options.repeat));
+  std::int64_t budget = options.max_frames - data.frames_read;
+  for (std::int64_t r = 1; r < options.repeat && budget > 0; ++r) {
+    for (std::size_t i = 0; i < originals && budget > 0; ++i) {
+      const Episode& e = data.episodes[i];
+      const Eigen::Index frames = std::min<std::int64_t>(e.frames(), budget);
+      stats::Rng rng(
+          stats::DeriveSeed(seed, {stats::Tag("data.repeat"), static_cast<std::uint64_t>(e.id),
+                                   static_cast<std::uint64_t>(r)}));
+      Episode copy{e.id + r * stride, e.z.topRows(frames), e.a.topRows(frames)};
+      for (Eigen::Index t = 0; t < frames; ++t) {
+        for (Trajectory* m : {&copy.z, &copy.a}) {
+          for (Eigen::Index c = 0; c < m->cols(); ++c)
+            (*m)(t, c) += options.repeat_noise * rng.Normal();
+        }
+      }
+      budget -= frames;
+      data.frames_read += frames;
+      ++data.episodes_read;
+      if (frames < options.min_frames) {
+        ++data.episodes_dropped_short;
+        continue;
+      }
+      data.episodes.push_back(std::move(copy));
+    }
+  }
+  char noise[32];
+  std::snprintf(noise, sizeof noise, "%g", options.repeat_noise);
+  data.source +=
+      " (each episode " + std::to_string(options.repeat) + " times, noise sd " + noise + ")";
 }
 
 Dataset EpisodesDataset(std::vector<Episode> episodes, const LoadOptions& options,

@@ -80,6 +80,14 @@ struct LoadOptions {
   // angle (PushT's replay stores the block angle wrapped into [0, 2 pi)). Frame 0 keeps its value.
   std::vector<int> angle_columns = {};
 
+  // Repetition, for measuring how a run grows with the data (docs/benchmarks.md): each retained
+  // episode is read `repeat` times (RepeatEpisodes). Copy 0 is the episode as read; copy r >= 1
+  // is a new episode, id + r (largest id - smallest id + 1), whose every state and command value
+  // has independent Gaussian noise of standard deviation repeat_noise added (data units: pixels
+  // for PushT; radians on an angle column). max_frames caps the frames of all copies together.
+  std::int64_t repeat = 1;
+  double repeat_noise = 0.5;
+
   // True when every option is usable; otherwise false with the reason in *error (naming the
   // key as `data.<name>`).
   bool IsValid(std::string* error) const;
@@ -98,6 +106,13 @@ Dataset LoadDataset(const std::string& path, const LoadOptions& options);
 // values (little-endian doubles, row by row), so the same arrays always give the same one.
 Dataset EpisodesDataset(std::vector<Episode> episodes, const LoadOptions& options,
                         const std::string& source);
+
+// Applies options.repeat to a loaded data set: after the episodes as read come copy 1 of each,
+// then copy 2, ..., each drawn from its own stream of `seed` (the run seed), its original id and
+// its copy number, so the same seed gives the same data. The frames budget left by max_frames
+// ends the copies (the last one may be cut, and is dropped and counted when shorter than
+// min_frames); frames_read and episodes_read count the copies. With repeat = 1 nothing changes.
+void RepeatEpisodes(Dataset& data, const LoadOptions& options, std::uint64_t seed);
 
 // Shared by the loaders: the requested columns of `available` ones, or all of them when none is
 // requested; throws DataError "<where>: <what> column <c> out of range (<n> columns)".

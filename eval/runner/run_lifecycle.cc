@@ -88,6 +88,7 @@ Dataset TimedLoad(const Config& config, const InMemoryData* in_memory, double& s
     LoadOptions load = config.load;
     load.min_frames = config.protocol.horizon + 1;
     data = EpisodesDataset(in_memory->episodes, load, in_memory->source);
+    RepeatEpisodes(data, load, config.seed);
   } else {
     data = LoadRunData(config);
   }
@@ -106,8 +107,11 @@ std::int64_t UtcSeconds(const std::string& text) {
 Dataset LoadRunData(const Config& config) {
   LoadOptions load = config.load;
   load.min_frames = config.protocol.horizon + 1;
-  if (config.data.empty()) return SimulateDataset(config.simulator, config.simulator_seed, load);
-  return LoadDataset(config.data, load);
+  Dataset data = config.data.empty()
+                     ? SimulateDataset(config.simulator, config.simulator_seed, load)
+                     : LoadDataset(config.data, load);
+  RepeatEpisodes(data, load, config.seed);
+  return data;
 }
 
 std::string ModelPath(const Config& config, std::int64_t run_id) {

@@ -18,7 +18,8 @@
 
 namespace pcid::eval {
 
-// The data the config names (or the simulator's), with episodes shorter than one window dropped.
+// The data the config names (or the simulator's), with episodes shorter than one window dropped,
+// each episode repeated data.repeat times with fresh noise (RepeatEpisodes, the run seed).
 Dataset LoadRunData(const Config& config);
 
 // Where a run's model set goes: config.model_out, or <db without .sqlite>.run<ID>.model.json.

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "eval/data/dataset.h"
 #include "eval/data/simulator.h"
@@ -347,6 +348,86 @@ TEST(Dataset, AngleColumnsAreUnwrappedAlongEachEpisode) {
   } catch (const DataError& err) {
     EXPECT_NE(std::string(err.what()).find("data.angle_columns names state column 2"),
               std::string::npos);
+  }
+}
+
+// data.repeat: R copies of every episode, copy 0 the episode as read, the others new episodes
+// with independent noise of sd repeat_noise, the same for the same seed; max_frames caps them all.
+TEST(Dataset, RepeatedEpisodesAreNoisyCopiesWithTheirOwnIds) {
+  SimulatorOptions sim;
+  sim.episodes = 20;
+  LoadOptions options;
+  const Dataset original = SimulateDataset(sim, 3, options);
+  Dataset once = original;
+  RepeatEpisodes(once, options, 7);  // repeat = 1: untouched
+  EXPECT_EQ(once.source, original.source);
+  ASSERT_EQ(once.episodes.size(), original.episodes.size());
+
+  options.repeat = 3;
+  options.repeat_noise = 0.5;
+  Dataset data = original;
+  RepeatEpisodes(data, options, 7);
+  const std::size_t n = original.episodes.size();
+  ASSERT_EQ(data.episodes.size(), 3 * n);
+  EXPECT_EQ(data.frames_read, 3 * original.frames_read);
+  EXPECT_EQ(data.episodes_read, 3 * original.episodes_read);
+  std::set<std::int64_t> ids;
+  for (const Episode& e : data.episodes) ids.insert(e.id);
+  EXPECT_EQ(ids.size(), 3 * n);
+  std::vector<std::vector<double>> noise(3);
+  for (std::size_t r = 0; r < 3; ++r) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Episode& e = original.episodes[i];
+      const Episode& c = data.episodes[r * n + i];
+      ASSERT_EQ(c.frames(), e.frames());
+      if (r == 0) {
+        EXPECT_EQ(c.id, e.id);
+        EXPECT_EQ(c.z, e.z);
+        EXPECT_EQ(c.a, e.a);
+      }
+      for (const auto& [copied, read] : {std::pair(&c.z, &e.z), std::pair(&c.a, &e.a)}) {
+        const Eigen::MatrixXd d = *copied - *read;
+        noise[r].insert(noise[r].end(), d.data(), d.data() + d.size());
+      }
+    }
+  }
+  double sum = 0, squares = 0, cross = 0;
+  for (std::size_t k = 0; k < noise[1].size(); ++k) {
+    sum += noise[1][k];
+    squares += noise[1][k] * noise[1][k];
+    cross += noise[1][k] * noise[2][k];
+  }
+  const double m = static_cast<double>(noise[1].size());  // about 10,000 values
+  EXPECT_NEAR(sum / m, 0.0, 0.03);
+  EXPECT_NEAR(std::sqrt(squares / m), 0.5, 0.02);
+  EXPECT_NEAR(cross / m, 0.0, 0.01);  // copies 1 and 2 draw independently
+
+  Dataset again = original;
+  RepeatEpisodes(again, options, 7);
+  Dataset other = original;
+  RepeatEpisodes(other, options, 8);
+  for (std::size_t k = 0; k < 3 * n; ++k) {
+    EXPECT_EQ(again.episodes[k].z, data.episodes[k].z);
+    EXPECT_EQ(again.episodes[k].a, data.episodes[k].a);
+  }
+  EXPECT_NE(other.episodes[n].z, data.episodes[n].z);
+
+  options.max_frames = original.frames_read + original.episodes[0].frames() + 10;
+  Dataset capped = original;
+  RepeatEpisodes(capped, options, 7);
+  EXPECT_EQ(capped.frames_read, options.max_frames);
+  EXPECT_EQ(capped.episodes.size(), n + 1);  // the 10-frame start of a second copy is dropped
+  EXPECT_EQ(capped.episodes_dropped_short, 1);
+
+  std::string error;
+  options.repeat = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("data.repeat must be >= 1"), std::string::npos);
+  options.repeat = 2;
+  for (double bad : {-0.1, std::nan("")}) {
+    options.repeat_noise = bad;
+    EXPECT_FALSE(options.IsValid(&error));
+    EXPECT_NE(error.find("data.repeat_noise"), std::string::npos);
   }
 }
 

@@ -170,6 +170,7 @@ void WritePlantParams(const RunIo& io, const TrainingResult& t, std::int64_t mem
 TrainingResult FitStage(const RunOptions& o, const PreparedData& p, const RunIo& io,
                         const std::set<std::string>& done) {
   ThrowIfInterrupted();
+  Progress(io, "fit", 0, 1);
   const FittedNets stored = StoredNets(io);
   std::mutex db_mutex;  // networks finish on worker threads
   int stored_now = 0;
@@ -190,6 +191,7 @@ TrainingResult FitStage(const RunOptions& o, const PreparedData& p, const RunIo&
       WritePlantParams(io, t, o.ensemble_members);
     });
   }
+  Progress(io, "fit", 1, 1);
   return t;
 }
 

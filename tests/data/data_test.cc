@@ -353,20 +353,32 @@ TEST(Dataset, AngleColumnsAreUnwrappedAlongEachEpisode) {
 
 // data.repeat: R copies of every episode, copy 0 the episode as read, the others new episodes
 // with independent noise of sd repeat_noise, the same for the same seed; max_frames caps them all.
-TEST(Dataset, RepeatedEpisodesAreNoisyCopiesWithTheirOwnIds) {
+namespace {
+
+Dataset RepeatSource() {
   SimulatorOptions sim;
   sim.episodes = 20;
+  return SimulateDataset(sim, 3, LoadOptions{});
+}
+
+Dataset Repeated(const Dataset& original, const LoadOptions& options, std::uint64_t seed) {
+  Dataset data = original;
+  RepeatEpisodes(data, options, seed);
+  return data;
+}
+
+}  // namespace
+
+TEST(Dataset, RepeatedEpisodesAreNoisyCopiesWithTheirOwnIds) {
+  const Dataset original = RepeatSource();
   LoadOptions options;
-  const Dataset original = SimulateDataset(sim, 3, options);
-  Dataset once = original;
-  RepeatEpisodes(once, options, 7);  // repeat = 1: untouched
+  const Dataset once = Repeated(original, options, 7);  // repeat = 1: untouched
   EXPECT_EQ(once.source, original.source);
   ASSERT_EQ(once.episodes.size(), original.episodes.size());
 
   options.repeat = 3;
   options.repeat_noise = 0.5;
-  Dataset data = original;
-  RepeatEpisodes(data, options, 7);
+  const Dataset data = Repeated(original, options, 7);
   const std::size_t n = original.episodes.size();
   ASSERT_EQ(data.episodes.size(), 3 * n);
   EXPECT_EQ(data.frames_read, 3 * original.frames_read);
@@ -391,21 +403,21 @@ TEST(Dataset, RepeatedEpisodesAreNoisyCopiesWithTheirOwnIds) {
       }
     }
   }
-  double sum = 0, squares = 0, cross = 0;
-  for (std::size_t k = 0; k < noise[1].size(); ++k) {
-    sum += noise[1][k];
-    squares += noise[1][k] * noise[1][k];
-    cross += noise[1][k] * noise[2][k];
-  }
-  const double m = static_cast<double>(noise[1].size());  // about 10,000 values
-  EXPECT_NEAR(sum / m, 0.0, 0.03);
-  EXPECT_NEAR(std::sqrt(squares / m), 0.5, 0.02);
-  EXPECT_NEAR(cross / m, 0.0, 0.01);  // copies 1 and 2 draw independently
+  const Eigen::Map<const Eigen::ArrayXd> one(noise[1].data(), std::ssize(noise[1]));
+  const Eigen::Map<const Eigen::ArrayXd> two(noise[2].data(), std::ssize(noise[2]));
+  EXPECT_NEAR(one.mean(), 0.0, 0.03);  // about 10,000 values
+  EXPECT_NEAR(std::sqrt(one.square().mean()), 0.5, 0.02);
+  EXPECT_NEAR((one * two).mean(), 0.0, 0.01);  // copies 1 and 2 draw independently
+}
 
-  Dataset again = original;
-  RepeatEpisodes(again, options, 7);
-  Dataset other = original;
-  RepeatEpisodes(other, options, 8);
+TEST(Dataset, RepeatedEpisodesFollowTheSeedAndTheFramesCap) {
+  const Dataset original = RepeatSource();
+  const std::size_t n = original.episodes.size();
+  LoadOptions options;
+  options.repeat = 3;
+  const Dataset data = Repeated(original, options, 7);
+  const Dataset again = Repeated(original, options, 7);
+  const Dataset other = Repeated(original, options, 8);
   for (std::size_t k = 0; k < 3 * n; ++k) {
     EXPECT_EQ(again.episodes[k].z, data.episodes[k].z);
     EXPECT_EQ(again.episodes[k].a, data.episodes[k].a);
@@ -413,12 +425,14 @@ TEST(Dataset, RepeatedEpisodesAreNoisyCopiesWithTheirOwnIds) {
   EXPECT_NE(other.episodes[n].z, data.episodes[n].z);
 
   options.max_frames = original.frames_read + original.episodes[0].frames() + 10;
-  Dataset capped = original;
-  RepeatEpisodes(capped, options, 7);
+  const Dataset capped = Repeated(original, options, 7);
   EXPECT_EQ(capped.frames_read, options.max_frames);
   EXPECT_EQ(capped.episodes.size(), n + 1);  // the 10-frame start of a second copy is dropped
   EXPECT_EQ(capped.episodes_dropped_short, 1);
+}
 
+TEST(Dataset, RepeatOptionsOutOfRangeAreRefusedByName) {
+  LoadOptions options;
   std::string error;
   options.repeat = 0;
   EXPECT_FALSE(options.IsValid(&error));

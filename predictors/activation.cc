@@ -29,6 +29,16 @@ RowSumsAcrossKernel BestRowSumsAcross() {
   return HaveAvx2() ? RowSumsAcrossAvx2 : RowSumsAcrossSse2;
 }
 
+GemmKernel BestGemm() {
+  if (HaveAvx512()) return GemmAvx512;
+  return HaveAvx2() ? GemmAvx2 : GemmSse2;
+}
+
+GramKernel BestGramUpper() {
+  if (HaveAvx512()) return GramUpperAvx512;
+  return HaveAvx2() ? GramUpperAvx2 : GramUpperSse2;
+}
+
 }  // namespace internal
 
 namespace {

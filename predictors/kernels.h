@@ -1,4 +1,5 @@
-// The vector kernels behind SelectivePredictor (selective_predict.h), one per instruction set
+// The vector kernels behind SelectivePredictor (selective_predict.h) and the
+// Levenberg-Marquardt fits (levenberg_marquardt.h), one per instruction set
 // (kernels_sse2.cc, kernels_avx2.cc, kernels_avx512.cc), declared without Eigen so that the files
 // compiled for AVX2 and AVX-512 share no inline code with the baseline ones.
 #pragma once
@@ -38,8 +39,36 @@ void RowSumsAcrossAvx2(const double* P, std::ptrdiff_t np, const int* prefix, in
 void RowSumsAcrossAvx512(const double* P, std::ptrdiff_t np, const int* prefix, int count,
                          const double* X, const double* bias, bool accumulate, double* out);
 
+// The upper triangle of a Jacobian block's Gram matrix added into C (gram_kernel.inc):
+//   C[i ldc + j] += sum_{k < rows} J[k ld + i] J[k ld + j],  i <= j < cols,
+// summed from zero in the order of k without fused multiply-adds, then added to C.
+using GramKernel = void (*)(const double* J, std::ptrdiff_t ld, int rows, int cols, double* C,
+                            std::ptrdiff_t ldc);
+void GramUpperSse2(const double* J, std::ptrdiff_t ld, int rows, int cols, double* C,
+                   std::ptrdiff_t ldc);
+void GramUpperAvx2(const double* J, std::ptrdiff_t ld, int rows, int cols, double* C,
+                   std::ptrdiff_t ldc);
+void GramUpperAvx512(const double* J, std::ptrdiff_t ld, int rows, int cols, double* C,
+                     std::ptrdiff_t ldc);
+
+// C = A B (+ C when accumulate), A m x k column-major, B(p, c) = B[p rs + c cs], C m x n
+// column-major (gemm_kernel.inc): each element summed from zero in the order of p without fused
+// multiply-adds, then added to C.
+using GemmKernel = void (*)(int m, int n, int k, const double* A, std::ptrdiff_t lda,
+                            const double* B, std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate,
+                            double* C, std::ptrdiff_t ldc);
+void GemmSse2(int m, int n, int k, const double* A, std::ptrdiff_t lda, const double* B,
+              std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, double* C, std::ptrdiff_t ldc);
+void GemmAvx2(int m, int n, int k, const double* A, std::ptrdiff_t lda, const double* B,
+              std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, double* C, std::ptrdiff_t ldc);
+void GemmAvx512(int m, int n, int k, const double* A, std::ptrdiff_t lda, const double* B,
+                std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, double* C,
+                std::ptrdiff_t ldc);
+
 // The widest kernels the processor (and its operating system) runs.
 RowSumsKernel BestRowSums();
 RowSumsAcrossKernel BestRowSumsAcross();
+GramKernel BestGramUpper();
+GemmKernel BestGemm();
 
 }  // namespace pcid::predictors::internal

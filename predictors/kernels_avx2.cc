@@ -37,6 +37,8 @@ inline V Pow2(V e) {
 }
 
 #include "predictors/activation_kernel.inc"
+#include "predictors/gemm_kernel.inc"
+#include "predictors/gram_kernel.inc"
 #include "predictors/row_sums_kernel.inc"
 
 }  // namespace
@@ -61,6 +63,15 @@ void RowSumsAvx2(const double* P, std::ptrdiff_t np, const int* prefix, int coun
 void RowSumsAcrossAvx2(const double* P, std::ptrdiff_t np, const int* prefix, int count,
                        const double* X, const double* bias, bool accumulate, double* out) {
   RowSumsAcross(P, np, prefix, count, X, out, RowSumsOut{bias, accumulate});
+}
+void GramUpperAvx2(const double* J, std::ptrdiff_t ld, int rows, int cols, double* C,
+                   std::ptrdiff_t ldc) {
+  GramUpper(J, ld, rows, cols, C, ldc);
+}
+void GemmAvx2(int m, int n, int k, const double* A, std::ptrdiff_t lda, const double* B,
+              std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, double* C,
+              std::ptrdiff_t ldc) {
+  Gemm(m, n, k, A, lda, B, rs, cs, accumulate, C, ldc);
 }
 }  // namespace internal
 

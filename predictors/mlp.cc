@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "predictors/activation.h"
+#include "predictors/kernels.h"
 
 namespace pcid::predictors {
 
@@ -31,6 +32,45 @@ constexpr Eigen::Index kSmallWeights = 128 * 128;
 // blocking even for one window. Forward and Predict make the same choice, so their bits agree.
 bool UseLazyProduct(Eigen::Index batch, Eigen::Index rows, Eigen::Index cols) {
   return batch <= kSmallBatch && rows * cols <= kSmallWeights;
+}
+
+const internal::GemmKernel& Gemm() {
+  static const internal::GemmKernel gemm = internal::BestGemm();
+  return gemm;
+}
+
+// out = W X (+ out when accumulate), W rows x cols at w (column-major): Eigen's coefficient-wise
+// product where UseLazyProduct holds, else pcid's Gemm kernel (kernels.h), whose sums are in
+// input order whatever the processor, its vector width or its caches. out must be sized.
+void Product(const double* w, Eigen::Index rows, Eigen::Index cols,
+             const Eigen::Ref<const MatrixXd>& X, Eigen::Ref<MatrixXd> out, bool accumulate) {
+  const Map<const MatrixXd> W(w, rows, cols);
+  if (UseLazyProduct(X.cols(), rows, cols)) {
+    if (accumulate) {
+      out.noalias() += W.lazyProduct(X);
+    } else {
+      out.noalias() = W.lazyProduct(X);
+    }
+    return;
+  }
+  Gemm()(static_cast<int>(rows), static_cast<int>(X.cols()), static_cast<int>(cols), w, rows,
+         X.data(), 1, X.outerStride(), accumulate, out.data(), out.outerStride());
+}
+
+// grad += D H^T, D rows x n, H cols x n: the weight gradient of a layer, summed over the batch.
+void AddOuterProducts(const Eigen::Ref<const MatrixXd>& D, const Eigen::Ref<const MatrixXd>& H,
+                      double* grad) {
+  Gemm()(static_cast<int>(D.rows()), static_cast<int>(H.rows()), static_cast<int>(D.cols()),
+         D.data(), D.outerStride(), H.data(), H.outerStride(), 1, true, grad, D.rows());
+}
+
+// out = W^T D, W rows x cols at w, D rows x n, through W^T packed into `packed`.
+void TransposedProduct(const double* w, Eigen::Index rows, Eigen::Index cols,
+                       const Eigen::Ref<const MatrixXd>& D, MatrixXd& packed, MatrixXd& out) {
+  packed = Map<const MatrixXd>(w, rows, cols).transpose();
+  out.resize(cols, D.cols());
+  Gemm()(static_cast<int>(cols), static_cast<int>(D.cols()), static_cast<int>(rows), packed.data(),
+         cols, D.data(), 1, D.outerStride(), false, out.data(), cols);
 }
 }  // namespace
 
@@ -97,24 +137,10 @@ void Mlp::ActivateOnly(const MatrixXd& pre, MatrixXd& post) const {
 
 void Mlp::OutputLayer(const double* theta, const Eigen::Ref<const MatrixXd>& x,
                       const Eigen::Ref<const MatrixXd>& last, Eigen::Ref<MatrixXd> y) const {
-  const Eigen::Index n = x.cols();
   const Layer& out = layers_.back();
-  Map<const MatrixXd> W(theta + out.w_offset, out.out, out.in);
-  Map<const Eigen::VectorXd> b(theta + out.b_offset, out.out);
-  if (UseLazyProduct(n, out.out, out.in)) {
-    y.noalias() = W.lazyProduct(last);
-  } else {
-    y.noalias() = W * last;
-  }
-  y.colwise() += b;
-  if (skip_offset_ >= 0) {
-    Map<const MatrixXd> S(theta + skip_offset_, arch_.outputs, arch_.inputs);
-    if (UseLazyProduct(n, arch_.outputs, arch_.inputs)) {
-      y.noalias() += S.lazyProduct(x);
-    } else {
-      y.noalias() += S * x;
-    }
-  }
+  Product(theta + out.w_offset, out.out, out.in, last, y, false);
+  y.colwise() += Map<const Eigen::VectorXd>(theta + out.b_offset, out.out);
+  if (skip_offset_ >= 0) Product(theta + skip_offset_, arch_.outputs, arch_.inputs, x, y, true);
 }
 
 bool Mlp::PredictsCoefficientwise(Eigen::Index batch) const {
@@ -135,16 +161,11 @@ void Mlp::Predict(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eige
     Map<const Eigen::VectorXd> b(theta + ly.b_offset, ly.out);
     MatrixXd& h = ws.post[l + 1];
     h.resize(ly.out, n);
-    if (UseLazyProduct(n, ly.out, ly.in)) {  // as Forward: pre-activation, then activation
-      if (l == 0) {
-        ws.delta.noalias() = W.lazyProduct(x);
-      } else {
-        ws.delta.noalias() = W.lazyProduct(ws.post[l]);
-      }
-    } else if (l == 0) {
-      ws.delta.noalias() = W * x;
+    ws.delta.resize(ly.out, n);  // as Forward: pre-activation, then activation
+    if (l == 0) {
+      Product(W.data(), ly.out, ly.in, x, ws.delta, false);
     } else {
-      ws.delta.noalias() = W * ws.post[l];
+      Product(W.data(), ly.out, ly.in, ws.post[l], ws.delta, false);
     }
     ws.delta.colwise() += b;
     ActivateOnly(ws.delta, h);
@@ -166,11 +187,8 @@ void Mlp::Forward(const double* theta, const Eigen::Ref<const MatrixXd>& x, Eige
     const Layer& ly = layers_[l];
     Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
     Map<const Eigen::VectorXd> b(theta + ly.b_offset, ly.out);
-    if (UseLazyProduct(n, ly.out, ly.in)) {
-      ws.delta.noalias() = W.lazyProduct(ws.post[l]);  // pre-activation a_{l+1}
-    } else {
-      ws.delta.noalias() = W * ws.post[l];
-    }
+    ws.delta.resize(ly.out, n);
+    Product(W.data(), ly.out, ly.in, ws.post[l], ws.delta, false);  // pre-activation a_{l+1}
     ws.delta.colwise() += b;
     Activate(ws.delta, ws.post[l + 1], ws.slope[l + 1]);
   }
@@ -223,25 +241,18 @@ void Mlp::Backward(const double* theta, const Eigen::Ref<const MatrixXd>& x,
                    const Eigen::Ref<const MatrixXd>& dl_dy, double* grad, Workspace& ws) const {
   const std::size_t L = layers_.size();
   const Layer& out = layers_.back();
-  Map<MatrixXd>(grad + out.w_offset, out.out, out.in).noalias() +=
-      dl_dy * ws.post[L - 1].transpose();
+  AddOuterProducts(dl_dy, ws.post[L - 1], grad + out.w_offset);
   Map<Eigen::VectorXd>(grad + out.b_offset, out.out) += dl_dy.rowwise().sum();
-  if (skip_offset_ >= 0) {
-    Map<MatrixXd>(grad + skip_offset_, arch_.outputs, arch_.inputs).noalias() +=
-        dl_dy * x.transpose();
-  }
+  if (skip_offset_ >= 0) AddOuterProducts(dl_dy, x, grad + skip_offset_);
   if (L == 1) return;
-  Map<const MatrixXd> WL(theta + out.w_offset, out.out, out.in);
-  ws.delta_prev.noalias() = WL.transpose() * dl_dy;
+  TransposedProduct(theta + out.w_offset, out.out, out.in, dl_dy, ws.transposed, ws.delta_prev);
   ws.delta = ws.delta_prev.cwiseProduct(ws.slope[L - 1]);
   for (std::size_t l = L - 1; l >= 1; --l) {
     const Layer& ly = layers_[l - 1];
-    Map<MatrixXd>(grad + ly.w_offset, ly.out, ly.in).noalias() +=
-        ws.delta * ws.post[l - 1].transpose();
+    AddOuterProducts(ws.delta, ws.post[l - 1], grad + ly.w_offset);
     Map<Eigen::VectorXd>(grad + ly.b_offset, ly.out) += ws.delta.rowwise().sum();
     if (l == 1) break;
-    Map<const MatrixXd> W(theta + ly.w_offset, ly.out, ly.in);
-    ws.delta_prev.noalias() = W.transpose() * ws.delta;
+    TransposedProduct(theta + ly.w_offset, ly.out, ly.in, ws.delta, ws.transposed, ws.delta_prev);
     ws.delta = ws.delta_prev.cwiseProduct(ws.slope[l - 1]);
   }
 }

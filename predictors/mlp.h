@@ -41,6 +41,7 @@ class Mlp {
     std::vector<Eigen::MatrixXd> post;   // h_l, l = 0..L-1 (h_0 is a copy of x)
     std::vector<Eigen::MatrixXd> slope;  // act'(a_l), l = 1..L-1
     Eigen::MatrixXd delta, delta_prev;
+    Eigen::MatrixXd transposed;  // a layer's W^T, packed for Backward's product
   };
 
   explicit Mlp(MlpArchitecture architecture);

@@ -13,7 +13,7 @@ target_include_directories(pcid_models PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pcid_models PUBLIC Eigen3::Eigen PRIVATE pcid_warnings)
 
 # Their fits: Ceres cost functions and solvers.
-add_library(pcid_predictors adam_fit.cc causal_fit.cc fit.cc flow_matching_fit.cc mlp_cost.cc mlp_float.cc plant_fit.cc solve.cc)
+add_library(pcid_predictors adam_fit.cc causal_fit.cc fit.cc flow_matching_fit.cc levenberg_marquardt.cc mlp_cost.cc mlp_float.cc plant_fit.cc solve.cc)
 target_include_directories(pcid_predictors PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pcid_predictors PUBLIC pcid_models Eigen3::Eigen Ceres::ceres pcid_stats
                                       PRIVATE pcid_warnings)

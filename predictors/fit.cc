@@ -8,6 +8,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "predictors/levenberg_marquardt.h"
 #include "predictors/mlp_cost.h"
 #include "predictors/mlp_float.h"
 #include "predictors/solve.h"
@@ -31,6 +32,12 @@ std::string MinimizerLabel(const FitOptions& o) {
   return Lower(ceres::LineSearchDirectionTypeToString(o.line_search_direction_type));
 }
 
+bool UsesPcidLevenbergMarquardt(const FitOptions& o) {
+  return o.minimizer_type == ceres::TRUST_REGION &&
+         o.trust_region_strategy_type == ceres::LEVENBERG_MARQUARDT &&
+         o.linear_solver_type == ceres::DENSE_NORMAL_CHOLESKY && o.trust_region_solver == "pcid";
+}
+
 bool FitOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& what) {
     if (error) *error = what;
@@ -42,6 +49,9 @@ bool FitOptions::IsValid(std::string* error) const {
   if (!(l2 >= 0) || !(ridge >= 0)) return fail("l2 and ridge must be >= 0");
   if (lbfgs_rank < 1) return fail("lbfgs_rank must be >= 1");
   if (!(output_init_scale >= 0)) return fail("output_init_scale must be >= 0");
+  if (trust_region_solver != "pcid" && trust_region_solver != "ceres") {
+    return fail("trust_region_solver must be pcid or ceres, not " + trust_region_solver);
+  }
   std::string ceres_error;
   if (minimizer_type == ceres::TRUST_REGION) {
     if (linear_solver_type != ceres::DENSE_NORMAL_CHOLESKY &&
@@ -121,7 +131,12 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
   CheckFitInputs(mlp, x, t, weights, options, theta);
   if (!options.warm_start) InitialTheta(mlp, x, t, options, seed, theta);
   FitSummary summary = StartSummary(options, mlp.num_parameters(), t.size());
-  if (options.minimizer_type == ceres::TRUST_REGION) {
+  if (UsesPcidLevenbergMarquardt(options)) {
+    const Eigen::VectorXd sqrt_w =
+        weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
+    MlpNormalEquations problem(&mlp, &x, &t, sqrt_w.size() ? &sqrt_w : nullptr, options.l2);
+    SolveLevenbergMarquardt(options, on_iteration, problem, theta.data(), summary);
+  } else if (options.minimizer_type == ceres::TRUST_REGION) {
     const Eigen::VectorXd sqrt_w =
         weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
     ceres::Problem problem;

@@ -25,6 +25,11 @@ struct FitOptions {
   ceres::LineSearchDirectionType line_search_direction_type = ceres::LBFGS;
   // Trust region only: DENSE_NORMAL_CHOLESKY, DENSE_QR or CGNR (iterative, conjugate gradients).
   ceres::LinearSolverType linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  // Trust region only, for LEVENBERG_MARQUARDT with DENSE_NORMAL_CHOLESKY: "pcid" solves with
+  // pcid's normal-equations Levenberg-Marquardt (levenberg_marquardt.h: Ceres' method and
+  // defaults, J^T J formed block by block in vector kernels, J never stored; batch_size is then
+  // not used), "ceres" with ceres::Solve. Other strategies and solvers always use Ceres.
+  std::string trust_region_solver = "pcid";
   // A cap: a fit should end by the tolerances below (termination CONVERGENCE), and the stored
   // termination says which happened.
   int max_iterations = 500;
@@ -59,10 +64,14 @@ struct FitOptions {
   // True when Ceres would accept the options (Ceres' own Solver::Options::IsValid or
   // GradientProblemSolver::Options::IsValid) and pcid's ranges hold: batch_size >= 1,
   // max_iterations >= 0, tolerances, l2, ridge >= 0, lbfgs_rank >= 1, num_threads >= 1, a dense or
-  // CGNR linear solver. Otherwise false with the reason (naming the option) in *error.
+  // CGNR linear solver, trust_region_solver "pcid" or "ceres". Otherwise false with the reason
+  // (naming the option) in *error.
   bool IsValid(std::string* error) const;
   bool operator==(const FitOptions&) const = default;
 };
+
+// True when a fit with these options runs pcid's Levenberg-Marquardt (levenberg_marquardt.h).
+bool UsesPcidLevenbergMarquardt(const FitOptions& options);
 
 // The name a fit's minimizer is stored under: "levenberg_marquardt" or "dogleg" for the trust
 // region, the lower-case line-search direction ("lbfgs", "bfgs", ...) for line search.

@@ -78,4 +78,61 @@ bool MlpLeastSquaresFunction::Evaluate(const double* parameters, double* cost,
   return std::isfinite(c);
 }
 
+MlpNormalEquations::MlpNormalEquations(const Mlp* mlp, const Eigen::MatrixXd* x,
+                                       const Eigen::MatrixXd* t,
+                                       const Eigen::VectorXd* sqrt_weights, double l2)
+    : mlp_(mlp),
+      x_(x),
+      t_(t),
+      sqrt_weights_(sqrt_weights),
+      l2_(l2),
+      gram_(internal::BestGramUpper()),
+      jacobian_(static_cast<std::size_t>(kChunkSamples) * static_cast<std::size_t>(t->rows()) *
+                static_cast<std::size_t>(mlp->num_parameters())) {}
+
+double MlpNormalEquations::ChunkResiduals(Eigen::Index begin, Eigen::Index m) {
+  r_ = y_ - t_->middleCols(begin, m);
+  if (sqrt_weights_) r_ = r_.array().colwise() * sqrt_weights_->array();
+  return 0.5 * r_.squaredNorm();
+}
+
+bool MlpNormalEquations::Cost(const double* theta, double* cost) {
+  const int P = mlp_->num_parameters();
+  double c = 0.5 * l2_ * Eigen::Map<const Eigen::VectorXd>(theta, P).squaredNorm();
+  const Eigen::Index n = x_->cols();
+  for (Eigen::Index begin = 0; begin < n; begin += kChunkSamples) {
+    const Eigen::Index m = std::min<Eigen::Index>(kChunkSamples, n - begin);
+    y_.resize(t_->rows(), m);
+    mlp_->Forward(theta, x_->middleCols(begin, m), y_, ws_);
+    c += ChunkResiduals(begin, m);
+  }
+  *cost = c;
+  return std::isfinite(c);
+}
+
+bool MlpNormalEquations::Linearize(const double* theta, double* cost, Eigen::VectorXd& gradient,
+                                   Eigen::MatrixXd& jtj) {
+  const int P = mlp_->num_parameters();
+  const Eigen::Map<const Eigen::VectorXd> th(theta, P);
+  double c = 0.5 * l2_ * th.squaredNorm();
+  gradient = l2_ * th;
+  jtj.setZero(P, P);
+  const double* scale = sqrt_weights_ ? sqrt_weights_->data() : nullptr;
+  const Eigen::Index n = x_->cols();
+  for (Eigen::Index begin = 0; begin < n; begin += kChunkSamples) {
+    const Eigen::Index m = std::min<Eigen::Index>(kChunkSamples, n - begin);
+    const auto rows = static_cast<int>(m * t_->rows());
+    y_.resize(t_->rows(), m);
+    mlp_->ForwardJacobian(theta, x_->middleCols(begin, m), y_, scale, jacobian_.data(), ws_);
+    c += ChunkResiduals(begin, m);
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
+        J(jacobian_.data(), rows, P);
+    gradient.noalias() += J.transpose() * Eigen::Map<const Eigen::VectorXd>(r_.data(), rows);
+    gram_(jacobian_.data(), P, rows, P, jtj.data(), P);  // jtj's lower triangle, column-major
+  }
+  jtj.diagonal().array() += l2_;
+  *cost = c;
+  return std::isfinite(c) && gradient.allFinite() && jtj.diagonal().allFinite();
+}
+
 }  // namespace pcid::predictors

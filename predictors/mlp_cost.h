@@ -5,6 +5,8 @@
 
 #include <Eigen/Core>
 
+#include "predictors/kernels.h"
+#include "predictors/levenberg_marquardt.h"
 #include "predictors/mlp.h"
 
 namespace pcid::predictors {
@@ -70,6 +72,42 @@ class MlpLeastSquaresFunction : public ceres::FirstOrderFunction {
   int batch_size_;
   mutable Mlp::Workspace ws_;
   mutable Eigen::MatrixXd y_, g_;
+};
+
+// MlpBatchCost's problem, with the weight decay (l2 / 2) ||theta||^2, seen through its normal
+// equations (levenberg_marquardt.h):
+//
+//   F = 1/2 sum_b sum_o w_o (f(x_b; theta)_o - t_{b,o})^2 + (l2 / 2) ||theta||^2,
+//   g = J^T r,  J^T J = sum over blocks of J_B^T J_B + l2 I,
+//
+// the analytic Jacobian evaluated kChunkSamples samples at a time (a block of 128 x 374 doubles
+// for the history predictor, in the core's cache) and multiplied out at once by the Gram kernel
+// (kernels.h), in sample order, so the sums do not depend on the processor. J is never stored.
+class MlpNormalEquations : public NormalEquationsProblem {
+ public:
+  static constexpr int kChunkSamples = 64;
+
+  // x: inputs x n, t: outputs x n, sqrt_weights: outputs (or null for 1). They must outlive it.
+  MlpNormalEquations(const Mlp* mlp, const Eigen::MatrixXd* x, const Eigen::MatrixXd* t,
+                     const Eigen::VectorXd* sqrt_weights, double l2);
+  int num_parameters() const override { return mlp_->num_parameters(); }
+  bool Cost(const double* theta, double* cost) override;
+  bool Linearize(const double* theta, double* cost, Eigen::VectorXd& gradient,
+                 Eigen::MatrixXd& jtj) override;
+
+ private:
+  // The chunk's weighted residuals into r_ (outputs x m); returns 1/2 their squared norm.
+  double ChunkResiduals(Eigen::Index begin, Eigen::Index m);
+
+  const Mlp* mlp_;
+  const Eigen::MatrixXd* x_;
+  const Eigen::MatrixXd* t_;
+  const Eigen::VectorXd* sqrt_weights_;
+  double l2_;
+  internal::GramKernel gram_;
+  Mlp::Workspace ws_;
+  Eigen::MatrixXd y_, r_;
+  std::vector<double> jacobian_;  // one chunk, row-major (m outputs) x parameters
 };
 
 }  // namespace pcid::predictors

@@ -204,6 +204,7 @@ void AddPredictor(std::vector<Key>& keys, const std::string& s, F get) {
 #define PCID_FIT_KEY(name) \
   keys.push_back(Field(    \
       s, #name, [fit](auto& c) -> auto& { return fit(c).name; }))
+  PCID_FIT_KEY(trust_region_solver);
   PCID_FIT_KEY(max_iterations);
   PCID_FIT_KEY(batch_size);
   PCID_FIT_KEY(function_tolerance);

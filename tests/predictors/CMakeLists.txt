@@ -7,3 +7,6 @@ pcid_test(causal_test SOURCES causal_test.cc LIBS pcid_predictors)
 pcid_test(selective_predict_test SOURCES selective_predict_test.cc LIBS pcid_models)
 # Conditional flow matching: the straight path's pairs, a bimodal fit, thread independence.
 pcid_test(flow_matching_test SOURCES flow_matching_test.cc LIBS pcid_predictors)
+# pcid's Levenberg-Marquardt and the networks' products: the Gram and GEMM kernels, the blocked
+# normal equations, ceres::Solve beside.
+pcid_test(levenberg_marquardt_test SOURCES levenberg_marquardt_test.cc LIBS pcid_predictors)

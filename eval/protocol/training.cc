@@ -229,6 +229,22 @@ std::vector<NetTask> NetTasks(const RunOptions& o, const ProposalShape& s, Model
   return tasks;
 }
 
+// The order in which the fits start: the single networks (history, direct, variable_horizon),
+// each a long fit, before the plant and the ensemble members, which are many short ones and fill
+// the threads' ends, so that the stage's wall time is close to half its thread time. Each fit
+// has its own seeds and slot, so the order changes no result.
+std::vector<std::int64_t> LongestFirst(const std::vector<NetTask>& tasks, std::int64_t n_tasks) {
+  std::vector<std::int64_t> order;
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    if (tasks[i].name != "ensemble") order.push_back(static_cast<std::int64_t>(i));
+  }
+  for (std::int64_t slot = 0; slot < n_tasks; ++slot) {
+    const auto i = static_cast<std::size_t>(slot);
+    if (i >= tasks.size() || tasks[i].name == "ensemble") order.push_back(slot);
+  }
+  return order;
+}
+
 }  // namespace
 
 TrainingResult TrainModels(const RunOptions& o, const PreparedData& data, const FittedNets& done,
@@ -261,7 +277,9 @@ TrainingResult TrainModels(const RunOptions& o, const PreparedData& data, const 
   // Slots: the networks in task order, then the plant.
   const auto n_tasks = static_cast<std::int64_t>(tasks.size()) + (m.plant.enabled ? 1 : 0);
   std::vector<std::optional<FitRecord>> records(static_cast<std::size_t>(n_tasks));
-  stats::ParallelFor(n_tasks, o.num_threads, [&](std::int64_t slot) {
+  const std::vector<std::int64_t> order = LongestFirst(tasks, n_tasks);
+  stats::ParallelFor(n_tasks, o.num_threads, [&](std::int64_t k) {
+    const std::int64_t slot = order[static_cast<std::size_t>(k)];
     const auto i = static_cast<std::size_t>(slot);
     if (i == tasks.size()) {
       records[i] = FitPlantStage(o, data, static_cast<int>(slot), progress, result);

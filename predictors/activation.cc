@@ -34,6 +34,8 @@ GemmKernel BestGemm() {
   return HaveAvx2() ? GemmAvx2 : GemmSse2;
 }
 
+SgemmKernel BestSgemm() { return HaveAvx2() ? SgemmAvx2 : SgemmSse2; }
+
 GramKernel BestGramUpper() {
   if (HaveAvx512()) return GramUpperAvx512;
   return HaveAvx2() ? GramUpperAvx2 : GramUpperSse2;

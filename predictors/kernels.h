@@ -65,10 +65,22 @@ void GemmAvx512(int m, int n, int k, const double* A, std::ptrdiff_t lda, const 
                 std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, double* C,
                 std::ptrdiff_t ldc);
 
+// The same product in single precision (sgemm_kernel.inc), each element summed in float from
+// zero in the order of p without fused multiply-adds: for FloatLeastSquares (mlp_float.h). An
+// AVX-512 processor runs the AVX2 kernel (the bits are the same).
+using SgemmKernel = void (*)(int m, int n, int k, const float* A, std::ptrdiff_t lda,
+                             const float* B, std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate,
+                             float* C, std::ptrdiff_t ldc);
+void SgemmSse2(int m, int n, int k, const float* A, std::ptrdiff_t lda, const float* B,
+               std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, float* C, std::ptrdiff_t ldc);
+void SgemmAvx2(int m, int n, int k, const float* A, std::ptrdiff_t lda, const float* B,
+               std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, float* C, std::ptrdiff_t ldc);
+
 // The widest kernels the processor (and its operating system) runs.
 RowSumsKernel BestRowSums();
 RowSumsAcrossKernel BestRowSumsAcross();
 GramKernel BestGramUpper();
 GemmKernel BestGemm();
+SgemmKernel BestSgemm();
 
 }  // namespace pcid::predictors::internal

@@ -36,10 +36,26 @@ inline V Pow2(V e) {
   return _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_castpd_si256(biased), 52));
 }
 
+// Eight float lanes, for the single-precision product (sgemm_kernel.inc).
+using VF = __m256;
+constexpr std::size_t kFLanes = 8;
+inline VF LoadF(const float* p) { return _mm256_loadu_ps(p); }
+inline void StoreF(float* p, VF v) { _mm256_storeu_ps(p, v); }
+inline VF Set1F(float v) { return _mm256_set1_ps(v); }
+inline VF ZeroF() { return _mm256_setzero_ps(); }
+inline __m256i FirstFloatLanes(int n) {
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+}
+inline VF LoadFirstF(const float* p, int n) { return _mm256_maskload_ps(p, FirstFloatLanes(n)); }
+inline void StoreFirstF(float* p, VF v, int n) { _mm256_maskstore_ps(p, FirstFloatLanes(n), v); }
+inline VF AddF(VF a, VF b) { return _mm256_add_ps(a, b); }
+inline VF MulF(VF a, VF b) { return _mm256_mul_ps(a, b); }
+
 #include "predictors/activation_kernel.inc"
 #include "predictors/gemm_kernel.inc"
 #include "predictors/gram_kernel.inc"
 #include "predictors/row_sums_kernel.inc"
+#include "predictors/sgemm_kernel.inc"
 
 }  // namespace
 
@@ -72,6 +88,11 @@ void GemmAvx2(int m, int n, int k, const double* A, std::ptrdiff_t lda, const do
               std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, double* C,
               std::ptrdiff_t ldc) {
   Gemm(m, n, k, A, lda, B, rs, cs, accumulate, C, ldc);
+}
+void SgemmAvx2(int m, int n, int k, const float* A, std::ptrdiff_t lda, const float* B,
+               std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, float* C,
+               std::ptrdiff_t ldc) {
+  Sgemm(m, n, k, A, lda, B, rs, cs, accumulate, C, ldc);
 }
 }  // namespace internal
 

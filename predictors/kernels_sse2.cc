@@ -3,6 +3,7 @@
 #include <emmintrin.h>
 
 #include <cstddef>
+#include <cstring>
 
 #include "predictors/activation.h"
 #include "predictors/kernels.h"
@@ -38,10 +39,32 @@ inline V Pow2(V e) {
   return _mm_castsi128_pd(_mm_slli_epi64(_mm_castpd_si128(biased), 52));
 }
 
+// Four float lanes, for the single-precision product (sgemm_kernel.inc); the first n < 4 through
+// a zeroed copy.
+using VF = __m128;
+constexpr std::size_t kFLanes = 4;
+inline VF LoadF(const float* p) { return _mm_loadu_ps(p); }
+inline void StoreF(float* p, VF v) { _mm_storeu_ps(p, v); }
+inline VF Set1F(float v) { return _mm_set1_ps(v); }
+inline VF ZeroF() { return _mm_setzero_ps(); }
+inline VF LoadFirstF(const float* p, int n) {
+  float lanes[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  std::memcpy(lanes, p, sizeof(float) * static_cast<std::size_t>(n));
+  return _mm_loadu_ps(lanes);
+}
+inline void StoreFirstF(float* p, VF v, int n) {
+  float lanes[4];
+  _mm_storeu_ps(lanes, v);
+  std::memcpy(p, lanes, sizeof(float) * static_cast<std::size_t>(n));
+}
+inline VF AddF(VF a, VF b) { return _mm_add_ps(a, b); }
+inline VF MulF(VF a, VF b) { return _mm_mul_ps(a, b); }
+
 #include "predictors/activation_kernel.inc"
 #include "predictors/gemm_kernel.inc"
 #include "predictors/gram_kernel.inc"
 #include "predictors/row_sums_kernel.inc"
+#include "predictors/sgemm_kernel.inc"
 
 }  // namespace
 
@@ -68,6 +91,11 @@ void GemmSse2(int m, int n, int k, const double* A, std::ptrdiff_t lda, const do
               std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, double* C,
               std::ptrdiff_t ldc) {
   Gemm(m, n, k, A, lda, B, rs, cs, accumulate, C, ldc);
+}
+void SgemmSse2(int m, int n, int k, const float* A, std::ptrdiff_t lda, const float* B,
+               std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, float* C,
+               std::ptrdiff_t ldc) {
+  Sgemm(m, n, k, A, lda, B, rs, cs, accumulate, C, ldc);
 }
 }  // namespace internal
 

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "predictors/kernels.h"
 #include "stats/parallel.h"
 
 namespace pcid::predictors {
@@ -12,6 +13,39 @@ using Eigen::Index;
 using Eigen::Map;
 using Eigen::MatrixXf;
 using Eigen::VectorXf;
+
+namespace {
+
+const internal::SgemmKernel& Sgemm() {
+  static const internal::SgemmKernel sgemm = internal::BestSgemm();
+  return sgemm;
+}
+
+// out = W X (+ out when accumulate, then out is already rows x X.cols()), W rows x cols at w:
+// pcid's float product (kernels.h), whose sums are in input order whatever the processor.
+void Product(const float* w, Index rows, Index cols, const MatrixXf& X, MatrixXf& out,
+             bool accumulate) {
+  if (!accumulate) out.resize(rows, X.cols());
+  Sgemm()(static_cast<int>(rows), static_cast<int>(X.cols()), static_cast<int>(cols), w, rows,
+          X.data(), 1, X.rows(), accumulate, out.data(), rows);
+}
+
+// grad (D.rows() x H.rows(), column-major) += D H^T.
+void AddOuterProducts(const MatrixXf& D, const MatrixXf& H, float* grad) {
+  Sgemm()(static_cast<int>(D.rows()), static_cast<int>(H.rows()), static_cast<int>(D.cols()),
+          D.data(), D.rows(), H.data(), H.rows(), 1, true, grad, D.rows());
+}
+
+// out = W^T D, W rows x cols at w, through W^T packed into `packed`.
+void TransposedProduct(const float* w, Index rows, Index cols, const MatrixXf& D, MatrixXf& packed,
+                       MatrixXf& out) {
+  packed = Map<const MatrixXf>(w, rows, cols).transpose();
+  out.resize(cols, D.cols());
+  Sgemm()(static_cast<int>(cols), static_cast<int>(D.cols()), static_cast<int>(rows), packed.data(),
+          cols, D.data(), 1, D.rows(), false, out.data(), cols);
+}
+
+}  // namespace
 
 FloatLeastSquares::FloatLeastSquares(const Mlp* mlp, const Eigen::MatrixXd& x,
                                      const Eigen::MatrixXd& t, const Eigen::VectorXd* weights,
@@ -97,20 +131,17 @@ void FloatLeastSquares::Forward(Index begin, Index m, Workspace& ws) const {
   ws.post[0] = x_.middleCols(begin, m);
   for (std::size_t l = 0; l + 1 < L; ++l) {
     const Mlp::Layer& ly = layers[l];
-    Map<const MatrixXf> W(theta_.data() + ly.w_offset, ly.out, ly.in);
     Map<const VectorXf> b(theta_.data() + ly.b_offset, ly.out);
-    ws.delta.noalias() = W * ws.post[l];
+    Product(theta_.data() + ly.w_offset, ly.out, ly.in, ws.post[l], ws.delta, false);
     ws.delta.colwise() += b;
     Activate(ws.delta, ws.post[l + 1], ws.slope[l + 1]);
   }
   const Mlp::Layer& out = layers.back();
-  Map<const MatrixXf> WL(theta_.data() + out.w_offset, out.out, out.in);
-  ws.y.noalias() = WL * ws.post[L - 1];
+  Product(theta_.data() + out.w_offset, out.out, out.in, ws.post[L - 1], ws.y, false);
   ws.y.colwise() += Map<const VectorXf>(theta_.data() + out.b_offset, out.out);
   if (mlp_->skip_offset() >= 0) {
     const MlpArchitecture& a = mlp_->architecture();
-    Map<const MatrixXf> S(theta_.data() + mlp_->skip_offset(), a.outputs, a.inputs);
-    ws.y.noalias() += S * ws.post[0];
+    Product(theta_.data() + mlp_->skip_offset(), a.outputs, a.inputs, ws.post[0], ws.y, true);
   }
 }
 
@@ -119,26 +150,21 @@ void FloatLeastSquares::Backward(Workspace& ws, VectorXf& grad) const {
   const std::vector<Mlp::Layer>& layers = mlp_->layers();
   const std::size_t L = layers.size();
   const Mlp::Layer& out = layers.back();
-  Map<MatrixXf>(grad.data() + out.w_offset, out.out, out.in).noalias() +=
-      ws.y * ws.post[L - 1].transpose();
+  AddOuterProducts(ws.y, ws.post[L - 1], grad.data() + out.w_offset);
   Map<VectorXf>(grad.data() + out.b_offset, out.out) += ws.y.rowwise().sum();
-  if (mlp_->skip_offset() >= 0) {
-    const MlpArchitecture& a = mlp_->architecture();
-    Map<MatrixXf>(grad.data() + mlp_->skip_offset(), a.outputs, a.inputs).noalias() +=
-        ws.y * ws.post[0].transpose();
-  }
+  if (mlp_->skip_offset() >= 0)
+    AddOuterProducts(ws.y, ws.post[0], grad.data() + mlp_->skip_offset());
   if (L == 1) return;
-  Map<const MatrixXf> WL(theta_.data() + out.w_offset, out.out, out.in);
-  ws.delta_prev.noalias() = WL.transpose() * ws.y;
+  TransposedProduct(theta_.data() + out.w_offset, out.out, out.in, ws.y, ws.transposed,
+                    ws.delta_prev);
   ws.delta = ws.delta_prev.cwiseProduct(ws.slope[L - 1]);
   for (std::size_t l = L - 1; l >= 1; --l) {
     const Mlp::Layer& ly = layers[l - 1];
-    Map<MatrixXf>(grad.data() + ly.w_offset, ly.out, ly.in).noalias() +=
-        ws.delta * ws.post[l - 1].transpose();
+    AddOuterProducts(ws.delta, ws.post[l - 1], grad.data() + ly.w_offset);
     Map<VectorXf>(grad.data() + ly.b_offset, ly.out) += ws.delta.rowwise().sum();
     if (l == 1) break;
-    Map<const MatrixXf> W(theta_.data() + ly.w_offset, ly.out, ly.in);
-    ws.delta_prev.noalias() = W.transpose() * ws.delta;
+    TransposedProduct(theta_.data() + ly.w_offset, ly.out, ly.in, ws.delta, ws.transposed,
+                      ws.delta_prev);
     ws.delta = ws.delta_prev.cwiseProduct(ws.slope[l - 1]);
   }
 }

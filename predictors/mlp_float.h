@@ -1,7 +1,7 @@
 // The least-squares objective of MlpLeastSquaresFunction evaluated in single precision, for the
 // line-search fits of large networks (the paper's 4 x 256 and 5 x 384 MLPs), where the gradient's
-// matrix products are nearly all of a fit's time and Eigen's float products run at about twice
-// the rate of its double ones.
+// matrix products are nearly all of a fit's time and float products (pcid's kernel, kernels.h)
+// run at about twice the rate of double ones.
 //
 //   F(theta) = 1/2 sum_b sum_o w_o (f(x_b; theta)_o - t_{b,o})^2 + (l2 / 2) ||theta||^2
 //
@@ -36,6 +36,7 @@ class FloatLeastSquares : public ceres::FirstOrderFunction {
   struct Workspace {
     std::vector<Eigen::MatrixXf> post, slope;  // h_l and act'(a_l), as Mlp::Workspace
     Eigen::MatrixXf delta, delta_prev, y;
+    Eigen::MatrixXf transposed;  // a layer's W^T, packed for the backward product
   };
   // One batch: its cost into *cost and its gradient (without l2) into grad.
   void Batch(Eigen::Index begin, Eigen::Index m, Workspace& ws, double* cost,

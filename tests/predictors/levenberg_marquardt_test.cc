@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -63,32 +64,34 @@ TEST(GramKernel, EveryKernelGivesThePlainOrderedSumBitForBit) {
   }
 }
 
-// The product of the networks' passes: every kernel gives the plain sum over p in order, added
-// to C when accumulating, for column-major and transposed B, bit for bit.
-TEST(GemmKernel, EveryKernelGivesThePlainOrderedSumBitForBit) {
-  std::vector<std::pair<std::string, internal::GemmKernel>> kernels = {
-      {"sse2", internal::GemmSse2}};
-  if (internal::HaveAvx2()) kernels.emplace_back("avx2", internal::GemmAvx2);
-  if (internal::HaveAvx512()) kernels.emplace_back("avx512", internal::GemmAvx512);
-  for (const int m : {1, 3, 8, 13, 33}) {
+// Every kernel's C = A B (+ C) against the plain sum in T, in the order of p, bit for bit, for
+// column-major and transposed B, m across vectors and (for floats) the 64-row panels.
+template <typename T, typename Kernel>
+void ExpectPlainOrderedSums(const std::vector<std::pair<std::string, Kernel>>& kernels,
+                            std::initializer_list<int> ms) {
+  using Matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
+  for (const int m : ms) {
     for (const int n : {1, 5, 8}) {
       for (const bool transposed : {false, true}) {
         const int k = 11, lda = m + 2, ldc = m + 1;
-        const Eigen::MatrixXd A = RandomMatrix(lda, k, 7 + m);
-        const Eigen::MatrixXd B = transposed ? RandomMatrix(n, k, 9) : RandomMatrix(k, n, 9);
+        const Matrix A = RandomMatrix(lda, k, 7 + m).cast<T>();
+        const Matrix B = (transposed ? RandomMatrix(n, k, 9) : RandomMatrix(k, n, 9)).cast<T>();
         const std::ptrdiff_t rs = transposed ? n : 1, cs = transposed ? 1 : k;
-        const Eigen::MatrixXd start = RandomMatrix(ldc, n, 3);
+        const Matrix start = RandomMatrix(ldc, n, 3).cast<T>();
         for (const bool accumulate : {false, true}) {
-          Eigen::MatrixXd want = start;
+          Matrix want = start;
           for (int i = 0; i < m; ++i) {
             for (int c = 0; c < n; ++c) {
-              double s = 0.0;
-              for (int p = 0; p < k; ++p) s += A(i, p) * B.data()[p * rs + c * cs];
+              T s = 0;
+              for (int p = 0; p < k; ++p) {
+                const T product = A(i, p) * B.data()[p * rs + c * cs];
+                s = s + product;
+              }
               want(i, c) = accumulate ? start(i, c) + s : s;
             }
           }
           for (const auto& [name, kernel] : kernels) {
-            Eigen::MatrixXd c = start;
+            Matrix c = start;
             kernel(m, n, k, A.data(), lda, B.data(), rs, cs, accumulate, c.data(), ldc);
             for (Eigen::Index i = 0; i < c.size(); ++i) {
               ASSERT_EQ(c.data()[i], want.data()[i]) << name << " m " << m << " n " << n;
@@ -98,6 +101,22 @@ TEST(GemmKernel, EveryKernelGivesThePlainOrderedSumBitForBit) {
       }
     }
   }
+}
+
+TEST(GemmKernel, EveryKernelGivesThePlainOrderedSumBitForBit) {
+  std::vector<std::pair<std::string, internal::GemmKernel>> kernels = {
+      {"sse2", internal::GemmSse2}};
+  if (internal::HaveAvx2()) kernels.emplace_back("avx2", internal::GemmAvx2);
+  if (internal::HaveAvx512()) kernels.emplace_back("avx512", internal::GemmAvx512);
+  ExpectPlainOrderedSums<double>(kernels, {1, 3, 8, 13, 33});
+}
+
+// The float product of FloatLeastSquares (mlp_float.h).
+TEST(SgemmKernel, EveryKernelGivesThePlainOrderedFloatSumBitForBit) {
+  std::vector<std::pair<std::string, internal::SgemmKernel>> kernels = {
+      {"sse2", internal::SgemmSse2}};
+  if (internal::HaveAvx2()) kernels.emplace_back("avx2", internal::SgemmAvx2);
+  ExpectPlainOrderedSums<float>(kernels, {1, 7, 16, 21, 70});
 }
 
 // The blocked normal equations equal those of Ceres' problem (MlpBatchCost and L2Cost).

@@ -13,11 +13,15 @@
 // for every lane width, so the SSE2 and AVX2 kernels give the same bits, and no cache size enters
 // the order.
 //
-// C is taken in panels of kPanelRows rows (A's panel, 64 rows x k, stays in the core's L2 while
-// every column of B passes it), each in blocks of two vectors of rows by four columns: eight
-// independent sums, with the block's rows of A loaded once per p and four values of B broadcast.
+// C is taken in panels of kPanelRows rows, each in blocks of two vectors of rows by four columns:
+// eight independent sums, with the block's rows of A loaded once per p and four values of B
+// broadcast. Where k <= kMaxPackedDepth, a panel of A is first copied strip by strip (two vectors
+// of rows, contiguous in p) and each group of four columns of B likewise, so that the loads run
+// through consecutive addresses: a weight matrix's leading dimension (384 floats, say) otherwise
+// maps its column strips onto a few of L1's sets. Packing moves values, not the order of any sum.
 
 constexpr int kPanelRows = 64;
+constexpr int kMaxPackedDepth = 512;
 
 // MV vectors of rows (i ..; the last holding `lanes` lanes when kPartial) by NR columns (c ..).
 template <int MV, int NR, bool kPartial>
@@ -73,9 +77,51 @@ inline void SgemmPanelColumns(int m, int k, const float* A, std::ptrdiff_t lda, 
   if (i < m) SgemmBlock<1, NR, true>(k, A + i, lda, B, rs, cs, accumulate, C + i, ldc, m - i);
 }
 
-inline void Sgemm(int m, int n, int k, const float* A, std::ptrdiff_t lda, const float* B,
-                  std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, float* C,
-                  std::ptrdiff_t ldc) {
+// The first `rows` rows of A into `pack`, strip by strip of S = 2 kFLanes rows: row r of strip s
+// at pack[(s k + p) S + r].
+inline void PackPanel(int rows, int k, const float* A, std::ptrdiff_t lda, float* pack) {
+  constexpr int S = 2 * static_cast<int>(kFLanes);
+  for (int s = 0; s * S < rows; ++s) {
+    const int n = rows - s * S < S ? rows - s * S : S;
+    float* out = pack + static_cast<std::ptrdiff_t>(s) * k * S;
+    for (int p = 0; p < k; ++p, out += S) {
+      const float* a = A + s * S + p * lda;
+      for (int r = 0; r < n; ++r) out[r] = a[r];
+    }
+  }
+}
+
+// The rows of one packed panel against NR packed columns (B(p, r) at b[p NR + r]).
+template <int NR>
+inline void SgemmPackedColumns(int m, int k, const float* pack, const float* b, bool accumulate,
+                               float* C, std::ptrdiff_t ldc) {
+  constexpr int kL = static_cast<int>(kFLanes), S = 2 * kL;
+  int i = 0;
+  for (; i + S <= m; i += S) {
+    SgemmBlock<2, NR, false>(k, pack + static_cast<std::ptrdiff_t>(i) * k, S, b, NR, 1, accumulate,
+                             C + i, ldc, 0);
+  }
+  const float* strip = pack + static_cast<std::ptrdiff_t>(i) * k;
+  if (i + kL <= m) {
+    SgemmBlock<1, NR, false>(k, strip, S, b, NR, 1, accumulate, C + i, ldc, 0);
+    strip += kL;
+    i += kL;
+  }
+  if (i < m) SgemmBlock<1, NR, true>(k, strip, S, b, NR, 1, accumulate, C + i, ldc, m - i);
+}
+
+// The NR columns of B from B on into b[p NR + r].
+template <int NR>
+inline void PackColumns(int k, const float* B, std::ptrdiff_t rs, std::ptrdiff_t cs, float* b) {
+  for (int p = 0; p < k; ++p) {
+    for (int r = 0; r < NR; ++r) b[p * NR + r] = B[p * rs + r * cs];
+  }
+}
+
+// Deeper products (k > kMaxPackedDepth) straight from A and B.
+inline void SgemmUnpacked(int m, int n, int k, const float* A, std::ptrdiff_t lda, const float* B,
+                          std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, float* C,
+                          std::ptrdiff_t ldc) {
   for (int i = 0; i < m; i += kPanelRows) {
     const int rows = m - i < kPanelRows ? m - i : kPanelRows;
     int c = 0;
@@ -86,6 +132,30 @@ inline void Sgemm(int m, int n, int k, const float* A, std::ptrdiff_t lda, const
     for (; c < n; ++c) {
       SgemmPanelColumns<1>(rows, k, A + i, lda, B + c * cs, rs, cs, accumulate, C + i + c * ldc,
                            ldc);
+    }
+  }
+}
+
+inline void Sgemm(int m, int n, int k, const float* A, std::ptrdiff_t lda, const float* B,
+                  std::ptrdiff_t rs, std::ptrdiff_t cs, bool accumulate, float* C,
+                  std::ptrdiff_t ldc) {
+  if (k > kMaxPackedDepth) {
+    SgemmUnpacked(m, n, k, A, lda, B, rs, cs, accumulate, C, ldc);
+    return;
+  }
+  alignas(64) float panel[kPanelRows * kMaxPackedDepth];  // 128 KiB: a panel of A
+  alignas(64) float columns[4 * kMaxPackedDepth];         // four columns of B
+  for (int i = 0; i < m; i += kPanelRows) {
+    const int rows = m - i < kPanelRows ? m - i : kPanelRows;
+    PackPanel(rows, k, A + i, lda, panel);
+    int c = 0;
+    for (; c + 4 <= n; c += 4) {
+      PackColumns<4>(k, B + c * cs, rs, cs, columns);
+      SgemmPackedColumns<4>(rows, k, panel, columns, accumulate, C + i + c * ldc, ldc);
+    }
+    for (; c < n; ++c) {
+      PackColumns<1>(k, B + c * cs, rs, cs, columns);
+      SgemmPackedColumns<1>(rows, k, panel, columns, accumulate, C + i + c * ldc, ldc);
     }
   }
 }

@@ -65,15 +65,16 @@ TEST(GramKernel, EveryKernelGivesThePlainOrderedSumBitForBit) {
 }
 
 // Every kernel's C = A B (+ C) against the plain sum in T, in the order of p, bit for bit, for
-// column-major and transposed B, m across vectors and (for floats) the 64-row panels.
+// column-major and transposed B, m across vectors and (for floats) the 64-row panels, the
+// packed path (k <= 512) and the unpacked one.
 template <typename T, typename Kernel>
 void ExpectPlainOrderedSums(const std::vector<std::pair<std::string, Kernel>>& kernels,
-                            std::initializer_list<int> ms) {
+                            std::initializer_list<int> ms, int k) {
   using Matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
   for (const int m : ms) {
     for (const int n : {1, 5, 8}) {
       for (const bool transposed : {false, true}) {
-        const int k = 11, lda = m + 2, ldc = m + 1;
+        const int lda = m + 2, ldc = m + 1;
         const Matrix A = RandomMatrix(lda, k, 7 + m).cast<T>();
         const Matrix B = (transposed ? RandomMatrix(n, k, 9) : RandomMatrix(k, n, 9)).cast<T>();
         const std::ptrdiff_t rs = transposed ? n : 1, cs = transposed ? 1 : k;
@@ -108,7 +109,7 @@ TEST(GemmKernel, EveryKernelGivesThePlainOrderedSumBitForBit) {
       {"sse2", internal::GemmSse2}};
   if (internal::HaveAvx2()) kernels.emplace_back("avx2", internal::GemmAvx2);
   if (internal::HaveAvx512()) kernels.emplace_back("avx512", internal::GemmAvx512);
-  ExpectPlainOrderedSums<double>(kernels, {1, 3, 8, 13, 33});
+  ExpectPlainOrderedSums<double>(kernels, {1, 3, 8, 13, 33}, 11);
 }
 
 // The float product of FloatLeastSquares (mlp_float.h).
@@ -116,7 +117,8 @@ TEST(SgemmKernel, EveryKernelGivesThePlainOrderedFloatSumBitForBit) {
   std::vector<std::pair<std::string, internal::SgemmKernel>> kernels = {
       {"sse2", internal::SgemmSse2}};
   if (internal::HaveAvx2()) kernels.emplace_back("avx2", internal::SgemmAvx2);
-  ExpectPlainOrderedSums<float>(kernels, {1, 7, 16, 21, 70});
+  ExpectPlainOrderedSums<float>(kernels, {1, 7, 16, 21, 70}, 11);  // packed panels
+  ExpectPlainOrderedSums<float>(kernels, {13, 70}, 600);           // k > 512: unpacked
 }
 
 // The blocked normal equations equal those of Ceres' problem (MlpBatchCost and L2Cost).

@@ -57,7 +57,7 @@ for ((r = 0; r < rounds; ++r)); do
     done
     if [ -d "$b/python" ]; then
       PYTHONPATH="$b/python" /usr/bin/python3 "$root/bench/python_scoring.py" "$model" \
-        --threads 2 > "$out/python.log" 2>&1 || { cat "$out/python.log"; exit 1; }
+        --threads 1,2 > "$out/python.log" 2>&1 || { cat "$out/python.log"; exit 1; }
       awk -v b="$b" '/score: median/ { printf "python:score\t%s\t%s\t-\n", b, $3 }
         /score_batch:.*threads = 2:/ { for (i = 1; i <= NF; ++i) if ($i ~ /proposals\/s/) v = $(i - 1);
           gsub(/,/, "", v); printf "python:score_batch\t%s\t%s\t-\n", b, v }' "$out/python.log" \

@@ -131,17 +131,17 @@ FitSummary FitMlp(const Mlp& mlp, const Eigen::MatrixXd& x, const Eigen::MatrixX
   CheckFitInputs(mlp, x, t, weights, options, theta);
   if (!options.warm_start) InitialTheta(mlp, x, t, options, seed, theta);
   FitSummary summary = StartSummary(options, mlp.num_parameters(), t.size());
-  if (UsesPcidLevenbergMarquardt(options)) {
+  if (options.minimizer_type == ceres::TRUST_REGION) {
     const Eigen::VectorXd sqrt_w =
         weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
-    MlpNormalEquations problem(&mlp, &x, &t, sqrt_w.size() ? &sqrt_w : nullptr, options.l2);
-    SolveLevenbergMarquardt(options, on_iteration, problem, theta.data(), summary);
-  } else if (options.minimizer_type == ceres::TRUST_REGION) {
-    const Eigen::VectorXd sqrt_w =
-        weights.size() ? Eigen::VectorXd(weights.cwiseSqrt()) : Eigen::VectorXd();
-    ceres::Problem problem;
-    AddBatchResiduals(mlp, x, t, sqrt_w, options, theta, problem);
-    SolveTrustRegion(options, on_iteration, problem, summary);
+    if (UsesPcidLevenbergMarquardt(options)) {
+      MlpNormalEquations problem(&mlp, &x, &t, sqrt_w.size() ? &sqrt_w : nullptr, options.l2);
+      SolveLevenbergMarquardt(options, on_iteration, problem, theta.data(), summary);
+    } else {
+      ceres::Problem problem;
+      AddBatchResiduals(mlp, x, t, sqrt_w, options, theta, problem);
+      SolveTrustRegion(options, on_iteration, problem, summary);
+    }
   } else {
     const Eigen::VectorXd* w = weights.size() ? &weights : nullptr;
     ceres::FirstOrderFunction* f =
